@@ -1,0 +1,233 @@
+//! `freepitch analyze`: one design along a list of advance ratios or speeds, free or fixed.
+
+use crate::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use crate::design::{Design, Prepared};
+use crate::error::{Error, Result};
+use crate::metrics::{metrics, Metrics, DEFAULT_ENVELOPE_FRACTION};
+use crate::output::{fmt_f64, AtomicFile};
+use crate::physics::{PivotGeometry, SectionRecord};
+use std::path::Path;
+
+/// The operating points asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpeedAxis {
+    /// Advance ratios J.
+    J(Vec<f64>),
+    /// Flight speeds [m/s].
+    V(Vec<f64>),
+}
+
+/// What to compute.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnalyzeRequest {
+    /// Rotation speed [rpm].
+    pub rpm: f64,
+    /// Points.
+    pub axis: SpeedAxis,
+    /// `Some(δβ [rad])` locks the blade there; `None` lets it trim.
+    pub fixed_dbeta: Option<f64>,
+    /// Also produce the radial dump.
+    pub sections: bool,
+}
+
+/// The result of an analysis.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    /// The discretised design.
+    pub prepared: Prepared,
+    /// One row per requested point, in request order.
+    pub points: Vec<PointResult>,
+    /// Radial dump per point (empty unless asked).
+    pub sections: Vec<Vec<SectionRecord>>,
+    /// Envelope metrics over the points.
+    pub metrics: Metrics,
+}
+
+/// Runs the analysis. The design must already be validated; a free run needs pitching data.
+pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
+    if !(req.rpm.is_finite() && req.rpm > 0.0) {
+        return Err(Error::invalid(format!("--rpm {}: must be positive", req.rpm)));
+    }
+    if req.fixed_dbeta.is_none() && !design.has_pitching_data() {
+        return Err(Error::invalid(format!(
+            "{}: no pitching data for a free blade: add --cm0 X and --static-margin X (or --pivot X_OVER_C), or run with --fixed",
+            design.source.display()
+        )));
+    }
+    let prepared = design.prepare();
+    let blade = &prepared.blade;
+    let (_, nd) = rotor_speeds(req.rpm, blade.tip_radius);
+    let speeds: Vec<f64> = match &req.axis {
+        SpeedAxis::J(js) => js.iter().map(|j| j * nd).collect(),
+        SpeedAxis::V(vs) => vs.clone(),
+    };
+    let mode = match req.fixed_dbeta {
+        Some(dbeta) => BladeMode::Fixed { dbeta },
+        None => BladeMode::Free {
+            stop_min: design.stops_deg.0.to_radians(),
+            stop_max: design.stops_deg.1.to_radians(),
+        },
+    };
+    let mut points = solve_speeds(blade, &design.fluid, req.rpm, &speeds, mode);
+    // Keep the J the user typed (V/(nD) can differ from it in the last bit).
+    if let SpeedAxis::J(js) = &req.axis {
+        for (p, j) in points.iter_mut().zip(js) {
+            p.j = *j;
+        }
+    }
+    let sections = if req.sections {
+        points
+            .iter()
+            .map(|p| {
+                let c = condition(blade, &design.fluid, req.rpm, p.v);
+                let mut rec = Vec::new();
+                blade.loads(&c, p.dbeta, None, false, Some(&mut rec));
+                rec
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut sorted = points.clone();
+    sorted.sort_by(|a, b| a.j.total_cmp(&b.j));
+    let metrics = metrics(&sorted, DEFAULT_ENVELOPE_FRACTION);
+    Ok(Analysis {
+        prepared,
+        points,
+        sections,
+        metrics,
+    })
+}
+
+/// The `analyze` point columns, shared with the sweep's `points.csv`.
+pub const POINT_COLUMNS: &str = "J,V_mps,rpm,dbeta_deg,thrust_N,torque_Nm,power_W,CT,CP,eta,M_pivot_Nm,dM_ddbeta_Nm_per_rad,status,reversed_sections,evaluations";
+
+/// One point as CSV fields in [`POINT_COLUMNS`] order.
+pub fn point_fields(p: &PointResult) -> String {
+    [
+        fmt_f64(p.j),
+        fmt_f64(p.v),
+        fmt_f64(p.rpm),
+        fmt_f64(p.dbeta.to_degrees()),
+        fmt_f64(p.thrust),
+        fmt_f64(p.torque),
+        fmt_f64(p.power),
+        fmt_f64(p.ct),
+        fmt_f64(p.cp),
+        fmt_f64(p.eta),
+        fmt_f64(p.moment),
+        fmt_f64(p.dmoment_ddbeta),
+        p.status.as_str().to_string(),
+        p.reversed_sections.to_string(),
+        p.evaluations.to_string(),
+    ]
+    .join(",")
+}
+
+/// The radial-dump columns.
+pub const SECTION_COLUMNS: &str = "J,r_m,chord_m,beta_deg,alpha_deg,cl,cd,cm,W_mps,Re,Mach,dT_dr_N_per_m,dQ_dr_N,dM_dr_N,converged,reversed";
+
+/// Writes `points.csv` (and `sections.csv` when present) into `dir`, atomically.
+pub fn write_analysis(dir: &Path, a: &Analysis) -> Result<()> {
+    let mut f = AtomicFile::create(&dir.join("points.csv"))?;
+    f.line(POINT_COLUMNS)?;
+    for p in &a.points {
+        f.line(&point_fields(p))?;
+    }
+    if !a.sections.is_empty() {
+        let mut s = AtomicFile::create(&dir.join("sections.csv"))?;
+        s.line(SECTION_COLUMNS)?;
+        for (p, recs) in a.points.iter().zip(&a.sections) {
+            for r in recs {
+                s.line(
+                    &[
+                        fmt_f64(p.j),
+                        fmt_f64(r.r),
+                        fmt_f64(r.chord),
+                        fmt_f64(r.beta.to_degrees()),
+                        fmt_f64(r.alpha.to_degrees()),
+                        fmt_f64(r.cl),
+                        fmt_f64(r.cd),
+                        fmt_f64(r.cm),
+                        fmt_f64(r.w),
+                        fmt_f64(r.re),
+                        fmt_f64(r.mach),
+                        fmt_f64(r.dt_dr),
+                        fmt_f64(r.dq_dr),
+                        fmt_f64(r.dm_dr),
+                        u8::from(r.converged).to_string(),
+                        u8::from(r.reversed).to_string(),
+                    ]
+                    .join(","),
+                )?;
+            }
+        }
+        s.commit()?;
+    }
+    f.commit()
+}
+
+/// A short human summary: peak η, trim range, windmill J, statuses, pivot.
+pub fn summary(design: &Design, req: &AnalyzeRequest, a: &Analysis) -> String {
+    let g = &design.geometry;
+    let mut s = format!(
+        "{}: {} blades, D = {:.4} m, {} panels, {} rpm, {}\n",
+        if g.name.is_empty() { "design" } else { &g.name },
+        g.blades,
+        2.0 * g.tip_radius,
+        design.panels,
+        fmt_f64(req.rpm),
+        match req.fixed_dbeta {
+            Some(d) => format!("fixed blade at dbeta {:.3} deg", d.to_degrees()),
+            None => "free blade".into(),
+        }
+    );
+    if let (Some(p), None) = (a.prepared.pivot, req.fixed_dbeta) {
+        s += &pivot_line(design, &p);
+    }
+    let m = &a.metrics;
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for p in &a.points {
+        match counts.iter_mut().find(|(k, _)| *k == p.status.as_str()) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((p.status.as_str(), 1)),
+        }
+    }
+    let counts: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    s += &format!("  {} points: {}\n", a.points.len(), counts.join(", "));
+    if m.eta_peak > 0.0 {
+        s += &format!(
+            "  peak eta {:.4} at J {:.3}; efficient envelope (eta >= {:.0}% of peak) {:.3} wide in J\n",
+            m.eta_peak,
+            m.j_at_eta_peak,
+            100.0 * DEFAULT_ENVELOPE_FRACTION,
+            m.envelope_width_j
+        );
+    } else {
+        s += "  no thrusting point with V > 0: no propulsive efficiency\n";
+    }
+    s += &format!(
+        "  dbeta range {:.3} .. {:.3} deg; windmill J {:.3}{}\n",
+        m.dbeta_min_deg,
+        m.dbeta_max_deg,
+        m.j_windmill,
+        if a.points.iter().all(|p| p.thrust > 0.0) { " (thrust positive to the end of the grid)" } else { "" }
+    );
+    s
+}
+
+/// One line describing the pivot.
+pub fn pivot_line(design: &Design, p: &PivotGeometry) -> String {
+    format!(
+        "  cm0 {}, static margin {:.4} at j_ref {} (pivot x/c {:.4} of c' = {:.5} m, {:.5} m aft of the {:.0}% chord line), stops {}..{} deg\n",
+        fmt_f64(design.cm0.unwrap_or(0.0)),
+        p.static_margin,
+        fmt_f64(p.j_ref),
+        p.pivot_x_over_c,
+        p.mean_chord_m,
+        p.pivot_x_m,
+        100.0 * p.straight_chord_fraction,
+        fmt_f64(design.stops_deg.0),
+        fmt_f64(design.stops_deg.1)
+    )
+}

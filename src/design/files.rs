@@ -1,0 +1,214 @@
+//! Readers for QPROP prop files and UIUC geometry files (PHYSICS.md §3; shared/data/README.md).
+
+use super::geometry::{check_stations, Geometry};
+use crate::error::{Error, Result};
+use crate::physics::LinearAirfoil;
+use std::path::Path;
+
+/// Reads a file to a string, naming it in the error.
+pub fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
+
+fn numbers(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>> {
+    text.split_whitespace()
+        .map(|tok| {
+            tok.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::parse(path, line_no, format!("'{tok}' is not a finite number")))
+        })
+        .collect()
+}
+
+/// Parses a QPROP 1.22 prop file. The first non-blank line is the name; `!` starts a comment; `#` and blank lines are
+/// skipped. `B [R]` (R, when given, is in file units and scaled like the radii; else the last
+/// station's radius), `CL0 CLa`, `CLmin CLmax`, `CD0 CD2u CD2l CLCD0`, `REref REexp`, `Rfac Cfac Bfac`,
+/// `Radd Cadd Badd`, then stations `r c β` optionally followed by the ten per-station constants
+/// `CL0 CLa CLmin CLmax CD0 CD2u CD2l CLCD0 REref REexp`.
+pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
+    // The name is the first non-blank line (QPROP's own files may start with a blank line).
+    let mut lines = text.lines().enumerate().skip_while(|(_, l)| l.trim().is_empty());
+    let name = lines
+        .next()
+        .map(|(_, l)| l.trim().to_string())
+        .ok_or_else(|| Error::file(path, "empty file: a QPROP prop file starts with a name line"))?;
+    let mut data = Vec::new();
+    for (i, raw) in lines {
+        let body = raw.split('!').next().unwrap_or("").trim();
+        if body.is_empty() || body.starts_with('#') {
+            continue;
+        }
+        data.push((i + 1, numbers(path, i + 1, body)?));
+    }
+    let headers = [
+        ("B [R]", 1),
+        ("CL0 CLa", 2),
+        ("CLmin CLmax", 2),
+        ("CD0 CD2u CD2l CLCD0", 4),
+        ("REref REexp", 2),
+        ("Rfac Cfac Bfac", 3),
+        ("Radd Cadd Badd", 3),
+    ];
+    let last_line = text.lines().count();
+    let mut rows = data.into_iter();
+    let mut head = Vec::new();
+    for (label, need) in headers {
+        let (line, v) = rows.next().ok_or_else(|| {
+            Error::parse(path, last_line, format!("file ends before the '{label}' line (truncated?)"))
+        })?;
+        if v.len() < need {
+            return Err(Error::parse(
+                path,
+                line,
+                format!("expected {need} numbers ({label}), found {}", v.len()),
+            ));
+        }
+        head.push((line, v));
+    }
+    let (b_line, ref b) = head[0];
+    let blades = b[0];
+    if blades < 1.0 || blades.fract() != 0.0 {
+        return Err(Error::parse(path, b_line, format!("blade count {blades} must be a positive integer")));
+    }
+    let base = LinearAirfoil {
+        cl0: head[1].1[0],
+        cla: head[1].1[1],
+        clmin: head[2].1[0],
+        clmax: head[2].1[1],
+        cd0: head[3].1[0],
+        cd2u: head[3].1[1],
+        cd2l: head[3].1[2],
+        clcd0: head[3].1[3],
+        reref: head[4].1[0],
+        reexp: head[4].1[1],
+        cm0: 0.0,
+        x_ac: 0.25,
+    };
+    base.validate().map_err(|m| Error::parse(path, head[1].0, m))?;
+    let (rfac, cfac, bfac) = (head[5].1[0], head[5].1[1], head[5].1[2]);
+    let (radd, cadd, badd) = (head[6].1[0], head[6].1[1], head[6].1[2]);
+    let (mut r, mut chord, mut beta, mut airfoils, mut line_of) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (line, v) in rows {
+        if v.len() < 3 {
+            return Err(Error::parse(path, line, format!("a station needs 'r c beta', found {} numbers", v.len())));
+        }
+        r.push(v[0] * rfac + radd);
+        chord.push(v[1] * cfac + cadd);
+        beta.push((v[2] * bfac + badd).to_radians());
+        let af = if v.len() >= 13 {
+            let af = LinearAirfoil {
+                cl0: v[3],
+                cla: v[4],
+                clmin: v[5],
+                clmax: v[6],
+                cd0: v[7],
+                cd2u: v[8],
+                cd2l: v[9],
+                clcd0: v[10],
+                reref: v[11],
+                reexp: v[12],
+                cm0: 0.0,
+                x_ac: 0.25,
+            };
+            af.validate().map_err(|m| Error::parse(path, line, m))?;
+            af
+        } else {
+            base
+        };
+        airfoils.push(af);
+        line_of.push(line);
+    }
+    check_stations(&r, &chord, &beta).map_err(|m| station_error(path, &line_of, m))?;
+    let tip_radius = match b.get(1) {
+        Some(&rad) if rad > 0.0 => rad * rfac + radd,
+        Some(&rad) => return Err(Error::parse(path, b_line, format!("radius R = {rad} must be positive"))),
+        None => *r.last().expect("checked"),
+    };
+    if tip_radius < *r.last().expect("checked") {
+        return Err(Error::parse(path, b_line, "radius R is smaller than the last station's radius"));
+    }
+    Ok(Geometry {
+        name,
+        blades: blades as u32,
+        tip_radius,
+        r,
+        chord,
+        beta,
+        airfoils,
+    })
+}
+
+/// Maps a "station N: …" message to the file line of station N.
+fn station_error(path: &Path, line_of: &[usize], msg: String) -> Error {
+    let n: Option<usize> = msg
+        .strip_prefix("station ")
+        .and_then(|s| s.split(':').next())
+        .and_then(|s| s.parse().ok());
+    match n.and_then(|n| line_of.get(n - 1)) {
+        Some(&line) => Error::parse(path, line, msg),
+        None => Error::file(path, msg),
+    }
+}
+
+/// Parses a UIUC geometry file (`r/R c/R beta(deg)`, one header line) for a rotor of `diameter` [m]
+/// and `blades` blades, with `airfoil` at every station.
+pub fn parse_uiuc(
+    path: &Path,
+    text: &str,
+    diameter: f64,
+    blades: u32,
+    airfoil: LinearAirfoil,
+) -> Result<Geometry> {
+    if !(diameter.is_finite() && diameter > 0.0) {
+        return Err(Error::file(path, format!("diameter {diameter} m must be positive")));
+    }
+    let tip_radius = 0.5 * diameter;
+    let (mut r, mut chord, mut beta, mut line_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, raw) in text.lines().enumerate() {
+        let body = raw.trim();
+        if body.is_empty() || body.starts_with('#') || body.starts_with('r') || body.starts_with('R') {
+            continue;
+        }
+        let v = numbers(path, i + 1, body)?;
+        if v.len() != 3 {
+            return Err(Error::parse(path, i + 1, format!("expected 'r/R c/R beta', found {} numbers", v.len())));
+        }
+        r.push(v[0] * tip_radius);
+        chord.push(v[1] * tip_radius);
+        beta.push(v[2].to_radians());
+        line_of.push(i + 1);
+    }
+    check_stations(&r, &chord, &beta).map_err(|m| station_error(path, &line_of, m))?;
+    if *r.last().expect("checked") > tip_radius * (1.0 + 1e-9) {
+        return Err(Error::file(path, "r/R exceeds 1"));
+    }
+    Ok(Geometry {
+        name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        blades,
+        tip_radius,
+        r,
+        chord,
+        beta: beta.clone(),
+        airfoils: vec![airfoil; beta.len()],
+    })
+}
+
+/// Diameter [m] from a UIUC file name such as `grcp_10x8_geom.txt` (the `DxP` token, inches).
+pub fn uiuc_diameter_from_name(path: &Path) -> Option<f64> {
+    let stem = path.file_name()?.to_string_lossy().into_owned();
+    stem.split('_').find_map(|tok| {
+        let (d, p) = tok.split_once('x')?;
+        p.chars().next().filter(|c| c.is_ascii_digit())?;
+        d.parse::<f64>().ok().filter(|d| *d > 0.0).map(|d| d * 0.0254)
+    })
+}
+
+/// True when the text looks like a UIUC geometry file (header `r/R …`).
+pub fn looks_like_uiuc(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .is_some_and(|l| l.starts_with("r/R"))
+}

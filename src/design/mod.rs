@@ -1,0 +1,390 @@
+//! What is analysed: blade geometry, airfoil constants, pivot and sweep, stops, fluid and operating
+//! defaults; read from a TOML design file, a QPROP prop file or a UIUC geometry file.
+
+pub mod files;
+pub mod geometry;
+pub mod spline;
+
+use crate::error::{Error, Result};
+use crate::list::parse_list;
+use crate::physics::{pivot, Blade, LinearAirfoil, PivotGeometry, PivotSpec};
+pub use geometry::Geometry;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Air properties (QPROP's defaults: ρ 1.225 kg/m³, μ 1.78e-5 kg/(m·s), a 340 m/s).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// Density [kg/m³].
+    #[serde(default = "default_rho")]
+    pub rho: f64,
+    /// Dynamic viscosity [kg/(m·s)].
+    #[serde(default = "default_mu")]
+    pub mu: f64,
+    /// Speed of sound [m/s].
+    #[serde(default = "default_a")]
+    pub speed_of_sound: f64,
+}
+fn default_rho() -> f64 {
+    1.225
+}
+fn default_mu() -> f64 {
+    1.78e-5
+}
+fn default_a() -> f64 {
+    340.0
+}
+impl Default for Fluid {
+    fn default() -> Self {
+        Fluid {
+            rho: default_rho(),
+            mu: default_mu(),
+            speed_of_sound: default_a(),
+        }
+    }
+}
+
+/// QPROP's panel count.
+pub const DEFAULT_PANELS: usize = 25;
+/// Stops when a design gives none [deg].
+pub const DEFAULT_STOPS_DEG: (f64, f64) = (-45.0, 45.0);
+/// Reference advance ratio of the static-margin weighting when none is given.
+pub const DEFAULT_J_REF: f64 = 0.6;
+
+/// A validated design, ready to discretise.
+#[derive(Clone, Debug)]
+pub struct Design {
+    /// The file it came from.
+    pub source: PathBuf,
+    /// Blade geometry and airfoil constants.
+    pub geometry: Geometry,
+    /// CM0 of every section, if the design gives pitching data.
+    pub cm0: Option<f64>,
+    /// Pivot placement, if the design gives pitching data.
+    pub pivot: Option<PivotSpec>,
+    /// Straight chord fraction s (sweep); defaults to the a.c. fraction 0.25 (straight a.c. line).
+    pub straight_chord_fraction: f64,
+    /// Stops of δβ [deg].
+    pub stops_deg: (f64, f64),
+    /// Air.
+    pub fluid: Fluid,
+    /// Integration panels.
+    pub panels: usize,
+    /// Default rpm.
+    pub rpm: Option<f64>,
+    /// Default advance ratios.
+    pub j: Option<Vec<f64>>,
+    /// Default speeds [m/s].
+    pub v_mps: Option<Vec<f64>>,
+}
+
+/// A discretised design: the blade with its pivot placed.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The blade on its panels, pivot arms set (zero arms when the design has no pivot).
+    pub blade: Blade<LinearAirfoil>,
+    /// The resolved pivot, when the design has pitching data.
+    pub pivot: Option<PivotGeometry>,
+}
+
+impl Design {
+    /// True when the blade can trim itself: CM0 and a pivot are known.
+    pub fn has_pitching_data(&self) -> bool {
+        self.cm0.is_some() && self.pivot.is_some()
+    }
+
+    /// Checks the settings a flag or file may have set; the message names the setting.
+    pub fn validate(&self) -> Result<()> {
+        let (lo, hi) = self.stops_deg;
+        let bad = |m: String| Err(Error::file(&self.source, m));
+        if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
+            return bad(format!("stops {lo}:{hi} deg: the minimum must be below the maximum"));
+        }
+        if lo < -90.0 || hi > 90.0 {
+            return bad(format!("stops {lo}:{hi} deg must lie within -90:90"));
+        }
+        if self.panels < 2 || self.panels > 2000 {
+            return bad(format!("panels = {} must be within 2..2000", self.panels));
+        }
+        let s = self.straight_chord_fraction;
+        if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
+            return bad(format!("straight chord fraction {s} must be within [0, 1]"));
+        }
+        if let Some(cm0) = self.cm0 {
+            if !cm0.is_finite() {
+                return bad("cm0 must be a finite number".into());
+            }
+        }
+        match self.pivot {
+            Some(PivotSpec::StaticMargin { static_margin, j_ref }) => {
+                if !(static_margin.is_finite() && static_margin > 0.0) {
+                    return bad(format!("static margin {static_margin} must be > 0 (a free blade with SM <= 0 has no stable trim)"));
+                }
+                if !(j_ref.is_finite() && j_ref > 0.0) {
+                    return bad(format!("j_ref {j_ref} must be > 0"));
+                }
+            }
+            Some(PivotSpec::ChordFraction { pivot_x_over_c, j_ref }) => {
+                if !pivot_x_over_c.is_finite() {
+                    return bad("pivot x/c must be a finite number".into());
+                }
+                if !(j_ref.is_finite() && j_ref > 0.0) {
+                    return bad(format!("j_ref {j_ref} must be > 0"));
+                }
+            }
+            None => {}
+        }
+        let f = self.fluid;
+        if !(f.rho > 0.0 && f.mu > 0.0 && f.speed_of_sound > 0.0) || !(f.rho.is_finite() && f.mu.is_finite() && f.speed_of_sound.is_finite()) {
+            return bad("fluid rho, mu and speed_of_sound must be positive".into());
+        }
+        if let Some(rpm) = self.rpm {
+            if !(rpm.is_finite() && rpm > 0.0) {
+                return bad(format!("rpm {rpm} must be positive"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Discretises the blade and places the pivot (PHYSICS.md §3–4).
+    pub fn prepare(&self) -> Prepared {
+        let mut blade = self.geometry.blade(self.panels, self.cm0);
+        let pivot = self.pivot.map(|spec| {
+            pivot::place_pivot(
+                &mut blade.panels,
+                &blade.airfoils,
+                blade.tip_radius,
+                self.straight_chord_fraction,
+                spec,
+            )
+        });
+        Prepared { blade, pivot }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DesignFile {
+    name: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    geometry: GeometrySection,
+    airfoil: Option<LinearAirfoil>,
+    pitch: Option<PitchSection>,
+    operating: Option<OperatingSection>,
+    fluid: Option<Fluid>,
+    solver: Option<SolverSection>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeometrySection {
+    blades: Option<u32>,
+    diameter_m: Option<f64>,
+    diameter_in: Option<f64>,
+    /// A UIUC geometry file or a QPROP prop file, relative to the design file.
+    file: Option<String>,
+    #[serde(rename = "r_over_R")]
+    r_over_r: Option<Vec<f64>>,
+    #[serde(rename = "c_over_R")]
+    c_over_r: Option<Vec<f64>>,
+    beta_deg: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PitchSection {
+    cm0: Option<f64>,
+    static_margin: Option<f64>,
+    j_ref: Option<f64>,
+    pivot_x_over_c: Option<f64>,
+    straight_chord_fraction: Option<f64>,
+    stops_deg: Option<[f64; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ListSpec {
+    Text(String),
+    Values(Vec<f64>),
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct OperatingSection {
+    rpm: Option<f64>,
+    j: Option<ListSpec>,
+    v_mps: Option<ListSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SolverSection {
+    panels: Option<usize>,
+}
+
+/// Line (1-based) of a byte offset.
+pub fn line_of_offset(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// Turns a TOML error into a one-line error naming the file and line.
+pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+    let line = e.span().map(|s| line_of_offset(text, s.start)).unwrap_or(1);
+    Error::parse(path, line, e.message().replace('\n', " "))
+}
+
+fn list_spec(path: &Path, key: &str, spec: Option<ListSpec>) -> Result<Option<Vec<f64>>> {
+    match spec {
+        None => Ok(None),
+        Some(ListSpec::Text(t)) => parse_list(&t)
+            .map(Some)
+            .map_err(|m| Error::file(path, format!("{key}: {m}"))),
+        Some(ListSpec::Values(v)) => {
+            if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+                Err(Error::file(path, format!("{key}: needs at least one finite value")))
+            } else {
+                Ok(Some(v))
+            }
+        }
+    }
+}
+
+/// Reads a design from any supported file: `*.toml` (the freepitch design format), a UIUC geometry
+/// file (`r/R c/R beta` header; diameter from the file name's `DxP`, 2 blades, Graupner CAM airfoil
+/// constants) or a QPROP prop file.
+pub fn load_design(path: &Path) -> Result<Design> {
+    let text = files::read_text(path)?;
+    if path.extension().is_some_and(|e| e == "toml") {
+        return parse_design_toml(path, &text);
+    }
+    let geometry = if files::looks_like_uiuc(&text) {
+        let d = files::uiuc_diameter_from_name(path).ok_or_else(|| {
+            Error::file(path, "cannot tell the diameter of a UIUC geometry file without a 'DxP' token in its name: wrap it in a .toml design with geometry.diameter_in")
+        })?;
+        files::parse_uiuc(path, &text, d, 2, LinearAirfoil::GRAUPNER_CAM)?
+    } else {
+        files::parse_qprop(path, &text)?
+    };
+    let design = Design {
+        source: path.to_path_buf(),
+        geometry,
+        cm0: None,
+        pivot: None,
+        straight_chord_fraction: 0.25,
+        stops_deg: DEFAULT_STOPS_DEG,
+        fluid: Fluid::default(),
+        panels: DEFAULT_PANELS,
+        rpm: None,
+        j: None,
+        v_mps: None,
+    };
+    design.validate()?;
+    Ok(design)
+}
+
+/// Parses the TOML design format (documented in the README).
+pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
+    let f: DesignFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let g = f.geometry;
+    let diameter = match (g.diameter_m, g.diameter_in) {
+        (Some(_), Some(_)) => return Err(Error::file(path, "geometry: give diameter_m or diameter_in, not both")),
+        (Some(d), None) => Some(d),
+        (None, Some(d)) => Some(d * 0.0254),
+        (None, None) => None,
+    };
+    if let Some(d) = diameter {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Error::file(path, format!("geometry: diameter {d} m must be positive")));
+        }
+    }
+    if let Some(af) = &f.airfoil {
+        af.validate().map_err(|m| Error::file(path, format!("[airfoil] {m}")))?;
+    }
+    let airfoil = f.airfoil.unwrap_or(LinearAirfoil::GRAUPNER_CAM);
+    let inline = g.r_over_r.is_some() || g.c_over_r.is_some() || g.beta_deg.is_some();
+    let mut geometry = match (&g.file, inline) {
+        (Some(_), true) => return Err(Error::file(path, "geometry: give either file or r_over_R/c_over_R/beta_deg, not both")),
+        (None, false) => return Err(Error::file(path, "geometry: missing file (or r_over_R, c_over_R, beta_deg)")),
+        (Some(file), false) => {
+            let gpath = path.parent().unwrap_or(Path::new(".")).join(file);
+            let gtext = files::read_text(&gpath)?;
+            if files::looks_like_uiuc(&gtext) {
+                let d = diameter
+                    .or_else(|| files::uiuc_diameter_from_name(&gpath))
+                    .ok_or_else(|| Error::file(path, "geometry: a UIUC file needs diameter_m or diameter_in"))?;
+                files::parse_uiuc(&gpath, &gtext, d, g.blades.unwrap_or(2), airfoil)?
+            } else {
+                let mut geo = files::parse_qprop(&gpath, &gtext)?;
+                if f.airfoil.is_some() {
+                    geo.airfoils = vec![airfoil; geo.r.len()];
+                }
+                if let Some(b) = g.blades {
+                    geo.blades = b;
+                }
+                if let Some(d) = diameter {
+                    geo = geo.modified(1.0, 0.0, 0.5 * d);
+                }
+                geo
+            }
+        }
+        (None, true) => {
+            let (Some(r), Some(c), Some(b)) = (g.r_over_r, g.c_over_r, g.beta_deg) else {
+                return Err(Error::file(path, "geometry: r_over_R, c_over_R and beta_deg must all be given"));
+            };
+            if r.len() != c.len() || r.len() != b.len() {
+                return Err(Error::file(path, format!(
+                    "geometry: r_over_R ({}), c_over_R ({}) and beta_deg ({}) must have the same length",
+                    r.len(), c.len(), b.len()
+                )));
+            }
+            let d = diameter.ok_or_else(|| Error::file(path, "geometry: inline stations need diameter_m or diameter_in"))?;
+            let rt = 0.5 * d;
+            geometry::check_stations(&r, &c, &b).map_err(|m| Error::file(path, format!("geometry: {m}")))?;
+            if *r.last().expect("checked") > 1.0 + 1e-9 {
+                return Err(Error::file(path, "geometry: r_over_R exceeds 1"));
+            }
+            Geometry {
+                name: String::new(),
+                blades: g.blades.unwrap_or(2),
+                tip_radius: rt,
+                r: r.iter().map(|x| x * rt).collect(),
+                chord: c.iter().map(|x| x * rt).collect(),
+                beta: b.iter().map(|x| x.to_radians()).collect(),
+                airfoils: vec![airfoil; r.len()],
+            }
+        }
+    };
+    if geometry.blades == 0 {
+        return Err(Error::file(path, "geometry: blades must be at least 1"));
+    }
+    geometry.name = f
+        .name
+        .or(f.description)
+        .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let p = f.pitch.unwrap_or_default();
+    let j_ref = p.j_ref.unwrap_or(DEFAULT_J_REF);
+    let pivot = match (p.static_margin, p.pivot_x_over_c) {
+        (Some(_), Some(_)) => return Err(Error::file(path, "[pitch]: give static_margin or pivot_x_over_c, not both")),
+        (Some(sm), None) => Some(PivotSpec::StaticMargin { static_margin: sm, j_ref }),
+        (None, Some(x)) => Some(PivotSpec::ChordFraction { pivot_x_over_c: x, j_ref }),
+        (None, None) => None,
+    };
+    let op = f.operating.unwrap_or_default();
+    let design = Design {
+        source: path.to_path_buf(),
+        geometry,
+        cm0: p.cm0,
+        pivot,
+        straight_chord_fraction: p.straight_chord_fraction.unwrap_or(0.25),
+        stops_deg: p.stops_deg.map(|[a, b]| (a, b)).unwrap_or(DEFAULT_STOPS_DEG),
+        fluid: f.fluid.unwrap_or_default(),
+        panels: f.solver.and_then(|s| s.panels).unwrap_or(DEFAULT_PANELS),
+        rpm: op.rpm,
+        j: list_spec(path, "operating.j", op.j)?,
+        v_mps: list_spec(path, "operating.v_mps", op.v_mps)?,
+    };
+    design.validate()?;
+    Ok(design)
+}

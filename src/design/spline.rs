@@ -1,0 +1,110 @@
+//! Cubic splines through stations in Drela's formulation (SPLINE/SPLIND/SEVAL). QPROP 1.22 splines
+//! chord and β with zero third derivative at both ends: that reproduces its radial dumps to 9 digits
+//! (tests/qprop_parity.rs), where the natural spline is off by 0.3 % at the root panel.
+
+/// An interpolating cubic spline y(x).
+#[derive(Clone, Debug)]
+pub struct Spline {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    /// dy/dx at each knot.
+    slope: Vec<f64>,
+}
+
+impl Spline {
+    /// Builds the spline; `x` strictly increasing, at least two knots (two give a straight line).
+    pub fn natural(x: &[f64], y: &[f64]) -> Spline {
+        Self::build(x, y, false)
+    }
+
+    /// Builds the spline with zero third derivative at both ends (Drela's SPLIND with ∓999).
+    pub fn zero_third(x: &[f64], y: &[f64]) -> Spline {
+        Self::build(x, y, true)
+    }
+
+    fn build(x: &[f64], y: &[f64], zero_third: bool) -> Spline {
+        let n = x.len();
+        assert!(n >= 2 && y.len() == n, "spline needs matching x, y with >= 2 knots");
+        // Tridiagonal system for the knot slopes s_i (Drela's formulation).
+        let mut a = vec![0.0; n];
+        let mut b = vec![0.0; n];
+        let mut c = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        for i in 1..n - 1 {
+            let dxm = x[i] - x[i - 1];
+            let dxp = x[i + 1] - x[i];
+            b[i] = dxp;
+            a[i] = 2.0 * (dxm + dxp);
+            c[i] = dxm;
+            d[i] = 3.0 * ((y[i + 1] - y[i]) * dxm / dxp + (y[i] - y[i - 1]) * dxp / dxm);
+        }
+        // Zero second derivative: 2 s_0 + s_1 = 3 (y1 − y0)/dx.
+        let (diag, k) = if zero_third { (1.0, 2.0) } else { (2.0, 3.0) };
+        a[0] = diag;
+        c[0] = 1.0;
+        d[0] = k * (y[1] - y[0]) / (x[1] - x[0]);
+        b[n - 1] = 1.0;
+        a[n - 1] = diag;
+        d[n - 1] = k * (y[n - 1] - y[n - 2]) / (x[n - 1] - x[n - 2]);
+        // Thomas algorithm: row i is b_i s_{i-1} + a_i s_i + c_i s_{i+1} = d_i.
+        for i in 1..n {
+            let m = b[i] / a[i - 1];
+            a[i] -= m * c[i - 1];
+            d[i] -= m * d[i - 1];
+        }
+        let mut s = vec![0.0; n];
+        s[n - 1] = d[n - 1] / a[n - 1];
+        for i in (0..n - 1).rev() {
+            s[i] = (d[i] - c[i] * s[i + 1]) / a[i];
+        }
+        Spline {
+            x: x.to_vec(),
+            y: y.to_vec(),
+            slope: s,
+        }
+    }
+
+    /// Value at `xq` (cubic Hermite on the knot interval; extrapolates the end cubics).
+    pub fn eval(&self, xq: f64) -> f64 {
+        let n = self.x.len();
+        let i = match self.x.partition_point(|&v| v <= xq) {
+            0 => 0,
+            k if k >= n => n - 2,
+            k => k - 1,
+        };
+        let dx = self.x[i + 1] - self.x[i];
+        let t = (xq - self.x[i]) / dx;
+        let (y0, y1) = (self.y[i], self.y[i + 1]);
+        let (m0, m1) = (self.slope[i] * dx, self.slope[i + 1] * dx);
+        let cx1 = m0 - (y1 - y0);
+        let cx2 = m1 - (y1 - y0);
+        t * y1 + (1.0 - t) * y0 + (t - t * t) * ((1.0 - t) * cx1 - t * cx2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reproduces_knots_and_lines() {
+        let x = [0.0, 0.5, 1.3, 2.0];
+        let y = [1.0, 2.0, 0.5, -1.0];
+        let s = Spline::natural(&x, &y);
+        for (xi, yi) in x.iter().zip(y) {
+            assert!((s.eval(*xi) - yi).abs() < 1e-14);
+        }
+        let line = Spline::natural(&x, &[0.0, 1.0, 2.6, 4.0]);
+        assert!((line.eval(0.9) - 1.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn natural_end_has_zero_curvature() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let s = Spline::natural(&x, &[0.0, 1.0, 0.0, 1.0]);
+        let h = 1e-4;
+        let curv = |x0: f64| (s.eval(x0 + h) - 2.0 * s.eval(x0) + s.eval(x0 - h)) / (h * h);
+        assert!(curv(h).abs() < 1e-2, "{}", curv(h));
+        assert!(curv(3.0 - h).abs() < 1e-2);
+    }
+}

@@ -1,0 +1,14 @@
+//! freepitch: passively varying pitch propellers. QPROP 1.22's blade-element/vortex solve, the blade
+//! pitching moment about a pivot, and the trim of a free blade; batch design-space sweeps on top.
+#![warn(missing_docs)]
+
+pub mod analyze;
+pub mod batch;
+pub mod design;
+pub mod error;
+pub mod list;
+pub mod metrics;
+pub mod output;
+pub mod physics;
+
+pub use error::{Error, Result};

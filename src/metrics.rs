@@ -1,0 +1,219 @@
+//! Envelope metrics of one design over its J grid (PHYSICS.md §6).
+//!
+//! Points that did not converge take no part except in `points_not_converged`. A point "thrusts" when
+//! T > 0 and P > 0; its efficiency counts as 0 otherwise (a windmill with T < 0 and P < 0 has a positive
+//! TV/P that is not propulsive efficiency). Crossings (envelope edges, windmill J) are interpolated
+//! linearly between grid points, so the metrics do not jump in grid steps.
+
+use crate::batch::PointResult;
+use crate::physics::PointStatus;
+
+/// Fraction of the peak efficiency that bounds the efficient envelope.
+pub const DEFAULT_ENVELOPE_FRACTION: f64 = 0.9;
+
+/// Metrics of one design (one blade mode) over its J grid.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Metrics {
+    /// Peak propulsive efficiency.
+    pub eta_peak: f64,
+    /// J of the peak.
+    pub j_at_eta_peak: f64,
+    /// Width in J of the contiguous interval around the peak with η ≥ fraction·η_peak and T > 0.
+    pub envelope_width_j: f64,
+    /// First J where T ≤ 0 (interpolated zero crossing), or the grid's last J.
+    pub j_windmill: f64,
+    /// CT at the lowest J of the grid.
+    pub ct_static: f64,
+    /// Mean η over thrusting points.
+    pub eta_mean: f64,
+    /// max CP / min CP over thrusting points.
+    pub cp_ratio: f64,
+    /// Smallest δβ [deg] over converged points.
+    pub dbeta_min_deg: f64,
+    /// Largest δβ [deg] over converged points.
+    pub dbeta_max_deg: f64,
+    /// Points resting on a stop.
+    pub points_on_stop: u32,
+    /// Points that did not converge.
+    pub points_not_converged: u32,
+}
+
+/// Names of the metric columns, in CSV order.
+pub const METRIC_NAMES: [&str; 11] = [
+    "eta_peak",
+    "j_at_eta_peak",
+    "envelope_width_j",
+    "j_windmill",
+    "ct_static",
+    "eta_mean",
+    "cp_ratio",
+    "dbeta_min_deg",
+    "dbeta_max_deg",
+    "points_on_stop",
+    "points_not_converged",
+];
+
+impl Metrics {
+    /// The metric values in [`METRIC_NAMES`] order.
+    pub fn values(&self) -> [f64; 11] {
+        [
+            self.eta_peak,
+            self.j_at_eta_peak,
+            self.envelope_width_j,
+            self.j_windmill,
+            self.ct_static,
+            self.eta_mean,
+            self.cp_ratio,
+            self.dbeta_min_deg,
+            self.dbeta_max_deg,
+            self.points_on_stop as f64,
+            self.points_not_converged as f64,
+        ]
+    }
+
+    /// A metric by its column name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        METRIC_NAMES.iter().position(|n| *n == name).map(|i| self.values()[i])
+    }
+}
+
+fn valid(p: &PointResult) -> bool {
+    p.status != PointStatus::NotConverged
+}
+
+fn thrusting(p: &PointResult) -> bool {
+    valid(p) && p.thrust > 0.0 && p.power > 0.0
+}
+
+fn eta_eff(p: &PointResult) -> f64 {
+    if thrusting(p) {
+        p.eta
+    } else {
+        0.0
+    }
+}
+
+/// Linear crossing of `g` = 0 between (x0, g0) and (x1, g1), with g0 ≥ 0 > g1.
+fn crossing(x0: f64, g0: f64, x1: f64, g1: f64) -> f64 {
+    if g0 == g1 {
+        x0
+    } else {
+        x0 + (x1 - x0) * g0 / (g0 - g1)
+    }
+}
+
+/// Metrics of `points` (ascending J) with the efficient-envelope `fraction` (e.g. 0.9).
+pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
+    let mut m = Metrics {
+        j_windmill: points.last().map_or(0.0, |p| p.j),
+        ct_static: points.first().map_or(0.0, |p| p.ct),
+        dbeta_min_deg: f64::INFINITY,
+        dbeta_max_deg: f64::NEG_INFINITY,
+        ..Metrics::default()
+    };
+    let mut peak: Option<usize> = None;
+    let (mut eta_sum, mut n_thrust) = (0.0, 0u32);
+    let (mut cp_min, mut cp_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, p) in points.iter().enumerate() {
+        m.points_on_stop += u32::from(p.status.on_stop());
+        m.points_not_converged += u32::from(!valid(p));
+        if valid(p) {
+            m.dbeta_min_deg = m.dbeta_min_deg.min(p.dbeta.to_degrees());
+            m.dbeta_max_deg = m.dbeta_max_deg.max(p.dbeta.to_degrees());
+        }
+        if thrusting(p) {
+            eta_sum += p.eta;
+            n_thrust += 1;
+            cp_min = cp_min.min(p.cp);
+            cp_max = cp_max.max(p.cp);
+            if peak.is_none_or(|k| p.eta > points[k].eta) {
+                peak = Some(i);
+            }
+        }
+    }
+    if let Some(i) = points.iter().position(|p| valid(p) && p.thrust <= 0.0) {
+        m.j_windmill = match i.checked_sub(1).map(|k| &points[k]) {
+            Some(prev) if valid(prev) && prev.thrust > 0.0 => {
+                crossing(prev.j, prev.thrust, points[i].j, points[i].thrust)
+            }
+            _ => points[i].j,
+        };
+    }
+    if m.dbeta_min_deg > m.dbeta_max_deg {
+        m.dbeta_min_deg = 0.0;
+        m.dbeta_max_deg = 0.0;
+    }
+    let Some(k) = peak else {
+        return m;
+    };
+    m.eta_peak = points[k].eta;
+    m.j_at_eta_peak = points[k].j;
+    m.eta_mean = eta_sum / n_thrust as f64;
+    m.cp_ratio = cp_max / cp_min;
+    let thr = fraction * m.eta_peak;
+    let g = |p: &PointResult| eta_eff(p) - thr;
+    let edge = |range: &mut dyn Iterator<Item = usize>| -> f64 {
+        let mut last = k;
+        for i in range {
+            let p = &points[i];
+            if !valid(p) {
+                return points[last].j;
+            }
+            if g(p) < 0.0 {
+                return crossing(points[last].j, g(&points[last]), p.j, g(p));
+            }
+            last = i;
+        }
+        points[last].j
+    };
+    let right = edge(&mut (k + 1..points.len()));
+    let left = edge(&mut (0..k).rev());
+    m.envelope_width_j = right - left;
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(j: f64, eta: f64, thrust: f64) -> PointResult {
+        PointResult {
+            j,
+            v: j,
+            rpm: 1.0,
+            dbeta: 0.0,
+            thrust,
+            torque: 1.0,
+            power: 1.0,
+            ct: thrust,
+            cp: 1.0 + j,
+            eta,
+            moment: 0.0,
+            dmoment_ddbeta: 0.0,
+            status: PointStatus::Ok,
+            reversed_sections: 0,
+            evaluations: 1,
+        }
+    }
+
+    #[test]
+    fn envelope_and_windmill_are_interpolated() {
+        // η: 0.2 0.6 0.8 0.7 0.2 ; threshold 0.72 → left edge between J 0.1 and 0.2, right 0.3..0.4.
+        let pts = vec![
+            pt(0.0, 0.0, 1.0),
+            pt(0.1, 0.6, 0.8),
+            pt(0.2, 0.8, 0.6),
+            pt(0.3, 0.7, 0.2),
+            pt(0.4, -0.5, -0.2),
+        ];
+        let m = metrics(&pts, 0.9);
+        assert_eq!(m.eta_peak, 0.8);
+        assert_eq!(m.j_at_eta_peak, 0.2);
+        let left = 0.1 + 0.1 * (0.6 - 0.72) / (0.6 - 0.8);
+        let right = 0.2 + 0.1 * (0.8 - 0.72) / (0.8 - 0.7);
+        assert!((m.envelope_width_j - (right - left)).abs() < 1e-12);
+        assert!((m.j_windmill - 0.35).abs() < 1e-12);
+        assert_eq!(m.ct_static, 1.0);
+        assert!((m.cp_ratio - 1.3).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,181 @@
+//! Section aerodynamic models behind one interface ([`SectionModel`]). The linear model is QPROP 1.22's
+//! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre.
+
+use super::real::Real;
+use serde::{Deserialize, Serialize};
+
+/// Section coefficients at one (α, Re, M).
+#[derive(Clone, Copy, Debug)]
+pub struct Coefficients<T> {
+    /// Lift coefficient.
+    pub cl: T,
+    /// Drag coefficient.
+    pub cd: T,
+    /// Pitching-moment coefficient about the aerodynamic centre (nose-up positive).
+    pub cm: T,
+    /// True when the section is past CLmax or CLmin.
+    pub stalled: bool,
+}
+
+/// A section model: coefficients from angle of attack [rad], Reynolds number and Mach number.
+/// Tabulated polars slot in behind this trait.
+pub trait SectionModel: Sync + Send {
+    /// Coefficients at `alpha` [rad], Reynolds number `re` and Mach number `mach` (already capped).
+    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T>;
+    /// Zero-lift angle of attack [rad]; QPROP starts its ψ iteration from β − α₀.
+    fn alpha_zero_lift(&self) -> f64;
+    /// Chord fraction of the aerodynamic centre (0.25 by default).
+    fn x_ac(&self) -> f64;
+}
+
+/// QPROP's linear airfoil model with a constant CM0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearAirfoil {
+    /// Lift coefficient at α = 0.
+    pub cl0: f64,
+    /// Lift-curve slope [1/rad].
+    pub cla: f64,
+    /// Lower end of the linear lift range.
+    pub clmin: f64,
+    /// Upper end of the linear lift range.
+    pub clmax: f64,
+    /// Minimum drag coefficient.
+    pub cd0: f64,
+    /// Drag polar curvature above `clcd0`.
+    pub cd2u: f64,
+    /// Drag polar curvature below `clcd0`.
+    pub cd2l: f64,
+    /// Lift coefficient at minimum drag.
+    pub clcd0: f64,
+    /// Reference Reynolds number of the drag polar.
+    pub reref: f64,
+    /// Reynolds-number exponent of the drag correction.
+    pub reexp: f64,
+    /// Pitching moment about the aerodynamic centre (nose-up positive).
+    #[serde(default)]
+    pub cm0: f64,
+    /// Chord fraction of the aerodynamic centre.
+    #[serde(default = "default_x_ac")]
+    pub x_ac: f64,
+}
+
+fn default_x_ac() -> f64 {
+    0.25
+}
+
+impl LinearAirfoil {
+    /// Drela's constants for the Graupner CAM 6x3 example prop (QPROP 1.22 distribution), used when a
+    /// geometry file carries no airfoil data: the Graupner CAM family is what they describe.
+    pub const GRAUPNER_CAM: LinearAirfoil = LinearAirfoil {
+        cl0: 0.5,
+        cla: 5.8,
+        clmin: -0.3,
+        clmax: 1.2,
+        cd0: 0.028,
+        cd2u: 0.05,
+        cd2l: 0.05,
+        clcd0: 0.5,
+        reref: 70000.0,
+        reexp: -0.7,
+        cm0: 0.0,
+        x_ac: 0.25,
+    };
+
+    /// Checks the constants for values no airfoil can have; the message names the constant.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("cl0", self.cl0),
+            ("cla", self.cla),
+            ("clmin", self.clmin),
+            ("clmax", self.clmax),
+            ("cd0", self.cd0),
+            ("cd2u", self.cd2u),
+            ("cd2l", self.cd2l),
+            ("clcd0", self.clcd0),
+            ("reref", self.reref),
+            ("reexp", self.reexp),
+            ("cm0", self.cm0),
+            ("x_ac", self.x_ac),
+        ];
+        for (name, v) in all {
+            if !v.is_finite() {
+                return Err(format!("airfoil constant {name} is not a finite number"));
+            }
+        }
+        if self.cla <= 0.0 {
+            return Err(format!("airfoil cla must be > 0 (got {})", self.cla));
+        }
+        if self.clmin >= self.clmax {
+            return Err(format!(
+                "airfoil clmin ({}) must be below clmax ({})",
+                self.clmin, self.clmax
+            ));
+        }
+        if self.cd0 < 0.0 || self.cd2u < 0.0 || self.cd2l < 0.0 {
+            return Err("airfoil cd0, cd2u, cd2l must be >= 0".into());
+        }
+        if self.reref <= 0.0 {
+            return Err(format!("airfoil reref must be > 0 (got {})", self.reref));
+        }
+        if !(0.0..=1.0).contains(&self.x_ac) {
+            return Err(format!("airfoil x_ac must be in [0, 1] (got {})", self.x_ac));
+        }
+        Ok(())
+    }
+}
+
+/// Critical Mach number of QPROP's drag-rise term.
+const MACH_CRIT: f64 = 0.70;
+/// QPROP's drag-rise factor: cd += 10 (M − Mcrit)³.
+const MACH_DRAG_FACTOR: f64 = 10.0;
+
+impl SectionModel for LinearAirfoil {
+    #[inline(always)]
+    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T> {
+        // Prandtl–Glauert on the linear lift; `mach` is capped upstream (M² ≤ 0.9).
+        let pg = (T::cst(1.0) - mach * mach).sqrt();
+        let mut cl = (T::cst(self.cl0) + alpha.scale(self.cla)) / pg;
+        let alpha_cl0 = self.cl0 / self.cla;
+        let mut stalled = false;
+        // As QPROP: the stalled value drops the PG factor.
+        if cl.val() > self.clmax {
+            cl = (alpha - T::cst(alpha_cl0)).cos().scale(self.clmax);
+            stalled = true;
+        } else if cl.val() < self.clmin {
+            cl = (alpha - T::cst(alpha_cl0)).cos().scale(self.clmin);
+            stalled = true;
+        }
+        let cd2 = if cl.val() > self.clcd0 {
+            self.cd2u
+        } else {
+            self.cd2l
+        };
+        let dcl = cl - T::cst(self.clcd0);
+        let re_corr = (re.scale(1.0 / self.reref)).powf(self.reexp);
+        let mut cd = (T::cst(self.cd0) + dcl * dcl.scale(cd2)) * re_corr;
+        if mach.val() > MACH_CRIT {
+            let dm = mach - T::cst(MACH_CRIT);
+            cd = cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR);
+        }
+        if stalled {
+            let alpha_cd0 = (self.clcd0 - self.cl0) / self.cla;
+            let s = (alpha - T::cst(alpha_cd0)).sin();
+            cd = cd + (s * s).scale(2.0);
+        }
+        Coefficients {
+            cl,
+            cd,
+            cm: T::cst(self.cm0),
+            stalled,
+        }
+    }
+
+    fn alpha_zero_lift(&self) -> f64 {
+        -self.cl0 / self.cla
+    }
+
+    fn x_ac(&self) -> f64 {
+        self.x_ac
+    }
+}

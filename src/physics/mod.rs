@@ -1,0 +1,15 @@
+//! The pure physics core: section solve, loads, pivot moment and trim, in f64 (the reference that the
+//! WGSL shaders mirror). Nothing here knows about files, threads or GPUs.
+
+pub mod airfoil;
+pub mod blade;
+pub mod pivot;
+pub mod real;
+pub mod section;
+pub mod trim;
+
+pub use airfoil::{LinearAirfoil, SectionModel};
+pub use blade::{Blade, Loads, PsiCache, SectionRecord};
+pub use pivot::{PivotGeometry, PivotSpec};
+pub use section::{Condition, Panel};
+pub use trim::{solve_fixed, solve_trim, PointStatus, Solved, TrimSettings};

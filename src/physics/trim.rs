@@ -1,0 +1,198 @@
+//! Trim of a free blade (PHYSICS.md §5): δβ with M_pivot(δβ) = 0 and dM/dδβ < 0 inside the stops.
+//!
+//! The search follows the blade's own motion: the blade turns the way its moment pushes it (nose-up
+//! when M > 0), so from the start (the neighbouring J's answer) we step in the direction of M —
+//! Newton steps when they point that way, bounded steps otherwise — until M changes sign. A sign change
+//! from + to − met that way always brackets a stable root; safeguarded Newton (bisection when Newton
+//! leaves the bracket) then converges on it. Of several stable roots this picks the one the blade reaches
+//! from the neighbouring J, i.e. the branch continuous along the J sweep. Reaching a stop with the
+//! moment still pushing into it leaves the blade resting there (`stop_max` / `stop_min`).
+
+use super::airfoil::SectionModel;
+use super::blade::{Blade, Loads, PsiCache};
+use super::section::Condition;
+
+/// Outcome class of one solved point; written to every CSV as `status`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PointStatus {
+    /// Converged, blade free of the stops (or fixed), no section flagged.
+    Ok,
+    /// Blade resting on the lower stop (moment nose-down everywhere in reach).
+    StopMin,
+    /// Blade resting on the upper stop (moment nose-up everywhere in reach).
+    StopMax,
+    /// Converged, but some sections have reversed wake flow (outside QPROP's model; finite here).
+    ReversedFlow,
+    /// A section solve or the trim iteration did not converge; values are the last iterate.
+    NotConverged,
+}
+
+impl PointStatus {
+    /// The CSV spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PointStatus::Ok => "ok",
+            PointStatus::StopMin => "stop_min",
+            PointStatus::StopMax => "stop_max",
+            PointStatus::ReversedFlow => "reversed_flow",
+            PointStatus::NotConverged => "not_converged",
+        }
+    }
+    /// Parses the CSV spelling.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "ok" => PointStatus::Ok,
+            "stop_min" => PointStatus::StopMin,
+            "stop_max" => PointStatus::StopMax,
+            "reversed_flow" => PointStatus::ReversedFlow,
+            "not_converged" => PointStatus::NotConverged,
+            _ => return None,
+        })
+    }
+    /// On either stop.
+    pub fn on_stop(self) -> bool {
+        matches!(self, PointStatus::StopMin | PointStatus::StopMax)
+    }
+}
+
+/// Settings of the trim iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrimSettings {
+    /// Lower stop of δβ [rad].
+    pub stop_min: f64,
+    /// Upper stop of δβ [rad].
+    pub stop_max: f64,
+    /// Converged when a Newton step is smaller than this [rad].
+    pub tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: u32,
+    /// Largest step before the root is bracketed [rad].
+    pub max_search_step: f64,
+}
+
+impl TrimSettings {
+    /// Defaults with the given stops [rad].
+    pub fn with_stops(stop_min: f64, stop_max: f64) -> Self {
+        TrimSettings {
+            stop_min,
+            stop_max,
+            tolerance: 1e-10,
+            max_iterations: 100,
+            max_search_step: 5f64.to_radians(),
+        }
+    }
+}
+
+/// A solved (trimmed or fixed) point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solved {
+    /// Blade rotation δβ [rad].
+    pub dbeta: f64,
+    /// Loads at `dbeta`.
+    pub loads: Loads,
+    /// Outcome.
+    pub status: PointStatus,
+    /// Blade-load evaluations used.
+    pub evaluations: u32,
+}
+
+fn classify(loads: &Loads, status: PointStatus) -> PointStatus {
+    if loads.unconverged_sections > 0 {
+        PointStatus::NotConverged
+    } else if status == PointStatus::Ok && loads.reversed_sections > 0 {
+        PointStatus::ReversedFlow
+    } else {
+        status
+    }
+}
+
+/// Loads at a fixed blade rotation `dbeta` [rad], from QPROP's own ψ start (the parity path).
+pub fn solve_fixed<A: SectionModel>(blade: &Blade<A>, c: &Condition, dbeta: f64) -> Solved {
+    let loads = blade.loads(c, dbeta, None, false, None);
+    Solved {
+        dbeta,
+        loads,
+        status: classify(&loads, PointStatus::Ok),
+        evaluations: 1,
+    }
+}
+
+/// Trims the free blade from `start` [rad] (clamped into the stops).
+pub fn solve_trim<A: SectionModel>(
+    blade: &Blade<A>,
+    c: &Condition,
+    start: f64,
+    s: &TrimSettings,
+    cache: &mut PsiCache,
+) -> Solved {
+    let mut x = if start.is_finite() { start } else { 0.0 }.clamp(s.stop_min, s.stop_max);
+    let mut eval = |x: f64, n: &mut u32| {
+        *n += 1;
+        blade.loads(c, x, Some(cache), true, None)
+    };
+    let mut n = 0;
+    let mut l = eval(x, &mut n);
+    let m_floor = 1e-13 * blade.moment_scale(c);
+    // Bracket: M(lo) > 0 > M(hi), lo < hi.
+    let mut lo: Option<f64> = None;
+    let mut hi: Option<f64> = None;
+    let done = |x: f64, l: Loads, st: PointStatus, n: u32| Solved {
+        dbeta: x,
+        loads: l,
+        status: classify(&l, st),
+        evaluations: n,
+    };
+    while n < s.max_iterations {
+        let m = l.moment;
+        let dm = l.dmoment_ddbeta;
+        if !m.is_finite() {
+            break;
+        }
+        if m.abs() <= m_floor && dm < 0.0 {
+            return done(x, l, PointStatus::Ok, n);
+        }
+        if m > 0.0 {
+            lo = Some(x);
+        } else {
+            hi = Some(x);
+        }
+        let next = match (lo, hi) {
+            (Some(a), Some(b)) if a < b => {
+                let newton = x - m / dm;
+                if dm < 0.0 && newton > a && newton < b {
+                    newton
+                } else {
+                    0.5 * (a + b)
+                }
+            }
+            _ => {
+                // Unbracketed: move the way the moment pushes.
+                let newton_step = if dm < 0.0 { -m / dm } else { f64::INFINITY };
+                if m > 0.0 {
+                    if x >= s.stop_max {
+                        return done(x, l, PointStatus::StopMax, n);
+                    }
+                    (x + newton_step.abs().min(s.max_search_step)).min(s.stop_max)
+                } else {
+                    if x <= s.stop_min {
+                        return done(x, l, PointStatus::StopMin, n);
+                    }
+                    (x - newton_step.abs().min(s.max_search_step)).max(s.stop_min)
+                }
+            }
+        };
+        let step = next - x;
+        x = next;
+        l = eval(x, &mut n);
+        let bracket_closed = matches!((lo, hi), (Some(a), Some(b)) if (b - a).abs() < s.tolerance);
+        if (step.abs() < s.tolerance || bracket_closed) && l.dmoment_ddbeta < 0.0 {
+            return done(x, l, PointStatus::Ok, n);
+        }
+    }
+    Solved {
+        dbeta: x,
+        loads: l,
+        status: PointStatus::NotConverged,
+        evaluations: n,
+    }
+}
