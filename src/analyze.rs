@@ -46,7 +46,10 @@ pub struct Analysis {
 /// Runs the analysis. The design must already be validated; a free run needs pitching data.
 pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
     if !(req.rpm.is_finite() && req.rpm > 0.0) {
-        return Err(Error::invalid(format!("--rpm {}: must be positive", req.rpm)));
+        return Err(Error::invalid(format!(
+            "--rpm {}: must be positive",
+            req.rpm
+        )));
     }
     if req.fixed_dbeta.is_none() && !design.has_pitching_data() {
         return Err(Error::invalid(format!(
@@ -108,7 +111,7 @@ pub fn point_fields(p: &PointResult) -> String {
         fmt_f64(p.j),
         fmt_f64(p.v),
         fmt_f64(p.rpm),
-        fmt_f64(p.dbeta.to_degrees()),
+        fmt_f64(crate::list::tidy(p.dbeta.to_degrees())),
         fmt_f64(p.thrust),
         fmt_f64(p.torque),
         fmt_f64(p.power),
@@ -211,7 +214,11 @@ pub fn summary(design: &Design, req: &AnalyzeRequest, a: &Analysis) -> String {
         m.dbeta_min_deg,
         m.dbeta_max_deg,
         m.j_windmill,
-        if a.points.iter().all(|p| p.thrust > 0.0) { " (thrust positive to the end of the grid)" } else { "" }
+        if a.points.iter().all(|p| p.thrust > 0.0) {
+            " (thrust positive to the end of the grid)"
+        } else {
+            ""
+        }
     );
     s
 }

@@ -81,7 +81,13 @@ pub fn condition<A>(blade: &Blade<A>, fluid: &Fluid, rpm: f64, v: f64) -> Condit
 }
 
 /// Adds J and the coefficients to a solved point.
-pub fn point_result(solved: &Solved, fluid: &Fluid, rpm: f64, v: f64, tip_radius: f64) -> PointResult {
+pub fn point_result(
+    solved: &Solved,
+    fluid: &Fluid,
+    rpm: f64,
+    v: f64,
+    tip_radius: f64,
+) -> PointResult {
     let n = rpm / 60.0;
     let d = 2.0 * tip_radius;
     let omega = 2.0 * PI * n;
@@ -97,7 +103,11 @@ pub fn point_result(solved: &Solved, fluid: &Fluid, rpm: f64, v: f64, tip_radius
         power,
         ct: l.thrust / (fluid.rho * n * n * d.powi(4)),
         cp: power / (fluid.rho * n.powi(3) * d.powi(5)),
-        eta: if power != 0.0 { l.thrust * v / power } else { 0.0 },
+        eta: if power != 0.0 {
+            l.thrust * v / power
+        } else {
+            0.0
+        },
         moment: l.moment,
         dmoment_ddbeta: l.dmoment_ddbeta,
         status: solved.status,
@@ -124,8 +134,18 @@ pub fn solve_speeds<A: SectionModel>(
             BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta),
             BladeMode::Free { stop_min, stop_max } => {
                 cache.clear();
-                let s = solve_trim(blade, &c, start, &TrimSettings::with_stops(stop_min, stop_max), &mut cache);
-                start = if s.status == PointStatus::NotConverged { 0.0 } else { s.dbeta };
+                let s = solve_trim(
+                    blade,
+                    &c,
+                    start,
+                    &TrimSettings::with_stops(stop_min, stop_max),
+                    &mut cache,
+                );
+                start = if s.status == PointStatus::NotConverged {
+                    0.0
+                } else {
+                    s.dbeta
+                };
                 s
             }
         };

@@ -1,7 +1,7 @@
 //! Value lists as people type them: `start:stop:step` (inclusive) or `a,b,c`.
 
-/// Rounds away the last-bit noise of `start + i·step` so `0.05·3` prints as `0.15`.
-fn tidy(x: f64) -> f64 {
+/// Rounds to 1e-12 (away the last-bit noise of `start + i·step`, so `0.05·3` prints as `0.15`).
+pub fn tidy(x: f64) -> f64 {
     let r = (x * 1e12).round() / 1e12;
     if r == 0.0 {
         0.0
@@ -38,7 +38,7 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
 
 /// `start, start+step, …` up to `stop` inclusive (within 1e-9 of a step).
 pub fn range(start: f64, stop: f64, step: f64) -> Result<Vec<f64>, String> {
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         return Err(format!("step {step} must be positive"));
     }
     if stop < start {
@@ -46,7 +46,9 @@ pub fn range(start: f64, stop: f64, step: f64) -> Result<Vec<f64>, String> {
     }
     let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
     if n > 10_000_000 {
-        return Err(format!("{n} values: step {step} is too small for {start}:{stop}"));
+        return Err(format!(
+            "{n} values: step {step} is too small for {start}:{stop}"
+        ));
     }
     Ok((0..n).map(|i| tidy(start + step * i as f64)).collect())
 }
@@ -57,7 +59,10 @@ mod tests {
 
     #[test]
     fn ranges_are_inclusive_and_tidy() {
-        assert_eq!(parse_list("0:0.2:0.05").unwrap(), vec![0.0, 0.05, 0.1, 0.15, 0.2]);
+        assert_eq!(
+            parse_list("0:0.2:0.05").unwrap(),
+            vec![0.0, 0.05, 0.1, 0.15, 0.2]
+        );
         assert_eq!(parse_list("1,2.5,3").unwrap(), vec![1.0, 2.5, 3.0]);
         assert_eq!(parse_list("0.05:2.0:0.05").unwrap().len(), 40);
     }

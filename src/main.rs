@@ -12,7 +12,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "freepitch", version, about = "Passively varying pitch propellers: QPROP-exact blade elements, pivot moment, trim")]
+#[command(
+    name = "freepitch",
+    version,
+    about = "Passively varying pitch propellers: QPROP-exact blade elements, pivot moment, trim"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,7 +33,7 @@ struct AnalyzeArgs {
     /// Design: a freepitch .toml, a QPROP prop file or a UIUC geometry file.
     design: PathBuf,
     /// Rotation speed [rpm] (overrides the design).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rpm: Option<f64>,
     /// Advance ratios: start:stop:step (inclusive) or a,b,c.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "v")]
@@ -50,19 +54,19 @@ struct AnalyzeArgs {
     #[arg(long, allow_hyphen_values = true, conflicts_with = "pivot")]
     static_margin: Option<f64>,
     /// Reference advance ratio of the static-margin weighting.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     j_ref: Option<f64>,
     /// Pivot as a chord fraction of the weighted mean chord (overrides the design's pivot).
     #[arg(long, allow_hyphen_values = true)]
     pivot: Option<f64>,
     /// Straight chord fraction (sweep): which chord fraction lies on the reference radial line.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     straight_line: Option<f64>,
     /// Stops of δβ [deg] as MIN:MAX (write --stops=-30:40).
     #[arg(long, allow_hyphen_values = true)]
     stops: Option<String>,
     /// Integration panels (QPROP: 25).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     panels: Option<usize>,
     /// Also write sections.csv (radial dump at every point).
     #[arg(long)]
@@ -71,7 +75,7 @@ struct AnalyzeArgs {
     #[arg(long)]
     out: PathBuf,
     /// No summary on stdout.
-    #[arg(long)]
+    #[arg(long, short)]
     quiet: bool,
 }
 
@@ -88,7 +92,9 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
         d.cm0 = Some(finite("--cm0", x)?);
     }
     let current_j_ref = match d.pivot {
-        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => j_ref,
+        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
+            j_ref
+        }
         None => freepitch::design::DEFAULT_J_REF,
     };
     let j_ref = match a.j_ref {
@@ -100,20 +106,36 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
     };
     if let Some(sm) = a.static_margin {
         if !(sm.is_finite() && sm > 0.0) {
-            return Err(Error::invalid(format!("--static-margin {sm}: must be > 0 (no stable trim otherwise)")));
+            return Err(Error::invalid(format!(
+                "--static-margin {sm}: must be > 0 (no stable trim otherwise)"
+            )));
         }
-        d.pivot = Some(PivotSpec::StaticMargin { static_margin: sm, j_ref });
+        d.pivot = Some(PivotSpec::StaticMargin {
+            static_margin: sm,
+            j_ref,
+        });
     } else if let Some(p) = a.pivot {
-        d.pivot = Some(PivotSpec::ChordFraction { pivot_x_over_c: finite("--pivot", p)?, j_ref });
+        d.pivot = Some(PivotSpec::ChordFraction {
+            pivot_x_over_c: finite("--pivot", p)?,
+            j_ref,
+        });
     } else if a.j_ref.is_some() {
         d.pivot = d.pivot.map(|p| match p {
-            PivotSpec::StaticMargin { static_margin, .. } => PivotSpec::StaticMargin { static_margin, j_ref },
-            PivotSpec::ChordFraction { pivot_x_over_c, .. } => PivotSpec::ChordFraction { pivot_x_over_c, j_ref },
+            PivotSpec::StaticMargin { static_margin, .. } => PivotSpec::StaticMargin {
+                static_margin,
+                j_ref,
+            },
+            PivotSpec::ChordFraction { pivot_x_over_c, .. } => PivotSpec::ChordFraction {
+                pivot_x_over_c,
+                j_ref,
+            },
         });
     }
     if let Some(s) = a.straight_line {
         if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
-            return Err(Error::invalid(format!("--straight-line {s}: must be a chord fraction in [0, 1]")));
+            return Err(Error::invalid(format!(
+                "--straight-line {s}: must be a chord fraction in [0, 1]"
+            )));
         }
         d.straight_chord_fraction = s;
     }
@@ -121,15 +143,23 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
         let (lo, hi) = text
             .split_once(':')
             .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-            .ok_or_else(|| Error::invalid(format!("--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40")))?;
+            .ok_or_else(|| {
+                Error::invalid(format!(
+                    "--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40"
+                ))
+            })?;
         if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
-            return Err(Error::invalid(format!("--stops {text}: the minimum must be below the maximum")));
+            return Err(Error::invalid(format!(
+                "--stops {text}: the minimum must be below the maximum"
+            )));
         }
         d.stops_deg = (lo, hi);
     }
     if let Some(n) = a.panels {
         if !(2..=2000).contains(&n) {
-            return Err(Error::invalid(format!("--panels {n}: must be within 2..2000")));
+            return Err(Error::invalid(format!(
+                "--panels {n}: must be within 2..2000"
+            )));
         }
         d.panels = n;
     }
@@ -149,7 +179,9 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         .rpm
         .ok_or_else(|| Error::invalid("no rpm: give --rpm RPM (or operating.rpm in the design)"))?;
     let axis = match (&a.j, &a.v) {
-        (Some(j), _) => SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?),
+        (Some(j), _) => {
+            SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?)
+        }
         (None, Some(v)) => {
             let vs = parse_list(v).map_err(|m| Error::invalid(format!("--v {v}: {m}")))?;
             SpeedAxis::V(vs)
@@ -157,7 +189,9 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         (None, None) => match (&design.j, &design.v_mps) {
             (Some(j), _) => SpeedAxis::J(j.clone()),
             (None, Some(v)) => SpeedAxis::V(v.clone()),
-            _ => return Err(Error::invalid("no operating points: give --j LIST or --v LIST").into()),
+            _ => {
+                return Err(Error::invalid("no operating points: give --j LIST or --v LIST").into())
+            }
         },
     };
     let negative = match &axis {
@@ -186,7 +220,17 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            // clap's first line names the flag; the usage block after it is noise in scripts' logs.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            eprintln!("{first} (see --help)");
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
     };

@@ -73,7 +73,10 @@ impl Metrics {
 
     /// A metric by its column name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        METRIC_NAMES.iter().position(|n| *n == name).map(|i| self.values()[i])
+        METRIC_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.values()[i])
     }
 }
 

@@ -12,7 +12,13 @@ pub fn fmt_f64(x: f64) -> String {
         return "0".into();
     }
     if !x.is_finite() {
-        return if x.is_nan() { "nan".into() } else if x > 0.0 { "inf".into() } else { "-inf".into() };
+        return if x.is_nan() {
+            "nan".into()
+        } else if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
     }
     let a = x.abs();
     if (1e-5..1e15).contains(&a) {
@@ -44,7 +50,10 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Opens the temporary file next to `path`.
     pub fn create(path: &Path) -> Result<Self> {
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let tmp = path.with_file_name(format!(".{name}.partial"));
         let f = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         Ok(AtomicFile {
@@ -65,7 +74,9 @@ impl AtomicFile {
     /// Flushes, syncs and renames into place.
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("open until commit");
-        let f = out.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+        let f = out
+            .into_inner()
+            .map_err(|e| Error::io(&self.tmp, e.into_error()))?;
         f.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
         drop(f);
         std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
@@ -84,6 +95,7 @@ impl Drop for AtomicFile {
 pub fn write_atomic(path: &Path, content: &str) -> Result<()> {
     let mut f = AtomicFile::create(path)?;
     let out = f.out.as_mut().expect("open");
-    out.write_all(content.as_bytes()).map_err(|e| Error::io(path, e))?;
+    out.write_all(content.as_bytes())
+        .map_err(|e| Error::io(path, e))?;
     f.commit()
 }

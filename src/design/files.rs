@@ -16,7 +16,9 @@ fn numbers(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>> {
             tok.parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| Error::parse(path, line_no, format!("'{tok}' is not a finite number")))
+                .ok_or_else(|| {
+                    Error::parse(path, line_no, format!("'{tok}' is not a finite number"))
+                })
         })
         .collect()
 }
@@ -28,11 +30,19 @@ fn numbers(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>> {
 /// `CL0 CLa CLmin CLmax CD0 CD2u CD2l CLCD0 REref REexp`.
 pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
     // The name is the first non-blank line (QPROP's own files may start with a blank line).
-    let mut lines = text.lines().enumerate().skip_while(|(_, l)| l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .skip_while(|(_, l)| l.trim().is_empty());
     let name = lines
         .next()
         .map(|(_, l)| l.trim().to_string())
-        .ok_or_else(|| Error::file(path, "empty file: a QPROP prop file starts with a name line"))?;
+        .ok_or_else(|| {
+            Error::file(
+                path,
+                "empty file: a QPROP prop file starts with a name line",
+            )
+        })?;
     let mut data = Vec::new();
     for (i, raw) in lines {
         let body = raw.split('!').next().unwrap_or("").trim();
@@ -55,7 +65,11 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
     let mut head = Vec::new();
     for (label, need) in headers {
         let (line, v) = rows.next().ok_or_else(|| {
-            Error::parse(path, last_line, format!("file ends before the '{label}' line (truncated?)"))
+            Error::parse(
+                path,
+                last_line,
+                format!("file ends before the '{label}' line (truncated?)"),
+            )
         })?;
         if v.len() < need {
             return Err(Error::parse(
@@ -69,7 +83,11 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
     let (b_line, ref b) = head[0];
     let blades = b[0];
     if blades < 1.0 || blades.fract() != 0.0 {
-        return Err(Error::parse(path, b_line, format!("blade count {blades} must be a positive integer")));
+        return Err(Error::parse(
+            path,
+            b_line,
+            format!("blade count {blades} must be a positive integer"),
+        ));
     }
     let base = LinearAirfoil {
         cl0: head[1].1[0],
@@ -85,14 +103,19 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         cm0: 0.0,
         x_ac: 0.25,
     };
-    base.validate().map_err(|m| Error::parse(path, head[1].0, m))?;
+    base.validate()
+        .map_err(|m| Error::parse(path, head[1].0, m))?;
     let (rfac, cfac, bfac) = (head[5].1[0], head[5].1[1], head[5].1[2]);
     let (radd, cadd, badd) = (head[6].1[0], head[6].1[1], head[6].1[2]);
     let (mut r, mut chord, mut beta, mut airfoils, mut line_of) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (line, v) in rows {
         if v.len() < 3 {
-            return Err(Error::parse(path, line, format!("a station needs 'r c beta', found {} numbers", v.len())));
+            return Err(Error::parse(
+                path,
+                line,
+                format!("a station needs 'r c beta', found {} numbers", v.len()),
+            ));
         }
         r.push(v[0] * rfac + radd);
         chord.push(v[1] * cfac + cadd);
@@ -123,11 +146,21 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
     check_stations(&r, &chord, &beta).map_err(|m| station_error(path, &line_of, m))?;
     let tip_radius = match b.get(1) {
         Some(&rad) if rad > 0.0 => rad * rfac + radd,
-        Some(&rad) => return Err(Error::parse(path, b_line, format!("radius R = {rad} must be positive"))),
+        Some(&rad) => {
+            return Err(Error::parse(
+                path,
+                b_line,
+                format!("radius R = {rad} must be positive"),
+            ))
+        }
         None => *r.last().expect("checked"),
     };
     if tip_radius < *r.last().expect("checked") {
-        return Err(Error::parse(path, b_line, "radius R is smaller than the last station's radius"));
+        return Err(Error::parse(
+            path,
+            b_line,
+            "radius R is smaller than the last station's radius",
+        ));
     }
     Ok(Geometry {
         name,
@@ -162,18 +195,30 @@ pub fn parse_uiuc(
     airfoil: LinearAirfoil,
 ) -> Result<Geometry> {
     if !(diameter.is_finite() && diameter > 0.0) {
-        return Err(Error::file(path, format!("diameter {diameter} m must be positive")));
+        return Err(Error::file(
+            path,
+            format!("diameter {diameter} m must be positive"),
+        ));
     }
     let tip_radius = 0.5 * diameter;
-    let (mut r, mut chord, mut beta, mut line_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut r, mut chord, mut beta, mut line_of) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (i, raw) in text.lines().enumerate() {
         let body = raw.trim();
-        if body.is_empty() || body.starts_with('#') || body.starts_with('r') || body.starts_with('R') {
+        if body.is_empty()
+            || body.starts_with('#')
+            || body.starts_with('r')
+            || body.starts_with('R')
+        {
             continue;
         }
         let v = numbers(path, i + 1, body)?;
         if v.len() != 3 {
-            return Err(Error::parse(path, i + 1, format!("expected 'r/R c/R beta', found {} numbers", v.len())));
+            return Err(Error::parse(
+                path,
+                i + 1,
+                format!("expected 'r/R c/R beta', found {} numbers", v.len()),
+            ));
         }
         r.push(v[0] * tip_radius);
         chord.push(v[1] * tip_radius);
@@ -185,7 +230,10 @@ pub fn parse_uiuc(
         return Err(Error::file(path, "r/R exceeds 1"));
     }
     Ok(Geometry {
-        name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         blades,
         tip_radius,
         r,
@@ -201,7 +249,10 @@ pub fn uiuc_diameter_from_name(path: &Path) -> Option<f64> {
     stem.split('_').find_map(|tok| {
         let (d, p) = tok.split_once('x')?;
         p.chars().next().filter(|c| c.is_ascii_digit())?;
-        d.parse::<f64>().ok().filter(|d| *d > 0.0).map(|d| d * 0.0254)
+        d.parse::<f64>()
+            .ok()
+            .filter(|d| *d > 0.0)
+            .map(|d| d * 0.0254)
     })
 }
 

@@ -25,12 +25,17 @@ pub struct Geometry {
 /// Validates that the stations can define a blade; the message names the problem.
 pub fn check_stations(r: &[f64], chord: &[f64], beta: &[f64]) -> Result<(), String> {
     if r.len() < 2 {
-        return Err(format!("a blade needs at least 2 stations (found {})", r.len()));
+        return Err(format!(
+            "a blade needs at least 2 stations (found {})",
+            r.len()
+        ));
     }
     for i in 0..r.len() {
         let n = i + 1;
         if !r[i].is_finite() || !chord[i].is_finite() || !beta[i].is_finite() {
-            return Err(format!("station {n}: radius, chord and beta must be finite numbers"));
+            return Err(format!(
+                "station {n}: radius, chord and beta must be finite numbers"
+            ));
         }
         if r[i] < 0.0 {
             return Err(format!("station {n}: radius {} is negative", r[i]));

@@ -99,7 +99,9 @@ impl Design {
         let (lo, hi) = self.stops_deg;
         let bad = |m: String| Err(Error::file(&self.source, m));
         if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
-            return bad(format!("stops {lo}:{hi} deg: the minimum must be below the maximum"));
+            return bad(format!(
+                "stops {lo}:{hi} deg: the minimum must be below the maximum"
+            ));
         }
         if lo < -90.0 || hi > 90.0 {
             return bad(format!("stops {lo}:{hi} deg must lie within -90:90"));
@@ -117,7 +119,10 @@ impl Design {
             }
         }
         match self.pivot {
-            Some(PivotSpec::StaticMargin { static_margin, j_ref }) => {
+            Some(PivotSpec::StaticMargin {
+                static_margin,
+                j_ref,
+            }) => {
                 if !(static_margin.is_finite() && static_margin > 0.0) {
                     return bad(format!("static margin {static_margin} must be > 0 (a free blade with SM <= 0 has no stable trim)"));
                 }
@@ -125,7 +130,10 @@ impl Design {
                     return bad(format!("j_ref {j_ref} must be > 0"));
                 }
             }
-            Some(PivotSpec::ChordFraction { pivot_x_over_c, j_ref }) => {
+            Some(PivotSpec::ChordFraction {
+                pivot_x_over_c,
+                j_ref,
+            }) => {
                 if !pivot_x_over_c.is_finite() {
                     return bad("pivot x/c must be a finite number".into());
                 }
@@ -136,7 +144,10 @@ impl Design {
             None => {}
         }
         let f = self.fluid;
-        if !(f.rho > 0.0 && f.mu > 0.0 && f.speed_of_sound > 0.0) || !(f.rho.is_finite() && f.mu.is_finite() && f.speed_of_sound.is_finite()) {
+        if ![f.rho, f.mu, f.speed_of_sound]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+        {
             return bad("fluid rho, mu and speed_of_sound must be positive".into());
         }
         if let Some(rpm) = self.rpm {
@@ -243,7 +254,10 @@ fn list_spec(path: &Path, key: &str, spec: Option<ListSpec>) -> Result<Option<Ve
             .map_err(|m| Error::file(path, format!("{key}: {m}"))),
         Some(ListSpec::Values(v)) => {
             if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
-                Err(Error::file(path, format!("{key}: needs at least one finite value")))
+                Err(Error::file(
+                    path,
+                    format!("{key}: needs at least one finite value"),
+                ))
             } else {
                 Ok(Some(v))
             }
@@ -289,31 +303,55 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
     let f: DesignFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
     let g = f.geometry;
     let diameter = match (g.diameter_m, g.diameter_in) {
-        (Some(_), Some(_)) => return Err(Error::file(path, "geometry: give diameter_m or diameter_in, not both")),
+        (Some(_), Some(_)) => {
+            return Err(Error::file(
+                path,
+                "geometry: give diameter_m or diameter_in, not both",
+            ))
+        }
         (Some(d), None) => Some(d),
         (None, Some(d)) => Some(d * 0.0254),
         (None, None) => None,
     };
     if let Some(d) = diameter {
         if !(d.is_finite() && d > 0.0) {
-            return Err(Error::file(path, format!("geometry: diameter {d} m must be positive")));
+            return Err(Error::file(
+                path,
+                format!("geometry: diameter {d} m must be positive"),
+            ));
         }
     }
     if let Some(af) = &f.airfoil {
-        af.validate().map_err(|m| Error::file(path, format!("[airfoil] {m}")))?;
+        af.validate()
+            .map_err(|m| Error::file(path, format!("[airfoil] {m}")))?;
     }
     let airfoil = f.airfoil.unwrap_or(LinearAirfoil::GRAUPNER_CAM);
     let inline = g.r_over_r.is_some() || g.c_over_r.is_some() || g.beta_deg.is_some();
     let mut geometry = match (&g.file, inline) {
-        (Some(_), true) => return Err(Error::file(path, "geometry: give either file or r_over_R/c_over_R/beta_deg, not both")),
-        (None, false) => return Err(Error::file(path, "geometry: missing file (or r_over_R, c_over_R, beta_deg)")),
+        (Some(_), true) => {
+            return Err(Error::file(
+                path,
+                "geometry: give either file or r_over_R/c_over_R/beta_deg, not both",
+            ))
+        }
+        (None, false) => {
+            return Err(Error::file(
+                path,
+                "geometry: missing file (or r_over_R, c_over_R, beta_deg)",
+            ))
+        }
         (Some(file), false) => {
             let gpath = path.parent().unwrap_or(Path::new(".")).join(file);
             let gtext = files::read_text(&gpath)?;
             if files::looks_like_uiuc(&gtext) {
                 let d = diameter
                     .or_else(|| files::uiuc_diameter_from_name(&gpath))
-                    .ok_or_else(|| Error::file(path, "geometry: a UIUC file needs diameter_m or diameter_in"))?;
+                    .ok_or_else(|| {
+                        Error::file(
+                            path,
+                            "geometry: a UIUC file needs diameter_m or diameter_in",
+                        )
+                    })?;
                 files::parse_uiuc(&gpath, &gtext, d, g.blades.unwrap_or(2), airfoil)?
             } else {
                 let mut geo = files::parse_qprop(&gpath, &gtext)?;
@@ -331,7 +369,10 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         }
         (None, true) => {
             let (Some(r), Some(c), Some(b)) = (g.r_over_r, g.c_over_r, g.beta_deg) else {
-                return Err(Error::file(path, "geometry: r_over_R, c_over_R and beta_deg must all be given"));
+                return Err(Error::file(
+                    path,
+                    "geometry: r_over_R, c_over_R and beta_deg must all be given",
+                ));
             };
             if r.len() != c.len() || r.len() != b.len() {
                 return Err(Error::file(path, format!(
@@ -339,9 +380,15 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
                     r.len(), c.len(), b.len()
                 )));
             }
-            let d = diameter.ok_or_else(|| Error::file(path, "geometry: inline stations need diameter_m or diameter_in"))?;
+            let d = diameter.ok_or_else(|| {
+                Error::file(
+                    path,
+                    "geometry: inline stations need diameter_m or diameter_in",
+                )
+            })?;
             let rt = 0.5 * d;
-            geometry::check_stations(&r, &c, &b).map_err(|m| Error::file(path, format!("geometry: {m}")))?;
+            geometry::check_stations(&r, &c, &b)
+                .map_err(|m| Error::file(path, format!("geometry: {m}")))?;
             if *r.last().expect("checked") > 1.0 + 1e-9 {
                 return Err(Error::file(path, "geometry: r_over_R exceeds 1"));
             }
@@ -359,16 +406,28 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
     if geometry.blades == 0 {
         return Err(Error::file(path, "geometry: blades must be at least 1"));
     }
-    geometry.name = f
-        .name
-        .or(f.description)
-        .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    geometry.name = f.name.or(f.description).unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
     let p = f.pitch.unwrap_or_default();
     let j_ref = p.j_ref.unwrap_or(DEFAULT_J_REF);
     let pivot = match (p.static_margin, p.pivot_x_over_c) {
-        (Some(_), Some(_)) => return Err(Error::file(path, "[pitch]: give static_margin or pivot_x_over_c, not both")),
-        (Some(sm), None) => Some(PivotSpec::StaticMargin { static_margin: sm, j_ref }),
-        (None, Some(x)) => Some(PivotSpec::ChordFraction { pivot_x_over_c: x, j_ref }),
+        (Some(_), Some(_)) => {
+            return Err(Error::file(
+                path,
+                "[pitch]: give static_margin or pivot_x_over_c, not both",
+            ))
+        }
+        (Some(sm), None) => Some(PivotSpec::StaticMargin {
+            static_margin: sm,
+            j_ref,
+        }),
+        (None, Some(x)) => Some(PivotSpec::ChordFraction {
+            pivot_x_over_c: x,
+            j_ref,
+        }),
         (None, None) => None,
     };
     let op = f.operating.unwrap_or_default();
@@ -378,7 +437,10 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         cm0: p.cm0,
         pivot,
         straight_chord_fraction: p.straight_chord_fraction.unwrap_or(0.25),
-        stops_deg: p.stops_deg.map(|[a, b]| (a, b)).unwrap_or(DEFAULT_STOPS_DEG),
+        stops_deg: p
+            .stops_deg
+            .map(|[a, b]| (a, b))
+            .unwrap_or(DEFAULT_STOPS_DEG),
         fluid: f.fluid.unwrap_or_default(),
         panels: f.solver.and_then(|s| s.panels).unwrap_or(DEFAULT_PANELS),
         rpm: op.rpm,

@@ -24,7 +24,10 @@ impl Spline {
 
     fn build(x: &[f64], y: &[f64], zero_third: bool) -> Spline {
         let n = x.len();
-        assert!(n >= 2 && y.len() == n, "spline needs matching x, y with >= 2 knots");
+        assert!(
+            n >= 2 && y.len() == n,
+            "spline needs matching x, y with >= 2 knots"
+        );
         // Tridiagonal system for the knot slopes s_i (Drela's formulation).
         let mut a = vec![0.0; n];
         let mut b = vec![0.0; n];

@@ -119,7 +119,10 @@ impl LinearAirfoil {
             return Err(format!("airfoil reref must be > 0 (got {})", self.reref));
         }
         if !(0.0..=1.0).contains(&self.x_ac) {
-            return Err(format!("airfoil x_ac must be in [0, 1] (got {})", self.x_ac));
+            return Err(format!(
+                "airfoil x_ac must be in [0, 1] (got {})",
+                self.x_ac
+            ));
         }
         Ok(())
     }

@@ -90,7 +90,8 @@ impl PsiCache {
 impl<A: SectionModel> Blade<A> {
     /// Sum of ½·c²·dr over the panels [m³]: with q at the tip this is the scale of the pivot moment.
     pub fn moment_scale(&self, c: &Condition) -> f64 {
-        let q_tip = 0.5 * c.rho * (c.omega * c.tip_radius).powi(2) + 0.5 * c.rho * c.v_axial.powi(2);
+        let q_tip =
+            0.5 * c.rho * (c.omega * c.tip_radius).powi(2) + 0.5 * c.rho * c.v_axial.powi(2);
         self.panels
             .iter()
             .map(|p| q_tip * p.chord * p.chord * p.dr)

@@ -256,7 +256,12 @@ mod tests {
         for &x in &[-0.7, 0.1, 0.9, 2.3] {
             let d = g(Dual::var(x, 0));
             assert!((d.v - gf(x)).abs() < 1e-14);
-            assert!((d.d[0] - fd(gf, x)).abs() < 1e-8, "x={x}: {} vs {}", d.d[0], fd(gf, x));
+            assert!(
+                (d.d[0] - fd(gf, x)).abs() < 1e-8,
+                "x={x}: {} vs {}",
+                d.d[0],
+                fd(gf, x)
+            );
         }
     }
 }

@@ -1,0 +1,166 @@
+//! The free blade's trim (PHYSICS.md §5) on the seed paper's case: Graupner CAM 10x8, CM0 0.06,
+//! static margin 0.10 (designs/graupner-cam-10x8.toml), 5000 rpm, J 0…2.
+
+use freepitch::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use freepitch::design::{load_design, Design};
+use freepitch::metrics::metrics;
+use freepitch::physics::{PointStatus, PsiCache};
+use std::path::Path;
+
+const RPM: f64 = 5000.0;
+
+fn graupner() -> Design {
+    load_design(&Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/graupner-cam-10x8.toml"))
+        .unwrap()
+}
+
+fn run(d: &Design, mode: BladeMode) -> Vec<PointResult> {
+    let blade = d.prepare().blade;
+    let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
+    let speeds: Vec<f64> = (0..=40).map(|i| 0.05 * i as f64 * nd).collect();
+    solve_speeds(&blade, &d.fluid, RPM, &speeds, mode)
+}
+
+fn free(d: &Design) -> BladeMode {
+    BladeMode::Free {
+        stop_min: d.stops_deg.0.to_radians(),
+        stop_max: d.stops_deg.1.to_radians(),
+    }
+}
+
+#[test]
+fn trimmed_points_have_zero_moment_and_are_stable() {
+    let d = graupner();
+    let prepared = d.prepare();
+    let pts = run(&d, free(&d));
+    for p in &pts {
+        assert_eq!(p.status, PointStatus::Ok, "J {}", p.j);
+        let c = condition(&prepared.blade, &d.fluid, RPM, p.v);
+        let scale = prepared.blade.moment_scale(&c);
+        // Newton converges quadratically to 1e-10 rad: the residual is round-off.
+        assert!(
+            p.moment.abs() < 1e-9 * scale,
+            "J {}: |M| {} vs scale {}",
+            p.j,
+            p.moment,
+            scale
+        );
+        assert!(
+            p.dmoment_ddbeta < 0.0,
+            "J {}: dM/ddbeta {} must be < 0 (stable)",
+            p.j,
+            p.dmoment_ddbeta
+        );
+    }
+}
+
+#[test]
+fn analytic_moment_derivative_matches_finite_difference() {
+    let d = graupner();
+    let blade = d.prepare().blade;
+    for (j, dbeta_deg) in [(0.0, -14.0), (0.6, -2.0), (1.4, 15.0), (2.0, 25.0)] {
+        let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
+        let c = condition(&blade, &d.fluid, RPM, j * nd);
+        let x = f64::to_radians(dbeta_deg);
+        let l = blade.loads(&c, x, Some(&mut PsiCache::new()), true, None);
+        let h = 1e-6;
+        let mp = blade.loads(&c, x + h, None, false, None).moment;
+        let mm = blade.loads(&c, x - h, None, false, None).moment;
+        let fd = (mp - mm) / (2.0 * h);
+        // Central difference error O(h²) plus ψ-solve noise (1e-11 rad) / h: ≈ 1e-5 relative.
+        assert!(
+            (l.dmoment_ddbeta - fd).abs() < 1e-4 * fd.abs(),
+            "J {j}: {} vs fd {fd}",
+            l.dmoment_ddbeta
+        );
+    }
+}
+
+#[test]
+fn seed_result_blade_rotation_and_envelope() {
+    let d = graupner();
+    let free_pts = run(&d, free(&d));
+    let fixed_pts = run(&d, BladeMode::Fixed { dbeta: 0.0 });
+    // Seed (Heinzen et al., §II): δβ rises with J from about −0.25 rad at J = 0 to +0.42 rad at J = 2.
+    for w in free_pts.windows(2) {
+        assert!(
+            w[1].dbeta > w[0].dbeta,
+            "dbeta must rise with J (J {})",
+            w[1].j
+        );
+    }
+    let (first, last) = (free_pts[0].dbeta, free_pts[40].dbeta);
+    assert!((-0.30..=-0.20).contains(&first), "dbeta(J=0) = {first} rad");
+    assert!((0.37..=0.47).contains(&last), "dbeta(J=2) = {last} rad");
+    // The fixed blade windmills (seed: past J ≈ 0.9; here at J ≈ 1.0) while the free blade still
+    // thrusts at J = 2 with efficiency at or above the fixed blade's peak.
+    let mf = metrics(&fixed_pts, 0.9);
+    let mfree = metrics(&free_pts, 0.9);
+    assert!(
+        mf.j_windmill > 0.8 && mf.j_windmill < 1.2,
+        "fixed windmill J {}",
+        mf.j_windmill
+    );
+    assert!(free_pts.iter().all(|p| p.thrust > 0.0));
+    for p in free_pts.iter().filter(|p| p.j >= mf.j_at_eta_peak) {
+        assert!(
+            p.eta >= 0.95 * mf.eta_peak,
+            "J {}: free eta {} vs fixed peak {}",
+            p.j,
+            p.eta,
+            mf.eta_peak
+        );
+    }
+    assert!(mfree.envelope_width_j > 2.0 * mf.envelope_width_j);
+}
+
+#[test]
+fn blade_rests_on_the_stop_it_is_pushed_to() {
+    let d = graupner();
+    let (lo, hi) = (-5f64.to_radians(), 5f64.to_radians());
+    let pts = run(
+        &d,
+        BladeMode::Free {
+            stop_min: lo,
+            stop_max: hi,
+        },
+    );
+    assert_eq!(pts[0].status, PointStatus::StopMin);
+    assert_eq!(pts[0].dbeta, lo);
+    assert!(
+        pts[0].moment < 0.0,
+        "on the lower stop the moment pushes nose-down"
+    );
+    assert_eq!(pts[40].status, PointStatus::StopMax);
+    assert_eq!(pts[40].dbeta, hi);
+    assert!(pts[40].moment > 0.0);
+    // In between the free trim (−2.3° at J 0.6 unconstrained) is inside the stops.
+    let mid = pts.iter().find(|p| (p.j - 0.6).abs() < 1e-9).unwrap();
+    assert_eq!(mid.status, PointStatus::Ok);
+}
+
+#[test]
+fn trim_does_not_depend_on_the_start() {
+    // Warm start (the J sweep) and a cold start from either stop land on the same root.
+    let d = graupner();
+    let blade = d.prepare().blade;
+    let swept = run(&d, free(&d));
+    let p = &swept[20];
+    for start in [-0.5, 0.0, 0.6] {
+        let c = condition(&blade, &d.fluid, RPM, p.v);
+        let s = freepitch::physics::solve_trim(
+            &blade,
+            &c,
+            start,
+            &freepitch::physics::TrimSettings::with_stops(-0.5, 0.6),
+            &mut PsiCache::new(),
+        );
+        assert_eq!(s.status, PointStatus::Ok);
+        assert!(
+            (s.dbeta - p.dbeta).abs() < 1e-9,
+            "start {start}: {} vs {}",
+            s.dbeta,
+            p.dbeta
+        );
+    }
+}
