@@ -116,8 +116,9 @@ pub fn point_result(
     }
 }
 
-/// Solves `blade` at each speed of `speeds` [m/s] in order. A free blade starts each point from the
-/// previous point's δβ (0 for the first, or after a failed point), so the trim follows one branch.
+/// Solves `blade` at each speed of `speeds` [m/s] in order. Each point's section solves start from the
+/// previous point's roots; a free blade also starts from the previous point's δβ (0 for the first, or
+/// after a failed point), so the trim follows one branch.
 pub fn solve_speeds<A: SectionModel>(
     blade: &Blade<A>,
     fluid: &Fluid,
@@ -131,9 +132,8 @@ pub fn solve_speeds<A: SectionModel>(
     for &v in speeds {
         let c = condition(blade, fluid, rpm, v);
         let solved = match mode {
-            BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta),
+            BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
             BladeMode::Free { stop_min, stop_max } => {
-                cache.clear();
                 let s = solve_trim(
                     blade,
                     &c,

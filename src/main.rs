@@ -5,8 +5,14 @@ use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
 use freepitch::design::{load_design, Design};
 use freepitch::list::parse_list;
-use freepitch::output::prepare_out_dir;
+use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::physics::PivotSpec;
+use freepitch::sweep::backend::CpuBackend;
+use freepitch::sweep::merge::merge;
+use freepitch::sweep::space::load_space;
+use freepitch::sweep::{
+    design_point_rows, points_header, run_sweep, solve_design, Observer, Shard, SweepOptions,
+};
 use freepitch::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,12 +32,61 @@ struct Cli {
 enum Command {
     /// Analyse one design along a J or V list (free blade trimmed, or fixed).
     Analyze(AnalyzeArgs),
+    /// Evaluate a design space: metrics, Pareto ranking, CSVs.
+    Sweep(SweepArgs),
+    /// Join shard outputs of one space and re-rank.
+    Merge(MergeArgs),
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BackendArg {
+    Cpu,
+    Gpu,
+    Auto,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Space file (*.space.toml).
+    space: PathBuf,
+    /// Compute backend.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard K of N (0-based), e.g. --shard 3/8.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Continue an interrupted run in --out from its completed chunks.
+    #[arg(long)]
+    resume: bool,
+    /// Output folder (default results/<space name>/, or …/shard-K-of-N/ with --shard).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar or summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct MergeArgs {
+    /// Shard output folders.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Merged output folder.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
 struct AnalyzeArgs {
-    /// Design: a freepitch .toml, a QPROP prop file or a UIUC geometry file.
+    /// Design: a freepitch .toml, a QPROP prop file, a UIUC geometry file, or a *.space.toml with
+    /// --design-id.
     design: PathBuf,
+    /// With a space file: reproduce this design's rows of the sweep's points.csv.
+    #[arg(long)]
+    design_id: Option<usize>,
     /// Rotation speed [rpm] (overrides the design).
     #[arg(long, allow_hyphen_values = true)]
     rpm: Option<f64>,
@@ -172,7 +227,139 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
     d.validate()
 }
 
+fn is_space(path: &std::path::Path) -> bool {
+    path.to_string_lossy().ends_with(".space.toml")
+}
+
+fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
+    let space = load_space(&a.design)?;
+    let id = a.design_id.ok_or_else(|| {
+        Error::invalid(format!(
+            "{}: a space file needs --design-id N (0..{})",
+            a.design.display(),
+            space.len()
+        ))
+    })?;
+    if id >= space.len() {
+        return Err(Error::invalid(format!(
+            "--design-id {id}: the space has designs 0..{}",
+            space.len() - 1
+        ))
+        .into());
+    }
+    let p = space.params(id);
+    let (pivot, pts) = solve_design(&space, &p);
+    prepare_out_dir(&a.out, "--out")?;
+    let mut text = points_header() + "\n";
+    design_point_rows(&p, &pivot, &pts, &mut text);
+    write_atomic(&a.out.join("points.csv"), &text)?;
+    if !a.quiet {
+        let m = freepitch::metrics::metrics(&pts, space.envelope_fraction);
+        println!(
+            "design {id} of {}: peak eta {:.4} at J {:.3}, envelope {:.3} wide in J, dbeta {:.3} .. {:.3} deg\n  wrote {}",
+            space.name, m.eta_peak, m.j_at_eta_peak, m.envelope_width_j, m.dbeta_min_deg, m.dbeta_max_deg,
+            a.out.join("points.csv").display()
+        );
+    }
+    Ok(())
+}
+
+struct Bar(Option<indicatif::ProgressBar>);
+
+impl Observer for Bar {
+    fn progress(&self, done: u64, total: u64) {
+        if let Some(b) = &self.0 {
+            b.set_length(total);
+            b.set_position(done);
+        }
+    }
+}
+
+fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
+    let space = load_space(&a.space)?;
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    let out = a.out.clone().unwrap_or_else(|| {
+        let base = PathBuf::from("results").join(&space.name);
+        match shard {
+            Some(s) => base.join(format!("shard-{}-of-{}", s.index, s.count)),
+            None => base,
+        }
+    });
+    match a.backend {
+        BackendArg::Gpu => {
+            return Err(Error::invalid(
+                "--backend gpu: this build has no GPU backend yet (issue 4); use --backend cpu",
+            )
+            .into())
+        }
+        BackendArg::Auto if !a.quiet => {
+            eprintln!("backend auto: CPU path (this build has no GPU backend yet)")
+        }
+        _ => {}
+    }
+    if a.threads == Some(0) {
+        return Err(Error::invalid("--threads 0: give at least 1").into());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("starting worker threads")?;
+    let bar = if !a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(0);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} points  {per_sec}  ETA {eta}",
+            )
+            .expect("static template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let observer = Bar(bar);
+    let opts = SweepOptions {
+        out: out.clone(),
+        shard,
+        resume: a.resume,
+    };
+    let summary = pool.install(|| run_sweep(&space, &opts, &CpuBackend, &observer))?;
+    if let Some(b) = &observer.0 {
+        b.finish_and_clear();
+    }
+    if !a.quiet {
+        println!(
+            "{}: {} designs x {} J = {} trimmed points (+{} fixed-pitch) in {:.2} s ({:.0} trimmed points/s){}",
+            space.name,
+            summary.designs,
+            space.j.len(),
+            summary.points,
+            summary.fixed_points,
+            summary.wall_s,
+            summary.points as f64 / summary.wall_s,
+            if summary.resumed_chunks > 0 { format!(", resumed after {} chunks", summary.resumed_chunks) } else { String::new() }
+        );
+        println!("  {} designs on the Pareto front; wrote {}/{{points,fixed_points,designs,pareto}}.csv and run.json", summary.pareto.len(), out.display());
+    }
+    Ok(())
+}
+
+fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
+    let n = merge(&a.dirs, &a.out)?;
+    println!(
+        "merged {} shards, {n} designs, into {}",
+        a.dirs.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
 fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+    if is_space(&a.design) {
+        return run_analyze_space(a);
+    }
+    if a.design_id.is_some() {
+        return Err(Error::invalid("--design-id needs a space file (*.space.toml)").into());
+    }
     let mut design = load_design(&a.design)?;
     apply_overrides(&mut design, &a)?;
     let rpm = design
@@ -233,6 +420,8 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
+        Command::Sweep(a) => run_sweep_cmd(a),
+        Command::Merge(a) => run_merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,8 +2,7 @@
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
 use super::airfoil::SectionModel;
-use super::real::{Dual, Real};
-use super::section::{section_state, solve_psi, Condition, Panel};
+use super::section::{section_state, solve_section, Condition, Panel};
 
 /// A blade on its integration panels, with the section model of each panel.
 #[derive(Clone, Debug)]
@@ -70,10 +69,12 @@ pub struct SectionRecord {
     pub reversed: bool,
 }
 
-/// Reusable per-panel ψ values: warm starts between evaluations at nearby δβ.
+/// Reusable per-panel ψ roots: warm starts between evaluations at nearby conditions. With the
+/// derivative, the start is predicted to first order in the change of δβ.
 #[derive(Clone, Debug, Default)]
 pub struct PsiCache {
-    psi: Vec<f64>,
+    /// (ψ, dψ/dδβ, δβ) of each panel's last root.
+    roots: Vec<(f64, f64, f64)>,
 }
 
 impl PsiCache {
@@ -83,12 +84,12 @@ impl PsiCache {
     }
     /// Forget the warm starts.
     pub fn clear(&mut self) {
-        self.psi.clear();
+        self.roots.clear();
     }
 }
 
 impl<A: SectionModel> Blade<A> {
-    /// Sum of ½·c²·dr over the panels [m³]: with q at the tip this is the scale of the pivot moment.
+    /// Sum of q·c²·dr over the panels with q at the tip [N·m]: the scale of the pivot moment.
     pub fn moment_scale(&self, c: &Condition) -> f64 {
         let q_tip =
             0.5 * c.rho * (c.omega * c.tip_radius).powi(2) + 0.5 * c.rho * c.v_axial.powi(2);
@@ -98,9 +99,10 @@ impl<A: SectionModel> Blade<A> {
             .sum()
     }
 
-    /// Integrated loads at blade rotation `dbeta` [rad]. With `cache` holding ψ from a previous call,
-    /// each panel starts there (else from QPROP's ψ₀), and the cache is refreshed. `with_derivative`
-    /// also returns dM/dδβ; `sections` (if given) receives the radial dump.
+    /// Integrated loads at blade rotation `dbeta` [rad]. With `cache` holding roots from a previous
+    /// call, each panel starts there (else from QPROP's ψ₀), and the cache is refreshed.
+    /// `with_derivative` also returns dM/dδβ (ψ following δβ); `sections` (if given) receives the
+    /// radial dump, each panel's state evaluated exactly at its root.
     pub fn loads(
         &self,
         c: &Condition,
@@ -112,10 +114,10 @@ impl<A: SectionModel> Blade<A> {
         let n = self.panels.len();
         let mut local = PsiCache::default();
         let cache = cache.unwrap_or(&mut local);
-        let warm = cache.psi.len() == n;
+        let warm = cache.roots.len() == n;
         if !warm {
-            cache.psi.clear();
-            cache.psi.resize(n, f64::NAN);
+            cache.roots.clear();
+            cache.roots.resize(n, (f64::NAN, 0.0, 0.0));
         }
         if let Some(s) = sections.as_deref_mut() {
             s.clear();
@@ -123,28 +125,30 @@ impl<A: SectionModel> Blade<A> {
         let b = self.blades as f64;
         let mut out = Loads::default();
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
-            let start = if warm { Some(cache.psi[i]) } else { None };
-            let sol = solve_psi(dbeta, p, c, af, start);
-            cache.psi[i] = if sol.converged { sol.psi } else { f64::NAN };
-            out.unconverged_sections += u32::from(!sol.converged);
-            let (fa, ft, dm, ddm, st) = if with_derivative {
-                // Seeds: direction 0 = ψ, direction 1 = δβ. On the root Res(ψ, δβ) = 0, so
-                // dψ/dδβ = −Res_δβ / Res_ψ and every total derivative follows by the chain rule.
-                let s = section_state(Dual::<2>::var(sol.psi, 0), Dual::var(dbeta, 1), p, c, af);
-                let dpsi = -s.residual.d[1] / s.residual.d[0];
-                let total = |x: Dual<2>| x.d[1] + x.d[0] * dpsi;
-                let ddm = total(s.dm);
-                (s.fa.v, s.ft.v, s.dm.v, ddm, demote(&s))
+            let (psi, slope, at) = cache.roots[i];
+            let start = if warm && psi.is_finite() {
+                Some(psi + slope * (dbeta - at))
             } else {
-                let s = section_state(sol.psi, dbeta, p, c, af);
-                (s.fa, s.ft, s.dm, 0.0, s)
+                None
             };
-            out.reversed_sections += u32::from(st.reversed);
-            out.thrust += b * fa * p.dr;
-            out.torque += b * ft * p.r * p.dr;
-            out.moment += dm * p.dr;
-            out.dmoment_ddbeta += if ddm.is_finite() { ddm * p.dr } else { 0.0 };
+            let sol = if with_derivative {
+                solve_section::<2, A>(dbeta, p, c, af, start)
+            } else {
+                solve_section::<1, A>(dbeta, p, c, af, start)
+            };
+            cache.roots[i] = if sol.converged && !sol.reversed {
+                (sol.psi, sol.dpsi_ddbeta, dbeta)
+            } else {
+                (f64::NAN, 0.0, 0.0)
+            };
+            out.unconverged_sections += u32::from(!sol.converged);
+            out.reversed_sections += u32::from(sol.reversed);
+            out.thrust += b * sol.fa * p.dr;
+            out.torque += b * sol.ft * p.r * p.dr;
+            out.moment += sol.dm * p.dr;
+            out.dmoment_ddbeta += sol.ddm_ddbeta * p.dr;
             if let Some(s) = sections.as_deref_mut() {
+                let st = section_state(sol.psi, dbeta, p, c, af);
                 s.push(SectionRecord {
                     r: p.r,
                     chord: p.chord,
@@ -156,35 +160,14 @@ impl<A: SectionModel> Blade<A> {
                     w: st.w,
                     re: st.re,
                     mach: st.mach,
-                    dt_dr: b * fa,
-                    dq_dr: b * ft * p.r,
-                    dm_dr: dm,
+                    dt_dr: b * st.fa,
+                    dq_dr: b * st.ft * p.r,
+                    dm_dr: st.dm,
                     converged: sol.converged,
                     reversed: st.reversed,
                 });
             }
         }
         out
-    }
-}
-
-/// The value part of a dual-number section state.
-fn demote(s: &super::section::SectionState<Dual<2>>) -> super::section::SectionState<f64> {
-    super::section::SectionState {
-        residual: s.residual.val(),
-        wa: s.wa.val(),
-        wt: s.wt.val(),
-        w: s.w.val(),
-        alpha: s.alpha.val(),
-        cl: s.cl.val(),
-        cd: s.cd.val(),
-        cm: s.cm.val(),
-        re: s.re.val(),
-        mach: s.mach.val(),
-        fa: s.fa.val(),
-        ft: s.ft.val(),
-        dm: s.dm.val(),
-        stalled: s.stalled,
-        reversed: s.reversed,
     }
 }

@@ -150,13 +150,36 @@ pub fn section_state<T: Real, A: SectionModel>(
     }
 }
 
-/// Outcome of the ψ solve of one section.
+/// Newton step limit [rad] (QPROP's).
+const PSI_STEP_LIMIT: f64 = 0.1;
+/// Accept when the Newton step is below this [rad] (QPROP's own tolerance): the outputs then get the
+/// first-order correction s·∂X/∂ψ from the dual numbers, leaving an O(s²) ≈ 1e-12 error, so one
+/// evaluation less is needed than a convergence check on the next iterate would take.
+const PSI_ACCEPT: f64 = 1e-6;
+/// Newton iterations before the bracketing fallback.
+const PSI_NEWTON_ITERS: usize = 40;
+/// Samples of the bracketing scan over the full circle of ψ.
+const PSI_SCAN_SAMPLES: usize = 96;
+
+/// A solved section: the root ψ and its loads per unit span, with dM/dδβ when asked.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PsiSolution {
-    /// The converged ψ [rad] (the last iterate if not converged).
+pub struct SectionSolution {
+    /// The root ψ [rad] (closest approach to one when not converged).
     pub psi: f64,
+    /// dψ/dδβ at the root (0 unless derivatives were asked for).
+    pub dpsi_ddbeta: f64,
     /// Whether the residual was driven to zero.
     pub converged: bool,
+    /// Reversed wake flow at the root.
+    pub reversed: bool,
+    /// Axial force per unit span, one blade [N/m].
+    pub fa: f64,
+    /// Tangential force per unit span, one blade [N/m].
+    pub ft: f64,
+    /// Pivot moment per unit span, one blade [N·m/m].
+    pub dm: f64,
+    /// Total derivative of `dm` with δβ (ψ following) [N·m/m/rad].
+    pub ddm_ddbeta: f64,
 }
 
 /// QPROP's initial ψ: max(atan2(Ua, Ut), β + δβ − α₀).
@@ -165,90 +188,165 @@ pub fn qprop_psi_start<A: SectionModel>(dbeta: f64, p: &Panel, c: &Condition, af
     psi_u.max(p.beta + dbeta - af.alpha_zero_lift())
 }
 
-/// Newton step limit [rad] (QPROP's).
-const PSI_STEP_LIMIT: f64 = 0.1;
-/// Converged when the Newton step falls below this [rad]. QPROP stops at 1e-6; Newton is quadratic,
-/// so a tighter bound costs one iteration and makes the answer independent of the start.
-const PSI_TOL: f64 = 1e-11;
-/// Newton iterations before the bracketing fallback.
-const PSI_NEWTON_ITERS: usize = 40;
-/// Samples of the bracketing scan over the full circle of ψ.
-const PSI_SCAN_SAMPLES: usize = 96;
+/// Outputs of a dual-number state, corrected by a ψ step `s` (direction 0 is ψ; direction 1, if
+/// present, δβ).
+#[inline(always)]
+fn outputs<const N: usize>(
+    st: &SectionState<Dual<N>>,
+    psi: f64,
+    s: f64,
+    converged: bool,
+) -> SectionSolution {
+    let (dpsi, ddm) = if N > 1 {
+        let dpsi = -st.residual.d[1] / st.residual.d[0];
+        (dpsi, st.dm.d[1] + st.dm.d[0] * dpsi)
+    } else {
+        (0.0, 0.0)
+    };
+    SectionSolution {
+        psi: psi + s,
+        dpsi_ddbeta: if dpsi.is_finite() { dpsi } else { 0.0 },
+        converged,
+        reversed: st.reversed,
+        fa: st.fa.v + s * st.fa.d[0],
+        ft: st.ft.v + s * st.ft.d[0],
+        dm: st.dm.v + s * st.dm.d[0],
+        ddm_ddbeta: if ddm.is_finite() { ddm } else { 0.0 },
+    }
+}
 
-/// Solves the section residual for ψ: QPROP's clipped Newton from `start` (QPROP's own start when
-/// `None`), then a scan-and-bisect fallback that takes the sign change nearest the start.
+#[inline(always)]
+fn state_n<const N: usize, A: SectionModel>(
+    psi: f64,
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+) -> SectionState<Dual<N>> {
+    let db = if N > 1 {
+        Dual::var(dbeta, 1)
+    } else {
+        Dual::cst(dbeta)
+    };
+    section_state(Dual::<N>::var(psi, 0), db, p, c, af)
+}
+
+/// Solves one section at δβ: QPROP's clipped Newton from `start` (QPROP's own start when `None`), with
+/// a scan-and-bisect fallback that takes the sign change nearest the start. Where the residual has no
+/// root at all (QPROP's model admits none, e.g. a negatively loaded tip near static conditions), the
+/// closest approach is returned, flagged not converged. `N = 2` also gives dM/dδβ.
+#[inline]
+pub fn solve_section<const N: usize, A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+    start: Option<f64>,
+) -> SectionSolution {
+    let qprop_start = || qprop_psi_start(dbeta, p, c, af);
+    let warm = start.filter(|s| s.is_finite());
+    let sol = newton::<N, A>(dbeta, p, c, af, warm.unwrap_or_else(qprop_start));
+    if warm.is_some() && (!sol.converged || sol.reversed) {
+        // A warm start may slide onto another branch; QPROP's start decides, as in QPROP.
+        return newton::<N, A>(dbeta, p, c, af, qprop_start());
+    }
+    sol
+}
+
+fn newton<const N: usize, A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+    psi0: f64,
+) -> SectionSolution {
+    let mut psi = psi0;
+    for _ in 0..PSI_NEWTON_ITERS {
+        let st = state_n::<N, A>(psi, dbeta, p, c, af);
+        let (res, slope) = (st.residual.v, st.residual.d[0]);
+        if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
+            break;
+        }
+        let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
+        if step.abs() < PSI_ACCEPT {
+            return outputs(&st, psi, step, true);
+        }
+        psi += step;
+    }
+    let (psi, converged) = bracket_psi(dbeta, p, c, af, psi0);
+    outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
+}
+
+/// The ψ root alone (for radial dumps and tests).
 pub fn solve_psi<A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
     start: Option<f64>,
-) -> PsiSolution {
-    let psi0 = match start {
-        Some(s) if s.is_finite() => s,
-        _ => qprop_psi_start(dbeta, p, c, af),
-    };
-    let mut psi = psi0;
-    for _ in 0..PSI_NEWTON_ITERS {
-        let s = section_state(Dual::<1>::var(psi, 0), Dual::cst(dbeta), p, c, af);
-        let (res, slope) = (s.residual.v, s.residual.d[0]);
-        if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
-            break;
-        }
-        let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
-        psi += step;
-        if step.abs() < PSI_TOL {
-            return PsiSolution {
-                psi,
-                converged: true,
-            };
-        }
-    }
-    bracket_psi(dbeta, p, c, af, psi0)
+) -> (f64, bool) {
+    let s = solve_section::<1, A>(dbeta, p, c, af, start);
+    (s.psi, s.converged)
 }
 
 fn residual_f64<A: SectionModel>(psi: f64, dbeta: f64, p: &Panel, c: &Condition, af: &A) -> f64 {
     section_state(psi, dbeta, p, c, af).residual
 }
 
-/// Fallback: scan ψ over (ψ_U − π, ψ_U + π), pick the sign change nearest `psi0`, bisect it.
+/// Fallback: scan ψ over (ψ_U − π, ψ_U + π), pick the sign change nearest `psi0` and bisect it; with
+/// no sign change, refine the smallest |residual| (golden section) and report not converged.
 fn bracket_psi<A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
     psi0: f64,
-) -> PsiSolution {
+) -> (f64, bool) {
     let psi_u = c.v_axial.atan2(c.omega * p.r);
     let lo = psi_u - PI + 1e-6;
     let span = 2.0 * PI - 2e-6;
     let h = span / PSI_SCAN_SAMPLES as f64;
-    let mut best: Option<(f64, f64, f64, f64)> = None;
+    let mut best: Option<(f64, f64, f64)> = None;
+    let mut closest = (lo, f64::INFINITY);
     let mut a = lo;
     let mut fa = residual_f64(a, dbeta, p, c, af);
     for i in 1..=PSI_SCAN_SAMPLES {
         let b = lo + h * i as f64;
         let fb = residual_f64(b, dbeta, p, c, af);
+        if fb.is_finite() && fb.abs() < closest.1 {
+            closest = (b, fb.abs());
+        }
         if fa.is_finite() && fb.is_finite() && (fa <= 0.0) != (fb <= 0.0) {
             let dist = (0.5 * (a + b) - psi0).abs();
-            if best.is_none_or(|(x, y, _, _)| dist < (0.5 * (x + y) - psi0).abs()) {
-                best = Some((a, b, fa, fb));
+            if best.is_none_or(|(x, y, _)| dist < (0.5 * (x + y) - psi0).abs()) {
+                best = Some((a, b, fa));
             }
         }
         a = b;
         fa = fb;
     }
-    let Some((mut a, mut b, mut fa, _)) = best else {
-        return PsiSolution {
-            psi: psi0,
-            converged: false,
-        };
+    let Some((mut a, mut b, mut fa)) = best else {
+        let (mut x0, mut x1) = (closest.0 - h, closest.0 + h);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (m0, m1) = (x1 - g * (x1 - x0), x0 + g * (x1 - x0));
+            let (f0, f1) = (
+                residual_f64(m0, dbeta, p, c, af).abs(),
+                residual_f64(m1, dbeta, p, c, af).abs(),
+            );
+            if f0 < f1 {
+                x1 = m1;
+            } else {
+                x0 = m0;
+            }
+        }
+        return (0.5 * (x0 + x1), false);
     };
     for _ in 0..200 {
-        let m = 0.5 * (a + b);
         if b - a < 1e-13 {
             break;
         }
+        let m = 0.5 * (a + b);
         let fm = residual_f64(m, dbeta, p, c, af);
         if (fm <= 0.0) == (fa <= 0.0) {
             a = m;
@@ -258,8 +356,10 @@ fn bracket_psi<A: SectionModel>(
         }
     }
     let psi = 0.5 * (a + b);
-    // A sign change across a jump (stall switch) is not a root: check the residual is small.
+    // A sign change across a jump (the stall switch) is not a root: check the residual is small.
     let scale = (c.omega * p.r).abs().max(c.v_axial.abs()) * p.chord;
-    let converged = residual_f64(psi, dbeta, p, c, af).abs() <= 1e-6 * scale.max(1e-12);
-    PsiSolution { psi, converged }
+    (
+        psi,
+        residual_f64(psi, dbeta, p, c, af).abs() <= 1e-6 * scale.max(1e-12),
+    )
 }

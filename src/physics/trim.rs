@@ -106,9 +106,15 @@ fn classify(loads: &Loads, status: PointStatus) -> PointStatus {
     }
 }
 
-/// Loads at a fixed blade rotation `dbeta` [rad], from QPROP's own ψ start (the parity path).
-pub fn solve_fixed<A: SectionModel>(blade: &Blade<A>, c: &Condition, dbeta: f64) -> Solved {
-    let loads = blade.loads(c, dbeta, None, false, None);
+/// Loads at a fixed blade rotation `dbeta` [rad]; section solves start from `cache` when it holds
+/// roots, else from QPROP's own ψ₀.
+pub fn solve_fixed<A: SectionModel>(
+    blade: &Blade<A>,
+    c: &Condition,
+    dbeta: f64,
+    cache: Option<&mut PsiCache>,
+) -> Solved {
+    let loads = blade.loads(c, dbeta, cache, false, None);
     Solved {
         dbeta,
         loads,

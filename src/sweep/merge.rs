@@ -1,0 +1,189 @@
+//! `freepitch merge`: joins shard outputs of one space and re-ranks them. The merged files equal an
+//! unsharded run's byte for byte (`run.json` aside: it records the merge).
+
+use super::{objective_indexes, record_from_row, write_ranked, DesignRecord};
+use crate::error::{Error, Result};
+use crate::output::{prepare_out_dir, write_atomic, AtomicFile};
+use crate::sweep::space::Objective;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+struct ShardRun {
+    dir: PathBuf,
+    range: (usize, usize),
+    total: usize,
+    inputs: String,
+    objectives: Vec<String>,
+}
+
+fn read_run(dir: &Path) -> Result<ShardRun> {
+    let path = dir.join("run.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::file(&path, format!("not valid JSON: {e}")))?;
+    let bad = |k: &str| {
+        Error::file(
+            &path,
+            format!("missing or malformed '{k}' (is this a freepitch sweep output?)"),
+        )
+    };
+    let range = v["design_range"]
+        .as_array()
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| bad("design_range"))?;
+    let r0 = range[0].as_u64().ok_or_else(|| bad("design_range"))? as usize;
+    let r1 = range[1].as_u64().ok_or_else(|| bad("design_range"))? as usize;
+    Ok(ShardRun {
+        dir: dir.to_path_buf(),
+        range: (r0, r1),
+        total: v["designs_total"]
+            .as_u64()
+            .ok_or_else(|| bad("designs_total"))? as usize,
+        inputs: v["inputs_sha256"]
+            .as_str()
+            .ok_or_else(|| bad("inputs_sha256"))?
+            .to_string(),
+        objectives: v["objectives"]
+            .as_array()
+            .ok_or_else(|| bad("objectives"))?
+            .iter()
+            .map(|o| {
+                o.as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| bad("objectives"))
+            })
+            .collect::<Result<_>>()?,
+    })
+}
+
+/// Copies the data lines of `src` (after its header) into `out`, checking the header.
+fn append_body(src: &Path, header: &mut Option<String>, out: &mut AtomicFile) -> Result<()> {
+    let f = std::fs::File::open(src).map_err(|e| Error::io(src, e))?;
+    let mut lines = BufReader::new(f).lines();
+    let first = lines
+        .next()
+        .transpose()
+        .map_err(|e| Error::io(src, e))?
+        .ok_or_else(|| Error::file(src, "empty file"))?;
+    match header {
+        None => {
+            out.line(&first)?;
+            *header = Some(first);
+        }
+        Some(h) if *h == first => {}
+        Some(_) => {
+            return Err(Error::parse(
+                src,
+                1,
+                "header differs from the first shard's",
+            ))
+        }
+    }
+    for line in lines {
+        out.line(&line.map_err(|e| Error::io(src, e))?)?;
+    }
+    Ok(())
+}
+
+/// Merges shard folders into `out`. Shards must come from the same inputs and cover every design once.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
+    if dirs.is_empty() {
+        return Err(Error::invalid("merge: give at least one shard folder"));
+    }
+    let mut runs: Vec<ShardRun> = dirs.iter().map(|d| read_run(d)).collect::<Result<_>>()?;
+    runs.sort_by_key(|r| r.range.0);
+    let first = &runs[0];
+    for r in &runs {
+        if r.inputs != first.inputs || r.total != first.total || r.objectives != first.objectives {
+            return Err(Error::invalid(format!(
+                "merge: {} comes from different inputs than {} (space, base design or objectives differ)",
+                r.dir.display(),
+                first.dir.display()
+            )));
+        }
+    }
+    let mut next = 0;
+    for r in &runs {
+        if r.range.0 != next {
+            return Err(Error::invalid(format!(
+                "merge: designs {}..{} are missing or repeated (at {}): give every shard exactly once",
+                next,
+                r.range.0,
+                r.dir.display()
+            )));
+        }
+        next = r.range.1;
+    }
+    if next != first.total {
+        return Err(Error::invalid(format!(
+            "merge: designs {next}..{} are missing: give every shard",
+            first.total
+        )));
+    }
+    prepare_out_dir(out, "--out")?;
+    for name in ["points.csv", "fixed_points.csv"] {
+        let mut f = AtomicFile::create(&out.join(name))?;
+        let mut header = None;
+        for r in &runs {
+            append_body(&r.dir.join(name), &mut header, &mut f)?;
+        }
+        f.commit()?;
+    }
+    let objectives: Vec<Objective> = first
+        .objectives
+        .iter()
+        .map(|s| {
+            let (dir, col) = s.split_once(':').unwrap_or(("max", s));
+            Objective {
+                column: col.to_string(),
+                maximise: dir == "max",
+            }
+        })
+        .collect();
+    let header = super::designs_header();
+    let idx = objective_indexes(&header, &objectives)?;
+    let mut records: Vec<DesignRecord> = Vec::with_capacity(first.total);
+    for r in &runs {
+        let path = r.dir.join("designs.csv");
+        let f = std::fs::File::open(&path).map_err(|e| Error::io(&path, e))?;
+        for (i, line) in BufReader::new(f).lines().enumerate() {
+            let line = line.map_err(|e| Error::io(&path, e))?;
+            if i == 0 {
+                if line != header {
+                    return Err(Error::parse(
+                        &path,
+                        1,
+                        "not a designs.csv of this freepitch version",
+                    ));
+                }
+                continue;
+            }
+            // Drop the shard's own pareto_rank and crowding: they are re-ranked over all shards.
+            let cut = line
+                .rmatch_indices(',')
+                .nth(1)
+                .map(|(k, _)| k)
+                .ok_or_else(|| Error::parse(&path, i + 1, "too few columns"))?;
+            records.push(record_from_row(
+                line[..cut].to_string(),
+                &idx,
+                &path,
+                i + 1,
+            )?);
+        }
+    }
+    write_ranked(out, &records)?;
+    let run = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),
+        "inputs_sha256": first.inputs,
+        "designs_total": first.total,
+        "design_range": [0, first.total],
+        "objectives": first.objectives,
+    });
+    write_atomic(
+        &out.join("run.json"),
+        &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
+    )?;
+    Ok(records.len())
+}

@@ -1,0 +1,596 @@
+//! `freepitch sweep`: a design space evaluated in chunks on a backend, envelope metrics per design
+//! and per fixed-pitch twin, NSGA-II ranking, streamed CSV output, sharding, resume and merge.
+//!
+//! Row order: `points.csv` by (design_id, J); `fixed_points.csv` by (geometry_id, J); `designs.csv` and
+//! `pareto.csv` by design_id. Every number is printed round-trip exact, so the bytes depend only on the
+//! inputs: not on the thread count, the chunk size, the shard split or an interruption and `--resume`.
+
+pub mod backend;
+pub mod merge;
+pub mod pareto;
+pub mod space;
+
+use crate::analyze::{point_fields, POINT_COLUMNS};
+use crate::batch::{rotor_speeds, BladeMode, PointResult};
+use crate::error::{Error, Result};
+use crate::list::tidy;
+use crate::metrics::{metrics, Metrics, METRIC_NAMES};
+use crate::output::{fmt_f64, prepare_out_dir, write_atomic};
+use crate::physics::PivotGeometry;
+use backend::{Backend, Job};
+use space::{DesignParams, Objective, Space, GAIN_NAMES};
+use std::collections::HashMap;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Progress reports from a running sweep (the library never prints).
+pub trait Observer: Sync {
+    /// `done` of `total` trimmed points are complete.
+    fn progress(&self, done: u64, total: u64);
+}
+
+/// An observer that ignores everything.
+pub struct Silent;
+impl Observer for Silent {
+    fn progress(&self, _: u64, _: u64) {}
+}
+
+/// A shard K of N (0-based K): the contiguous design ids [K·len/N, (K+1)·len/N).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard's index, 0-based.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `K/N` (0 ≤ K < N).
+    pub fn parse(text: &str) -> Result<Shard> {
+        let bad = || {
+            Error::invalid(format!("--shard {text}: expected K/N with 0 <= K < N (e.g. 0/8; Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"))
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if n == 0 || k >= n {
+            return Err(bad());
+        }
+        Ok(Shard { index: k, count: n })
+    }
+    /// The design-id range of this shard.
+    pub fn range(&self, len: usize) -> (usize, usize) {
+        let f = |k: usize| ((k as u128 * len as u128) / self.count as u128) as usize;
+        (f(self.index), f(self.index + 1))
+    }
+}
+
+/// How to run a sweep.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Only this shard.
+    pub shard: Option<Shard>,
+    /// Continue from the completed chunks of an interrupted run in `out`.
+    pub resume: bool,
+}
+
+/// What a finished sweep reports.
+#[derive(Clone, Debug)]
+pub struct SweepSummary {
+    /// Designs evaluated.
+    pub designs: usize,
+    /// Trimmed (design, J) points.
+    pub points: u64,
+    /// Fixed-pitch twin points evaluated.
+    pub fixed_points: u64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Chunks skipped because a previous run completed them.
+    pub resumed_chunks: usize,
+    /// Design ids of the rank-1 designs.
+    pub pareto: Vec<usize>,
+}
+
+/// The parameter columns shared by `points.csv` and `designs.csv`.
+pub const PARAM_COLUMNS: &str = "design_id,geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg";
+/// Geometry columns of `fixed_points.csv`.
+pub const GEOMETRY_COLUMNS: &str = "geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg";
+
+fn param_fields(p: &DesignParams, pivot: &PivotGeometry) -> String {
+    let v = &p.values;
+    [
+        p.design_id.to_string(),
+        p.geometry_id.to_string(),
+        fmt_f64(v[0]),
+        fmt_f64(v[1]),
+        fmt_f64(v[2]),
+        fmt_f64(v[3]),
+        fmt_f64(v[6]),
+        fmt_f64(tidy(pivot.static_margin)),
+        fmt_f64(tidy(pivot.pivot_x_over_c)),
+        fmt_f64(v[5]),
+        fmt_f64(v[7]),
+        fmt_f64(v[8]),
+        fmt_f64(v[9]),
+    ]
+    .join(",")
+}
+
+fn geometry_fields(p: &DesignParams) -> String {
+    let v = &p.values;
+    [
+        p.geometry_id.to_string(),
+        fmt_f64(v[0]),
+        fmt_f64(v[1]),
+        fmt_f64(v[2]),
+        fmt_f64(v[3]),
+    ]
+    .join(",")
+}
+
+/// Header of `designs.csv`.
+pub fn designs_header() -> String {
+    let mut h = vec![
+        PARAM_COLUMNS.to_string(),
+        "pivot_x_m,mean_chord_m,rpm".into(),
+    ];
+    h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
+    h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
+    h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
+    h.push("pareto_rank,crowding".into());
+    h.join(",")
+}
+
+/// Header of `points.csv`.
+pub fn points_header() -> String {
+    format!("{PARAM_COLUMNS},{POINT_COLUMNS}")
+}
+
+/// A design row without its rank, and its objective values (maximised).
+#[derive(Clone, Debug)]
+pub struct DesignRecord {
+    /// The row up to (not including) `pareto_rank`.
+    pub row: String,
+    /// Objective values, negated where minimised.
+    pub objectives: Vec<f64>,
+}
+
+fn metric_fields(m: &Metrics) -> Vec<String> {
+    m.values().iter().map(|&x| fmt_f64(x)).collect()
+}
+
+fn design_row(
+    p: &DesignParams,
+    pivot: &PivotGeometry,
+    rpm: f64,
+    free: &Metrics,
+    fixed: &Metrics,
+) -> String {
+    let mut f = vec![
+        param_fields(p, pivot),
+        fmt_f64(pivot.pivot_x_m),
+        fmt_f64(pivot.mean_chord_m),
+        fmt_f64(rpm),
+    ];
+    f.extend(metric_fields(free));
+    f.extend(metric_fields(fixed));
+    f.push(fmt_f64(free.envelope_width_j - fixed.envelope_width_j));
+    f.push(fmt_f64(free.eta_peak - fixed.eta_peak));
+    f.push(fmt_f64(free.j_windmill - fixed.j_windmill));
+    f.join(",")
+}
+
+/// Column indexes of the objectives in a `designs.csv` header.
+pub fn objective_indexes(header: &str, objectives: &[Objective]) -> Result<Vec<(usize, bool)>> {
+    let cols: Vec<&str> = header.split(',').collect();
+    objectives
+        .iter()
+        .map(|o| {
+            cols.iter()
+                .position(|c| *c == o.column)
+                .map(|i| (i, o.maximise))
+                .ok_or_else(|| {
+                    Error::invalid(format!(
+                        "objective column '{}' is not in designs.csv",
+                        o.column
+                    ))
+                })
+        })
+        .collect()
+}
+
+/// Parses the objective values out of a design row.
+pub fn record_from_row(
+    row: String,
+    idx: &[(usize, bool)],
+    path: &Path,
+    line: usize,
+) -> Result<DesignRecord> {
+    let fields: Vec<&str> = row.split(',').collect();
+    let objectives = idx
+        .iter()
+        .map(|&(i, max)| {
+            let v: f64 = fields.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
+                Error::parse(
+                    path,
+                    line,
+                    format!("column {} is missing or not a number", i + 1),
+                )
+            })?;
+            Ok(if max { v } else { -v })
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(DesignRecord { row, objectives })
+}
+
+/// Ranks the records and writes `designs.csv` and `pareto.csv` into `dir`. Returns rank-1 indices.
+pub fn write_ranked(dir: &Path, records: &[DesignRecord]) -> Result<Vec<usize>> {
+    let objs: Vec<Vec<f64>> = records.iter().map(|r| r.objectives.clone()).collect();
+    let (rank, crowd) = pareto::rank(&objs);
+    let header = designs_header();
+    let mut all = String::with_capacity(records.len() * 512);
+    let mut front = String::new();
+    all.push_str(&header);
+    all.push('\n');
+    front.push_str(&header);
+    front.push('\n');
+    let mut pareto_ids = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        let line = format!("{},{},{}\n", r.row, rank[i], fmt_f64(crowd[i]));
+        if rank[i] == 1 {
+            front.push_str(&line);
+            pareto_ids.push(i);
+        }
+        all.push_str(&line);
+    }
+    write_atomic(&dir.join("designs.csv"), &all)?;
+    write_atomic(&dir.join("pareto.csv"), &front)?;
+    Ok(pareto_ids)
+}
+
+/// Solves one design of the space along its J grid (the rows `analyze SPACE --design-id` writes).
+pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<PointResult>) {
+    let d = space.design(p);
+    let prepared = d.prepare();
+    let rpm = space.rpm_of(p);
+    let job = free_job(space, &d, prepared.blade, rpm);
+    let mut pts = backend::CpuBackend
+        .solve(std::slice::from_ref(&job))
+        .remove(0);
+    fix_j(&mut pts, &space.j);
+    (
+        prepared.pivot.expect("space designs always have a pivot"),
+        pts,
+    )
+}
+
+fn free_job(
+    space: &Space,
+    d: &crate::design::Design,
+    blade: crate::physics::Blade<crate::physics::LinearAirfoil>,
+    rpm: f64,
+) -> Job {
+    let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
+    Job {
+        blade,
+        fluid: space.base.fluid,
+        rpm,
+        speeds: space.j.iter().map(|j| j * nd).collect(),
+        mode: BladeMode::Free {
+            stop_min: d.stops_deg.0.to_radians(),
+            stop_max: d.stops_deg.1.to_radians(),
+        },
+    }
+}
+
+/// Report the J the space lists (V/(nD) can differ in the last bit).
+fn fix_j(pts: &mut [PointResult], js: &[f64]) {
+    for (p, j) in pts.iter_mut().zip(js) {
+        p.j = *j;
+    }
+}
+
+/// Rows of one design for `points.csv`.
+pub fn design_point_rows(
+    p: &DesignParams,
+    pivot: &PivotGeometry,
+    pts: &[PointResult],
+    out: &mut String,
+) {
+    let prefix = param_fields(p, pivot);
+    for pt in pts {
+        out.push_str(&prefix);
+        out.push(',');
+        out.push_str(&point_fields(pt));
+        out.push('\n');
+    }
+}
+
+/// A file grown chunk by chunk under `.NAME.partial`, truncatable on resume, renamed when done.
+struct GrowingFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: BufWriter<File>,
+    len: u64,
+}
+
+impl GrowingFile {
+    fn open(path: &Path, resume_len: Option<u64>) -> Result<Self> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.partial"));
+        let io = |e| Error::io(&tmp, e);
+        let mut f = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(resume_len.is_none())
+            .open(&tmp)
+            .map_err(io)?;
+        let len = resume_len.unwrap_or(0);
+        f.set_len(len).map_err(io)?;
+        f.seek(SeekFrom::Start(len)).map_err(io)?;
+        Ok(GrowingFile {
+            path: path.to_path_buf(),
+            tmp,
+            out: BufWriter::with_capacity(1 << 20, f),
+            len,
+        })
+    }
+    fn write(&mut self, s: &str) -> Result<()> {
+        self.out
+            .write_all(s.as_bytes())
+            .map_err(|e| Error::io(&self.tmp, e))?;
+        self.len += s.len() as u64;
+        Ok(())
+    }
+    fn sync(&mut self) -> Result<()> {
+        self.out.flush().map_err(|e| Error::io(&self.tmp, e))?;
+        self.out
+            .get_ref()
+            .sync_data()
+            .map_err(|e| Error::io(&self.tmp, e))
+    }
+    fn commit(mut self) -> Result<()> {
+        self.sync()?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+const PROGRESS_FILE: &str = ".sweep-progress.json";
+
+#[derive(serde::Serialize, serde::Deserialize, PartialEq, Debug)]
+struct Progress {
+    inputs_sha256: String,
+    version: String,
+    range: (usize, usize),
+    chunk_designs: usize,
+    chunks_done: usize,
+    points_len: u64,
+    fixed_len: u64,
+    designs_len: u64,
+}
+
+/// Runs the sweep (or one shard of it) on `backend`, writing into `opts.out`.
+pub fn run_sweep(
+    space: &Space,
+    opts: &SweepOptions,
+    backend: &dyn Backend,
+    obs: &dyn Observer,
+) -> Result<SweepSummary> {
+    let t0 = Instant::now();
+    prepare_out_dir(&opts.out, "--out")?;
+    let (start, end) = opts
+        .shard
+        .map_or((0, space.len()), |s| s.range(space.len()));
+    let chunk = space.chunk_designs;
+    let n_chunks = (end - start).div_ceil(chunk);
+    let progress_path = opts.out.join(PROGRESS_FILE);
+    let mut progress = Progress {
+        inputs_sha256: space.inputs_sha256.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        range: (start, end),
+        chunk_designs: chunk,
+        chunks_done: 0,
+        points_len: 0,
+        fixed_len: 0,
+        designs_len: 0,
+    };
+    let previous: Option<Progress> = if opts.resume {
+        std::fs::read_to_string(&progress_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+    } else {
+        None
+    };
+    let resumed = previous.filter(|p| {
+        p.inputs_sha256 == progress.inputs_sha256
+            && p.version == progress.version
+            && p.range == progress.range
+            && p.chunk_designs == chunk
+    });
+    let lens = resumed
+        .as_ref()
+        .map(|p| (p.points_len, p.fixed_len, p.designs_len));
+    let mut points = GrowingFile::open(&opts.out.join("points.csv"), lens.map(|l| l.0))?;
+    let mut fixed = GrowingFile::open(&opts.out.join("fixed_points.csv"), lens.map(|l| l.1))?;
+    let mut designs = GrowingFile::open(&opts.out.join("designs.rows"), lens.map(|l| l.2))?;
+    let first_chunk = resumed.as_ref().map_or(0, |p| p.chunks_done);
+    if first_chunk == 0 {
+        points.write(&(points_header() + "\n"))?;
+        fixed.write(&format!("{GEOMETRY_COLUMNS},{POINT_COLUMNS}\n"))?;
+    }
+    let header = designs_header();
+    let idx = objective_indexes(&header, &space.objectives)?;
+    let mut records = Vec::with_capacity(end - start);
+    if first_chunk > 0 {
+        let tmp = opts.out.join(".designs.rows.partial");
+        let f = File::open(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        for (i, line) in BufReader::new(f).lines().enumerate() {
+            let line = line.map_err(|e| Error::io(&tmp, e))?;
+            records.push(record_from_row(line, &idx, &tmp, i + 1)?);
+        }
+    }
+    let total_points = ((end - start) * space.j.len()) as u64;
+    let mut fixed_cache: HashMap<usize, Metrics> = HashMap::new();
+    let mut fixed_evaluated = 0u64;
+    let mut last_sync = Instant::now();
+    obs.progress(
+        (first_chunk * chunk * space.j.len()).min(total_points as usize) as u64,
+        total_points,
+    );
+    for c in first_chunk..n_chunks {
+        let lo = start + c * chunk;
+        let hi = (lo + chunk).min(end);
+        let params: Vec<DesignParams> = (lo..hi).map(|id| space.params(id)).collect();
+        let mut jobs = Vec::with_capacity(2 * params.len());
+        let mut pivots = Vec::with_capacity(params.len());
+        let mut rpms = Vec::with_capacity(params.len());
+        for p in &params {
+            let d = space.design(p);
+            let prepared = d.prepare();
+            pivots.push(prepared.pivot.expect("space designs always have a pivot"));
+            let rpm = space.rpm_of(p);
+            rpms.push(rpm);
+            jobs.push(free_job(space, &d, prepared.blade, rpm));
+        }
+        // Fixed-pitch twins: one per geometry not yet known. Its rows are written by the chunk that
+        // holds the geometry's first design, so every geometry appears once in fixed_points.csv.
+        let mut twins: Vec<&DesignParams> = Vec::new();
+        for p in &params {
+            if !fixed_cache.contains_key(&p.geometry_id)
+                && !twins.iter().any(|t| t.geometry_id == p.geometry_id)
+            {
+                twins.push(p);
+            }
+        }
+        for p in &twins {
+            let d = space.design(p);
+            let blade = d.prepare().blade;
+            let rpm = space.rpm_of(p);
+            let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
+            jobs.push(Job {
+                blade,
+                fluid: space.base.fluid,
+                rpm,
+                speeds: space.j.iter().map(|j| j * nd).collect(),
+                mode: BladeMode::Fixed { dbeta: 0.0 },
+            });
+        }
+        let mut results = backend.solve(&jobs);
+        for r in results.iter_mut() {
+            fix_j(r, &space.j);
+        }
+        let mut text = String::with_capacity(params.len() * space.j.len() * 320);
+        let mut fixed_text = String::new();
+        for (k, p) in twins.iter().enumerate() {
+            let pts = &results[params.len() + k];
+            fixed_evaluated += pts.len() as u64;
+            fixed_cache.insert(p.geometry_id, metrics(pts, space.envelope_fraction));
+            if first_design_of_geometry(space, p) >= lo {
+                let prefix = geometry_fields(p);
+                for pt in pts {
+                    fixed_text.push_str(&prefix);
+                    fixed_text.push(',');
+                    fixed_text.push_str(&point_fields(pt));
+                    fixed_text.push('\n');
+                }
+            }
+        }
+        let mut design_text = String::new();
+        for (i, p) in params.iter().enumerate() {
+            let pts = &results[i];
+            design_point_rows(p, &pivots[i], pts, &mut text);
+            let m = metrics(pts, space.envelope_fraction);
+            let row = design_row(p, &pivots[i], rpms[i], &m, &fixed_cache[&p.geometry_id]);
+            design_text.push_str(&row);
+            design_text.push('\n');
+            records.push(record_from_row(
+                row,
+                &idx,
+                &opts.out.join("designs.csv"),
+                records.len() + 2,
+            )?);
+        }
+        points.write(&text)?;
+        fixed.write(&fixed_text)?;
+        designs.write(&design_text)?;
+        if fixed_cache.len() > 4 * chunk {
+            // Sampled spaces have one geometry per design: keep the cache bounded by a chunk.
+            fixed_cache.retain(|&g, _| params.iter().any(|p| p.geometry_id == g));
+        }
+        obs.progress(((hi - start) * space.j.len()) as u64, total_points);
+        if last_sync.elapsed().as_secs_f64() > 1.0 || c + 1 == n_chunks {
+            points.sync()?;
+            fixed.sync()?;
+            designs.sync()?;
+            progress.chunks_done = c + 1;
+            progress.points_len = points.len;
+            progress.fixed_len = fixed.len;
+            progress.designs_len = designs.len;
+            let json =
+                serde_json::to_string(&progress).map_err(|e| Error::invalid(e.to_string()))?;
+            write_atomic(&progress_path, &json)?;
+            last_sync = Instant::now();
+        }
+    }
+    points.commit()?;
+    fixed.commit()?;
+    let pareto_ids = write_ranked(&opts.out, &records)?;
+    drop(designs);
+    let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
+    let _ = std::fs::remove_file(&progress_path);
+    let wall_s = t0.elapsed().as_secs_f64();
+    let summary = SweepSummary {
+        designs: end - start,
+        points: total_points,
+        fixed_points: fixed_evaluated,
+        wall_s,
+        resumed_chunks: first_chunk,
+        pareto: pareto_ids.iter().map(|&i| start + i).collect(),
+    };
+    let run = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "space_file": space.source.display().to_string(),
+        "space_sha256": space.space_sha256,
+        "inputs_sha256": space.inputs_sha256,
+        "backend": backend.describe(),
+        "threads": rayon::current_num_threads(),
+        "designs_total": space.len(),
+        "shard": opts.shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
+        "design_range": [start, end],
+        "objectives": space.objectives.iter().map(|o| format!("{}:{}", if o.maximise {"max"} else {"min"}, o.column)).collect::<Vec<_>>(),
+        "designs": summary.designs,
+        "trimmed_points": summary.points,
+        "fixed_points_evaluated": summary.fixed_points,
+        "resumed_chunks": first_chunk,
+        "wall_s": wall_s,
+        "points_per_second": summary.points as f64 / wall_s,
+    });
+    write_atomic(
+        &opts.out.join("run.json"),
+        &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
+    )?;
+    Ok(summary)
+}
+
+/// The lowest design id with this design's geometry.
+fn first_design_of_geometry(space: &Space, p: &DesignParams) -> usize {
+    match space.sampling {
+        space::Sampling::Grid => {
+            let inner: usize = space.axes.values[space::GEOMETRY_AXES..]
+                .iter()
+                .map(Vec::len)
+                .product();
+            p.geometry_id * inner
+        }
+        space::Sampling::LatinHypercube { .. } => p.design_id,
+    }
+}
