@@ -117,7 +117,7 @@ pub fn point_result(
 }
 
 /// Solves `blade` at each speed of `speeds` [m/s] in order. Each point's section solves start from the
-/// previous point's roots; a free blade also starts from the previous point's δβ (0 for the first, or
+/// previous point's roots; a free blade starts from the previous points' δβ (0 for the first, or
 /// after a failed point), so the trim follows one branch.
 pub fn solve_speeds<A: SectionModel>(
     blade: &Blade<A>,
@@ -128,8 +128,15 @@ pub fn solve_speeds<A: SectionModel>(
 ) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(speeds.len());
     let mut cache = PsiCache::new();
-    let mut start = 0.0;
+    // Trim start: the previous point's δβ, extrapolated along V from the two before it when both
+    // trimmed freely (a first-order predictor saves about one blade evaluation per point).
+    let mut history: Vec<(f64, f64)> = Vec::new();
     for &v in speeds {
+        let start = match history.as_slice() {
+            [.., (v0, d0), (v1, d1)] if v1 != v0 => d1 + (d1 - d0) * (v - v1) / (v1 - v0),
+            [.., (_, d1)] => *d1,
+            [] => 0.0,
+        };
         let c = condition(blade, fluid, rpm, v);
         let solved = match mode {
             BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
@@ -141,11 +148,11 @@ pub fn solve_speeds<A: SectionModel>(
                     &TrimSettings::with_stops(stop_min, stop_max),
                     &mut cache,
                 );
-                start = if s.status == PointStatus::NotConverged {
-                    0.0
-                } else {
-                    s.dbeta
-                };
+                match s.status {
+                    PointStatus::Ok => history.push((v, s.dbeta)),
+                    PointStatus::NotConverged => history.clear(),
+                    _ => history = vec![(v, s.dbeta)],
+                }
                 s
             }
         };

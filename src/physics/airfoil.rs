@@ -20,8 +20,22 @@ pub struct Coefficients<T> {
 /// A section model: coefficients from angle of attack [rad], Reynolds number and Mach number.
 /// Tabulated polars slot in behind this trait.
 pub trait SectionModel: Sync + Send {
-    /// Coefficients at `alpha` [rad], Reynolds number `re` and Mach number `mach` (already capped).
-    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T>;
+    /// Lift coefficient and stall flag at `alpha` [rad], Reynolds number `re`, Mach `mach` (capped).
+    /// Split from drag so the ψ iteration, which needs only lift, skips the drag.
+    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool);
+    /// Drag and moment coefficients, given the lift `cl` and stall flag from [`SectionModel::lift`].
+    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T);
+    /// All coefficients at `alpha` [rad], Reynolds number `re` and Mach number `mach` (capped).
+    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T> {
+        let (cl, stalled) = self.lift(alpha, re, mach);
+        let (cd, cm) = self.drag_moment(alpha, cl, stalled, re, mach);
+        Coefficients {
+            cl,
+            cd,
+            cm,
+            stalled,
+        }
+    }
     /// Zero-lift angle of attack [rad]; QPROP starts its ψ iteration from β − α₀.
     fn alpha_zero_lift(&self) -> f64;
     /// Chord fraction of the aerodynamic centre (0.25 by default).
@@ -135,20 +149,23 @@ const MACH_DRAG_FACTOR: f64 = 10.0;
 
 impl SectionModel for LinearAirfoil {
     #[inline(always)]
-    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T> {
+    fn lift<T: Real>(&self, alpha: T, _re: T, mach: T) -> (T, bool) {
         // Prandtl–Glauert on the linear lift; `mach` is capped upstream (M² ≤ 0.9).
         let pg = (T::cst(1.0) - mach * mach).sqrt();
-        let mut cl = (T::cst(self.cl0) + alpha.scale(self.cla)) / pg;
+        let cl = (T::cst(self.cl0) + alpha.scale(self.cla)) / pg;
         let alpha_cl0 = self.cl0 / self.cla;
-        let mut stalled = false;
         // As QPROP: the stalled value drops the PG factor.
         if cl.val() > self.clmax {
-            cl = (alpha - T::cst(alpha_cl0)).cos().scale(self.clmax);
-            stalled = true;
+            ((alpha - T::cst(alpha_cl0)).cos().scale(self.clmax), true)
         } else if cl.val() < self.clmin {
-            cl = (alpha - T::cst(alpha_cl0)).cos().scale(self.clmin);
-            stalled = true;
+            ((alpha - T::cst(alpha_cl0)).cos().scale(self.clmin), true)
+        } else {
+            (cl, false)
         }
+    }
+
+    #[inline(always)]
+    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
         let cd2 = if cl.val() > self.clcd0 {
             self.cd2u
         } else {
@@ -166,12 +183,7 @@ impl SectionModel for LinearAirfoil {
             let s = (alpha - T::cst(alpha_cd0)).sin();
             cd = cd + (s * s).scale(2.0);
         }
-        Coefficients {
-            cl,
-            cd,
-            cm: T::cst(self.cm0),
-            stalled,
-        }
+        (cd, T::cst(self.cm0))
     }
 
     fn alpha_zero_lift(&self) -> f64 {

@@ -2,7 +2,7 @@
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
 use super::airfoil::SectionModel;
-use super::section::{section_state, solve_section, Condition, Panel};
+use super::section::{section_state, solve_section, Condition, Panel, PsiStart};
 
 /// A blade on its integration panels, with the section model of each panel.
 #[derive(Clone, Debug)]
@@ -28,6 +28,10 @@ pub struct Loads {
     pub moment: f64,
     /// dM/dδβ [N·m/rad] (zero unless derivatives were asked for).
     pub dmoment_ddbeta: f64,
+    /// dT/dδβ [N/rad] (zero unless derivatives were asked for).
+    pub dthrust_ddbeta: f64,
+    /// dQ/dδβ [N·m/rad] (zero unless derivatives were asked for).
+    pub dtorque_ddbeta: f64,
     /// Panels whose ψ solve did not converge.
     pub unconverged_sections: u32,
     /// Panels with reversed wake flow (λw ≤ 0).
@@ -73,8 +77,18 @@ pub struct SectionRecord {
 /// derivative, the start is predicted to first order in the change of δβ.
 #[derive(Clone, Debug, Default)]
 pub struct PsiCache {
-    /// (ψ, dψ/dδβ, δβ) of each panel's last root.
-    roots: Vec<(f64, f64, f64)>,
+    /// Each panel's last solve.
+    roots: Vec<CachedRoot>,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum CachedRoot {
+    /// Nothing usable: start from QPROP's ψ₀.
+    Cold,
+    /// A root ψ, its slope dψ/dδβ, at δβ.
+    Root(f64, f64, f64),
+    /// No root existed; the closest approach ψ.
+    NoRoot(f64),
 }
 
 impl PsiCache {
@@ -117,7 +131,7 @@ impl<A: SectionModel> Blade<A> {
         let warm = cache.roots.len() == n;
         if !warm {
             cache.roots.clear();
-            cache.roots.resize(n, (f64::NAN, 0.0, 0.0));
+            cache.roots.resize(n, CachedRoot::Cold);
         }
         if let Some(s) = sections.as_deref_mut() {
             s.clear();
@@ -125,21 +139,20 @@ impl<A: SectionModel> Blade<A> {
         let b = self.blades as f64;
         let mut out = Loads::default();
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
-            let (psi, slope, at) = cache.roots[i];
-            let start = if warm && psi.is_finite() {
-                Some(psi + slope * (dbeta - at))
-            } else {
-                None
+            let start = match cache.roots[i] {
+                CachedRoot::Cold => PsiStart::Qprop,
+                CachedRoot::Root(psi, slope, at) => PsiStart::Warm(psi + slope * (dbeta - at)),
+                CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
             };
             let sol = if with_derivative {
                 solve_section::<2, A>(dbeta, p, c, af, start)
             } else {
                 solve_section::<1, A>(dbeta, p, c, af, start)
             };
-            cache.roots[i] = if sol.converged && !sol.reversed {
-                (sol.psi, sol.dpsi_ddbeta, dbeta)
-            } else {
-                (f64::NAN, 0.0, 0.0)
+            cache.roots[i] = match (sol.converged, sol.reversed) {
+                (true, false) => CachedRoot::Root(sol.psi, sol.dpsi_ddbeta, dbeta),
+                (true, true) => CachedRoot::Cold,
+                (false, _) => CachedRoot::NoRoot(sol.psi),
             };
             out.unconverged_sections += u32::from(!sol.converged);
             out.reversed_sections += u32::from(sol.reversed);
@@ -147,6 +160,8 @@ impl<A: SectionModel> Blade<A> {
             out.torque += b * sol.ft * p.r * p.dr;
             out.moment += sol.dm * p.dr;
             out.dmoment_ddbeta += sol.ddm_ddbeta * p.dr;
+            out.dthrust_ddbeta += b * sol.dfa_ddbeta * p.dr;
+            out.dtorque_ddbeta += b * sol.dft_ddbeta * p.r * p.dr;
             if let Some(s) = sections.as_deref_mut() {
                 let st = section_state(sol.psi, dbeta, p, c, af);
                 s.push(SectionRecord {

@@ -81,15 +81,31 @@ const TIP_EXPONENT_CAP: f64 = 20.0;
 /// Smallest |λw| kept in the tip factor, so a section exactly at Wa = 0 stays finite.
 const LAMBDA_FLOOR: f64 = 1e-12;
 
-/// Section state at ψ and blade rotation δβ (PHYSICS.md §1–4).
+/// The part of the section state the ψ iteration needs: the residual and what it was built from.
+#[derive(Clone, Copy, Debug)]
+pub struct Residual<T> {
+    /// Γ − ½·c·cl·W [m²/s].
+    pub residual: T,
+    wa: T,
+    wt: T,
+    w: T,
+    alpha: T,
+    mach: T,
+    re: T,
+    cl: T,
+    stalled: bool,
+    reversed: bool,
+}
+
+/// The residual of the section solve at ψ and blade rotation δβ (PHYSICS.md §1–2).
 #[inline(always)]
-pub fn section_state<T: Real, A: SectionModel>(
+pub fn section_residual<T: Real, A: SectionModel>(
     psi: T,
     dbeta: T,
     p: &Panel,
     c: &Condition,
     af: &A,
-) -> SectionState<T> {
+) -> Residual<T> {
     let ua = c.v_axial;
     let ut = c.omega * p.r;
     let u = (ua * ua + ut * ut).sqrt();
@@ -122,32 +138,65 @@ pub fn section_state<T: Real, A: SectionModel>(
         mach = T::cst(MACH_SQ_CAP.sqrt());
     }
     let re = w.scale(c.rho * p.chord / c.mu);
-    let co = af.coefficients(alpha, re, mach);
-    let residual = gamma - (co.cl * w).scale(0.5 * p.chord);
-
-    let half_rho_c_w = w.scale(0.5 * c.rho * p.chord);
-    let fa = half_rho_c_w * (co.cl * wt - co.cd * wa);
-    let ft = half_rho_c_w * (co.cl * wa + co.cd * wt);
-    let q = (w * w).scale(0.5 * c.rho);
-    let cn = co.cl * alpha.cos() + co.cd * alpha.sin();
-    let dm = q.scale(p.chord * p.chord) * co.cm - (q * cn).scale(p.chord * p.arm);
-    SectionState {
-        residual,
+    let (cl, stalled) = af.lift(alpha, re, mach);
+    Residual {
+        residual: gamma - (cl * w).scale(0.5 * p.chord),
         wa,
         wt,
         w,
         alpha,
-        cl: co.cl,
-        cd: co.cd,
-        cm: co.cm,
-        re,
         mach,
+        re,
+        cl,
+        stalled,
+        reversed,
+    }
+}
+
+/// Drag, loads and pivot moment from a residual state (PHYSICS.md §2–4).
+#[inline(always)]
+pub fn section_loads<T: Real, A: SectionModel>(
+    r: &Residual<T>,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+) -> SectionState<T> {
+    let (cd, cm) = af.drag_moment(r.alpha, r.cl, r.stalled, r.re, r.mach);
+    let half_rho_c_w = r.w.scale(0.5 * c.rho * p.chord);
+    let fa = half_rho_c_w * (r.cl * r.wt - cd * r.wa);
+    let ft = half_rho_c_w * (r.cl * r.wa + cd * r.wt);
+    let q = (r.w * r.w).scale(0.5 * c.rho);
+    let cn = r.cl * r.alpha.cos() + cd * r.alpha.sin();
+    let dm = q.scale(p.chord * p.chord) * cm - (q * cn).scale(p.chord * p.arm);
+    SectionState {
+        residual: r.residual,
+        wa: r.wa,
+        wt: r.wt,
+        w: r.w,
+        alpha: r.alpha,
+        cl: r.cl,
+        cd,
+        cm,
+        re: r.re,
+        mach: r.mach,
         fa,
         ft,
         dm,
-        stalled: co.stalled,
-        reversed,
+        stalled: r.stalled,
+        reversed: r.reversed,
     }
+}
+
+/// Full section state at ψ and blade rotation δβ (PHYSICS.md §1–4).
+#[inline(always)]
+pub fn section_state<T: Real, A: SectionModel>(
+    psi: T,
+    dbeta: T,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+) -> SectionState<T> {
+    section_loads(&section_residual(psi, dbeta, p, c, af), p, c, af)
 }
 
 /// Newton step limit [rad] (QPROP's).
@@ -157,9 +206,9 @@ const PSI_STEP_LIMIT: f64 = 0.1;
 /// evaluation less is needed than a convergence check on the next iterate would take.
 const PSI_ACCEPT: f64 = 1e-6;
 /// Newton iterations before the bracketing fallback.
-const PSI_NEWTON_ITERS: usize = 40;
+const PSI_NEWTON_ITERS: usize = 20;
 /// Samples of the bracketing scan over the full circle of ψ.
-const PSI_SCAN_SAMPLES: usize = 96;
+const PSI_SCAN_SAMPLES: usize = 64;
 
 /// A solved section: the root ψ and its loads per unit span, with dM/dδβ when asked.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -180,6 +229,10 @@ pub struct SectionSolution {
     pub dm: f64,
     /// Total derivative of `dm` with δβ (ψ following) [N·m/m/rad].
     pub ddm_ddbeta: f64,
+    /// Total derivative of `fa` with δβ [N/m/rad].
+    pub dfa_ddbeta: f64,
+    /// Total derivative of `ft` with δβ [N/m/rad].
+    pub dft_ddbeta: f64,
 }
 
 /// QPROP's initial ψ: max(atan2(Ua, Ut), β + δβ − α₀).
@@ -197,11 +250,20 @@ fn outputs<const N: usize>(
     s: f64,
     converged: bool,
 ) -> SectionSolution {
-    let (dpsi, ddm) = if N > 1 {
-        let dpsi = -st.residual.d[1] / st.residual.d[0];
-        (dpsi, st.dm.d[1] + st.dm.d[0] * dpsi)
+    // Without a root, ψ does not follow δβ (the closest approach is a minimum of |residual|, where
+    // dψ/dδβ = −R_δβ/R_ψ would blow up): take ψ as held.
+    let dpsi = if N > 1 && converged {
+        -st.residual.d[1] / st.residual.d[0]
     } else {
-        (0.0, 0.0)
+        0.0
+    };
+    let total = |x: &Dual<N>| {
+        let t = if N > 1 { x.d[1] + x.d[0] * dpsi } else { 0.0 };
+        if t.is_finite() {
+            t
+        } else {
+            0.0
+        }
     };
     SectionSolution {
         psi: psi + s,
@@ -211,8 +273,26 @@ fn outputs<const N: usize>(
         fa: st.fa.v + s * st.fa.d[0],
         ft: st.ft.v + s * st.ft.d[0],
         dm: st.dm.v + s * st.dm.d[0],
-        ddm_ddbeta: if ddm.is_finite() { ddm } else { 0.0 },
+        ddm_ddbeta: total(&st.dm),
+        dfa_ddbeta: total(&st.fa),
+        dft_ddbeta: total(&st.ft),
     }
+}
+
+#[inline(always)]
+fn residual_n<const N: usize, A: SectionModel>(
+    psi: f64,
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+) -> Residual<Dual<N>> {
+    let db = if N > 1 {
+        Dual::var(dbeta, 1)
+    } else {
+        Dual::cst(dbeta)
+    };
+    section_residual(Dual::<N>::var(psi, 0), db, p, c, af)
 }
 
 #[inline(always)]
@@ -223,58 +303,179 @@ fn state_n<const N: usize, A: SectionModel>(
     c: &Condition,
     af: &A,
 ) -> SectionState<Dual<N>> {
-    let db = if N > 1 {
-        Dual::var(dbeta, 1)
-    } else {
-        Dual::cst(dbeta)
-    };
-    section_state(Dual::<N>::var(psi, 0), db, p, c, af)
+    section_loads(&residual_n::<N, A>(psi, dbeta, p, c, af), p, c, af)
 }
 
-/// Solves one section at δβ: QPROP's clipped Newton from `start` (QPROP's own start when `None`), with
-/// a scan-and-bisect fallback that takes the sign change nearest the start. Where the residual has no
-/// root at all (QPROP's model admits none, e.g. a negatively loaded tip near static conditions), the
-/// closest approach is returned, flagged not converged. `N = 2` also gives dM/dδβ.
+/// Where a section solve starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PsiStart {
+    /// QPROP's own ψ₀ (the parity path).
+    Qprop,
+    /// A predicted root from a nearby solve.
+    Warm(f64),
+    /// A nearby solve found no root; its closest approach.
+    NoRoot(f64),
+}
+
+/// Solves one section at δβ: QPROP's clipped Newton (from a warm start when given, falling back to
+/// QPROP's ψ₀ if that fails or lands on a reversed-flow branch), then a scan-and-bisect over the
+/// whole circle of ψ that takes the sign change nearest QPROP's ψ₀. Where the residual has no root at
+/// all (QPROP's model admits none, e.g. a negatively loaded tip near static conditions), the closest
+/// approach is returned, flagged not converged. `N = 2` also gives dM/dδβ.
 #[inline]
 pub fn solve_section<const N: usize, A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
-    start: Option<f64>,
+    start: PsiStart,
 ) -> SectionSolution {
-    let qprop_start = || qprop_psi_start(dbeta, p, c, af);
-    let warm = start.filter(|s| s.is_finite());
-    let sol = newton::<N, A>(dbeta, p, c, af, warm.unwrap_or_else(qprop_start));
-    if warm.is_some() && (!sol.converged || sol.reversed) {
-        // A warm start may slide onto another branch; QPROP's start decides, as in QPROP.
-        return newton::<N, A>(dbeta, p, c, af, qprop_start());
+    let q = qprop_psi_start(dbeta, p, c, af);
+    let eval = |psi: f64, converged: bool| {
+        outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
+    };
+    match start {
+        PsiStart::Warm(w) if w.is_finite() => {
+            if let Some(s) = newton::<N, A>(dbeta, p, c, af, w).filter(|s| !s.reversed) {
+                return s;
+            }
+        }
+        PsiStart::NoRoot(g) if g.is_finite() => {
+            let (psi, converged) = local_search(dbeta, p, c, af, g);
+            return match converged {
+                true => newton::<N, A>(dbeta, p, c, af, psi).unwrap_or_else(|| eval(psi, true)),
+                false => eval(psi, false),
+            };
+        }
+        _ => {}
     }
-    sol
+    if let Some(s) = newton::<N, A>(dbeta, p, c, af, q) {
+        return s;
+    }
+    let (psi, converged) = bracket_psi(dbeta, p, c, af, q);
+    eval(psi, converged)
 }
 
+/// Clipped Newton from `psi0`; `None` if it does not converge.
 fn newton<const N: usize, A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
     psi0: f64,
-) -> SectionSolution {
+) -> Option<SectionSolution> {
     let mut psi = psi0;
     for _ in 0..PSI_NEWTON_ITERS {
-        let st = state_n::<N, A>(psi, dbeta, p, c, af);
-        let (res, slope) = (st.residual.v, st.residual.d[0]);
+        let r = residual_n::<N, A>(psi, dbeta, p, c, af);
+        let (res, slope) = (r.residual.v, r.residual.d[0]);
         if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
-            break;
+            return None;
         }
         let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
         if step.abs() < PSI_ACCEPT {
-            return outputs(&st, psi, step, true);
+            return Some(outputs(&section_loads(&r, p, c, af), psi, step, true));
         }
         psi += step;
     }
-    let (psi, converged) = bracket_psi(dbeta, p, c, af, psi0);
-    outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
+    None
+}
+
+/// Around a previous closest approach `g`: a root if a sign change is within ±0.15 rad, else the
+/// refined closest approach (not converged).
+fn local_search<A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+    g: f64,
+) -> (f64, bool) {
+    const HALF: f64 = 0.15;
+    const SAMPLES: usize = 12;
+    let h = 2.0 * HALF / SAMPLES as f64;
+    let f = |x: f64| residual_f64(x, dbeta, p, c, af);
+    let mut a = g - HALF;
+    let mut fa = f(a);
+    let mut closest = (a, fa.abs());
+    for i in 1..=SAMPLES {
+        let b = g - HALF + h * i as f64;
+        let fb = f(b);
+        if fb.abs() < closest.1 {
+            closest = (b, fb.abs());
+        }
+        if fa.is_finite() && fb.is_finite() && (fa <= 0.0) != (fb <= 0.0) {
+            return bisect(dbeta, p, c, af, a, b, fa);
+        }
+        a = b;
+        fa = fb;
+    }
+    (
+        golden_min_abs(dbeta, p, c, af, closest.0 - h, closest.0 + h),
+        false,
+    )
+}
+
+/// The ψ of smallest |residual| in [x0, x1] (golden section, one evaluation per step).
+fn golden_min_abs<A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+    mut x0: f64,
+    mut x1: f64,
+) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let f = |x: f64| residual_f64(x, dbeta, p, c, af).abs();
+    let (mut m0, mut m1) = (x1 - g * (x1 - x0), x0 + g * (x1 - x0));
+    let (mut f0, mut f1) = (f(m0), f(m1));
+    // 30 steps shrink the bracket by 0.618^30 ≈ 5e-7: ample for a closest approach.
+    for _ in 0..30 {
+        if f0 < f1 {
+            x1 = m1;
+            m1 = m0;
+            f1 = f0;
+            m0 = x1 - g * (x1 - x0);
+            f0 = f(m0);
+        } else {
+            x0 = m0;
+            m0 = m1;
+            f0 = f1;
+            m1 = x0 + g * (x1 - x0);
+            f1 = f(m1);
+        }
+    }
+    0.5 * (x0 + x1)
+}
+
+/// Bisects a sign change of the residual on [a, b]; converged only if the residual is small there
+/// (a jump at the stall switch changes sign without a root).
+fn bisect<A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+    mut a: f64,
+    mut b: f64,
+    mut fa: f64,
+) -> (f64, bool) {
+    for _ in 0..200 {
+        if b - a < 1e-13 {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        let fm = residual_f64(m, dbeta, p, c, af);
+        if (fm <= 0.0) == (fa <= 0.0) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    let psi = 0.5 * (a + b);
+    let scale = (c.omega * p.r).abs().max(c.v_axial.abs()) * p.chord;
+    (
+        psi,
+        residual_f64(psi, dbeta, p, c, af).abs() <= 1e-6 * scale.max(1e-12),
+    )
 }
 
 /// The ψ root alone (for radial dumps and tests).
@@ -285,12 +486,13 @@ pub fn solve_psi<A: SectionModel>(
     af: &A,
     start: Option<f64>,
 ) -> (f64, bool) {
+    let start = start.map_or(PsiStart::Qprop, PsiStart::Warm);
     let s = solve_section::<1, A>(dbeta, p, c, af, start);
     (s.psi, s.converged)
 }
 
 fn residual_f64<A: SectionModel>(psi: f64, dbeta: f64, p: &Panel, c: &Condition, af: &A) -> f64 {
-    section_state(psi, dbeta, p, c, af).residual
+    section_residual(psi, dbeta, p, c, af).residual
 }
 
 /// Fallback: scan ψ over (ψ_U − π, ψ_U + π), pick the sign change nearest `psi0` and bisect it; with
@@ -325,41 +527,11 @@ fn bracket_psi<A: SectionModel>(
         a = b;
         fa = fb;
     }
-    let Some((mut a, mut b, mut fa)) = best else {
-        let (mut x0, mut x1) = (closest.0 - h, closest.0 + h);
-        let g = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..60 {
-            let (m0, m1) = (x1 - g * (x1 - x0), x0 + g * (x1 - x0));
-            let (f0, f1) = (
-                residual_f64(m0, dbeta, p, c, af).abs(),
-                residual_f64(m1, dbeta, p, c, af).abs(),
-            );
-            if f0 < f1 {
-                x1 = m1;
-            } else {
-                x0 = m0;
-            }
-        }
-        return (0.5 * (x0 + x1), false);
-    };
-    for _ in 0..200 {
-        if b - a < 1e-13 {
-            break;
-        }
-        let m = 0.5 * (a + b);
-        let fm = residual_f64(m, dbeta, p, c, af);
-        if (fm <= 0.0) == (fa <= 0.0) {
-            a = m;
-            fa = fm;
-        } else {
-            b = m;
-        }
+    match best {
+        Some((a, b, fa)) => bisect(dbeta, p, c, af, a, b, fa),
+        None => (
+            golden_min_abs(dbeta, p, c, af, closest.0 - h, closest.0 + h),
+            false,
+        ),
     }
-    let psi = 0.5 * (a + b);
-    // A sign change across a jump (the stall switch) is not a root: check the residual is small.
-    let scale = (c.omega * p.r).abs().max(c.v_axial.abs()) * p.chord;
-    (
-        psi,
-        residual_f64(psi, dbeta, p, c, af).abs() <= 1e-6 * scale.max(1e-12),
-    )
 }

@@ -68,6 +68,9 @@ pub struct TrimSettings {
     pub max_iterations: u32,
     /// Largest step before the root is bracketed [rad].
     pub max_search_step: f64,
+    /// A Newton step below this is taken with a first-order correction of the loads and ends the
+    /// iteration [rad].
+    pub accept_step: f64,
 }
 
 impl TrimSettings {
@@ -79,6 +82,7 @@ impl TrimSettings {
             tolerance: 1e-10,
             max_iterations: 100,
             max_search_step: 5f64.to_radians(),
+            accept_step: 1e-5,
         }
     }
 }
@@ -142,6 +146,7 @@ pub fn solve_trim<A: SectionModel>(
     // Bracket: M(lo) > 0 > M(hi), lo < hi.
     let mut lo: Option<f64> = None;
     let mut hi: Option<f64> = None;
+    let mut widths: Vec<f64> = Vec::new();
     let done = |x: f64, l: Loads, st: PointStatus, n: u32| Solved {
         dbeta: x,
         loads: l,
@@ -157,6 +162,23 @@ pub fn solve_trim<A: SectionModel>(
         if m.abs() <= m_floor && dm < 0.0 {
             return done(x, l, PointStatus::Ok, n);
         }
+        // A Newton step this small lands within O(step²) ≈ 1e-10 rad of the root: take it with the
+        // first-order correction of the loads instead of one more evaluation.
+        let step = -m / dm;
+        let target = x + step;
+        let inside = target >= s.stop_min
+            && target <= s.stop_max
+            && lo.is_none_or(|a| target > a)
+            && hi.is_none_or(|b| target < b);
+        if dm < 0.0 && step.abs() < s.accept_step && inside && l.unconverged_sections == 0 {
+            let corrected = Loads {
+                thrust: l.thrust + step * l.dthrust_ddbeta,
+                torque: l.torque + step * l.dtorque_ddbeta,
+                moment: l.moment + step * dm,
+                ..l
+            };
+            return done(target, corrected, PointStatus::Ok, n);
+        }
         if m > 0.0 {
             lo = Some(x);
         } else {
@@ -165,7 +187,11 @@ pub fn solve_trim<A: SectionModel>(
         let next = match (lo, hi) {
             (Some(a), Some(b)) if a < b => {
                 let newton = x - m / dm;
-                if dm < 0.0 && newton > a && newton < b {
+                widths.push(b - a);
+                // Bisect when Newton has not halved the bracket in two steps (rtsafe's guard).
+                let slow =
+                    widths.len() > 2 && widths[widths.len() - 1] > 0.5 * widths[widths.len() - 3];
+                if dm < 0.0 && newton > a && newton < b && !slow {
                     newton
                 } else {
                     0.5 * (a + b)
@@ -190,8 +216,10 @@ pub fn solve_trim<A: SectionModel>(
         let step = next - x;
         x = next;
         l = eval(x, &mut n);
+        // A closed bracket holds a + → − crossing: stable for the blade's motion even where a section
+        // without a root makes the local derivative unreliable.
         let bracket_closed = matches!((lo, hi), (Some(a), Some(b)) if (b - a).abs() < s.tolerance);
-        if (step.abs() < s.tolerance || bracket_closed) && l.dmoment_ddbeta < 0.0 {
+        if bracket_closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0) {
             return done(x, l, PointStatus::Ok, n);
         }
     }

@@ -61,6 +61,7 @@ pub fn front_indices(points: &[Vec<f64>]) -> Vec<usize> {
 }
 
 /// Crowding distance of each point within its front (∞ at each objective's extremes).
+#[allow(clippy::needless_range_loop)] // k indexes the objective inside each point
 pub fn crowding(points: &[Vec<f64>], rank: &[usize]) -> Vec<f64> {
     let n_fronts = rank.iter().max().map_or(0, |m| m + 1);
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); n_fronts];
