@@ -36,6 +36,24 @@ enum Command {
     Sweep(SweepArgs),
     /// Join shard outputs of one space and re-rank.
     Merge(MergeArgs),
+    /// Measure trimmed and fixed-pitch points per second on a space (default: the shipped one).
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Space file.
+    #[arg(default_value = "designs/heinzen-graupner-10x8.space.toml")]
+    space: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Minimum seconds per measurement.
+    #[arg(long, default_value_t = 3.0)]
+    seconds: f64,
+    /// Results file (JSON).
+    #[arg(long, default_value = "results/bench.json")]
+    out: PathBuf,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -343,6 +361,73 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
+    use freepitch::sweep::bench::{jobs, throughput};
+    if !(a.seconds.is_finite() && a.seconds > 0.0) {
+        return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
+    }
+    let space = load_space(&a.space)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("starting worker threads")?;
+    let (free, fixed) = (jobs(&space, false), jobs(&space, true));
+    let (trim_pps, trim_n, trim_s) = pool.install(|| throughput(&CpuBackend, &free, a.seconds));
+    let (fixed_pps, fixed_n, fixed_s) = pool.install(|| throughput(&CpuBackend, &fixed, a.seconds));
+    let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
+    let opts = SweepOptions {
+        out: tmp.clone(),
+        shard: None,
+        resume: false,
+    };
+    let summary =
+        pool.install(|| run_sweep(&space, &opts, &CpuBackend, &freepitch::sweep::Silent))?;
+    let _ = std::fs::remove_dir_all(&tmp);
+    let threads = pool.current_num_threads();
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    println!(
+        "freepitch bench on {} ({} designs x {} J), CPU path, {threads} threads, {cpu}",
+        space.name,
+        space.len(),
+        space.j.len()
+    );
+    println!(
+        "  trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)"
+    );
+    println!("  fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
+    println!(
+        "  sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
+        summary.points as f64 / summary.wall_s
+    );
+    println!("  GPU path: not built (issue 4)");
+    let json = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "space": a.space.display().to_string(),
+        "cpu_model": cpu,
+        "threads": threads,
+        "cpu_trimmed_points_per_s": trim_pps,
+        "cpu_fixed_points_per_s": fixed_pps,
+        "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
+        "gpu": serde_json::Value::Null,
+    });
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        prepare_out_dir(dir, "--out")?;
+    }
+    write_atomic(
+        &a.out,
+        &(serde_json::to_string_pretty(&json).expect("json") + "\n"),
+    )?;
+    println!("  wrote {}", a.out.display());
+    Ok(())
+}
+
 fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     let n = merge(&a.dirs, &a.out)?;
     println!(
@@ -422,6 +507,7 @@ fn main() -> ExitCode {
         Command::Analyze(a) => run_analyze(a),
         Command::Sweep(a) => run_sweep_cmd(a),
         Command::Merge(a) => run_merge(a),
+        Command::Bench(a) => run_bench(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -85,8 +85,14 @@ pub struct PsiCache {
 enum CachedRoot {
     /// Nothing usable: start from QPROP's ψ₀.
     Cold,
-    /// A root ψ, its slope dψ/dδβ, at δβ.
-    Root(f64, f64, f64),
+    /// A root ψ at (δβ, V), with its slopes dψ/dδβ (exact) and dψ/dV (from the previous speed).
+    Root {
+        psi: f64,
+        dpsi_ddbeta: f64,
+        dbeta: f64,
+        v: f64,
+        dpsi_dv: f64,
+    },
     /// No root existed; the closest approach ψ.
     NoRoot(f64),
 }
@@ -139,9 +145,16 @@ impl<A: SectionModel> Blade<A> {
         let b = self.blades as f64;
         let mut out = Loads::default();
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
-            let start = match cache.roots[i] {
+            let prev = cache.roots[i];
+            let start = match prev {
                 CachedRoot::Cold => PsiStart::Qprop,
-                CachedRoot::Root(psi, slope, at) => PsiStart::Warm(psi + slope * (dbeta - at)),
+                CachedRoot::Root {
+                    psi,
+                    dpsi_ddbeta,
+                    dbeta: at,
+                    v,
+                    dpsi_dv,
+                } => PsiStart::Warm(psi + dpsi_ddbeta * (dbeta - at) + dpsi_dv * (c.v_axial - v)),
                 CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
             };
             let sol = if with_derivative {
@@ -150,7 +163,32 @@ impl<A: SectionModel> Blade<A> {
                 solve_section::<1, A>(dbeta, p, c, af, start)
             };
             cache.roots[i] = match (sol.converged, sol.reversed) {
-                (true, false) => CachedRoot::Root(sol.psi, sol.dpsi_ddbeta, dbeta),
+                (true, false) => {
+                    // dψ/dV from the last root at another speed, corrected for the change of δβ.
+                    let dpsi_dv = match prev {
+                        CachedRoot::Root {
+                            psi,
+                            dpsi_ddbeta,
+                            dbeta: at,
+                            v,
+                            dpsi_dv,
+                        } => {
+                            if v != c.v_axial {
+                                (sol.psi - psi - dpsi_ddbeta * (dbeta - at)) / (c.v_axial - v)
+                            } else {
+                                dpsi_dv
+                            }
+                        }
+                        _ => 0.0,
+                    };
+                    CachedRoot::Root {
+                        psi: sol.psi,
+                        dpsi_ddbeta: sol.dpsi_ddbeta,
+                        dbeta,
+                        v: c.v_axial,
+                        dpsi_dv: if dpsi_dv.is_finite() { dpsi_dv } else { 0.0 },
+                    }
+                }
                 (true, true) => CachedRoot::Cold,
                 (false, _) => CachedRoot::NoRoot(sol.psi),
             };

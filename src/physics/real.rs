@@ -23,6 +23,8 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
+    /// Sine and cosine together (one libm call).
+    fn sin_cos(self) -> (Self, Self);
     /// Natural exponential.
     fn exp(self) -> Self;
     /// Arc cosine (argument in [-1, 1]).
@@ -73,6 +75,10 @@ impl Real for f64 {
     #[inline(always)]
     fn cos(self) -> Self {
         f64::cos(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
     }
     #[inline(always)]
     fn exp(self) -> Self {
@@ -196,11 +202,16 @@ impl<const N: usize> Real for Dual<N> {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        self.chain(self.v.sin(), self.v.cos())
+        self.sin_cos().0
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        self.chain(self.v.cos(), -self.v.sin())
+        self.sin_cos().1
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.v.sin_cos();
+        (self.chain(s, c), self.chain(c, -s))
     }
     #[inline(always)]
     fn exp(self) -> Self {

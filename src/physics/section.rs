@@ -109,8 +109,9 @@ pub fn section_residual<T: Real, A: SectionModel>(
     let ua = c.v_axial;
     let ut = c.omega * p.r;
     let u = (ua * ua + ut * ut).sqrt();
-    let wa = T::cst(0.5 * ua) + psi.sin().scale(0.5 * u);
-    let wt = T::cst(0.5 * ut) + psi.cos().scale(0.5 * u);
+    let (sin_psi, cos_psi) = psi.sin_cos();
+    let wa = T::cst(0.5 * ua) + sin_psi.scale(0.5 * u);
+    let wt = T::cst(0.5 * ut) + cos_psi.scale(0.5 * u);
     let vt = T::cst(ut) - wt;
     let r_over_tip = p.r / c.tip_radius;
     let lambda = (wa / wt).scale(r_over_tip);
@@ -166,7 +167,8 @@ pub fn section_loads<T: Real, A: SectionModel>(
     let fa = half_rho_c_w * (r.cl * r.wt - cd * r.wa);
     let ft = half_rho_c_w * (r.cl * r.wa + cd * r.wt);
     let q = (r.w * r.w).scale(0.5 * c.rho);
-    let cn = r.cl * r.alpha.cos() + cd * r.alpha.sin();
+    let (sin_a, cos_a) = r.alpha.sin_cos();
+    let cn = r.cl * cos_a + cd * sin_a;
     let dm = q.scale(p.chord * p.chord) * cm - (q * cn).scale(p.chord * p.arm);
     SectionState {
         residual: r.residual,

@@ -6,6 +6,7 @@
 //! inputs: not on the thread count, the chunk size, the shard split or an interruption and `--resume`.
 
 pub mod backend;
+pub mod bench;
 pub mod merge;
 pub mod pareto;
 pub mod space;
@@ -527,7 +528,9 @@ pub fn run_sweep(
             fixed_cache.retain(|&g, _| params.iter().any(|p| p.geometry_id == g));
         }
         obs.progress(((hi - start) * space.j.len()) as u64, total_points);
-        if last_sync.elapsed().as_secs_f64() > 1.0 || c + 1 == n_chunks {
+        // Progress (what --resume trusts) is written only after the data it counts is synced;
+        // throttled so small chunks do not turn the sweep into an fsync benchmark.
+        if last_sync.elapsed().as_secs_f64() > 0.2 || c + 1 == n_chunks {
             points.sync()?;
             fixed.sync()?;
             designs.sync()?;
