@@ -116,9 +116,8 @@ pub fn point_result(
     }
 }
 
-/// Solves `blade` at each speed of `speeds` [m/s] in order. Each point's section solves start from the
-/// previous point's roots; a free blade starts from the previous points' δβ (0 for the first, or
-/// after a failed point), so the trim follows one branch.
+/// Solves `blade` at each speed of `speeds` [m/s] in order. A free blade starts from the previous
+/// points' δβ (0 for the first, or after a failed point), so the trim follows one branch.
 pub fn solve_speeds<A: SectionModel>(
     blade: &Blade<A>,
     fluid: &Fluid,
@@ -138,6 +137,10 @@ pub fn solve_speeds<A: SectionModel>(
             [] => 0.0,
         };
         let c = condition(blade, fluid, rpm, v);
+        // Each point's first evaluation starts every section from QPROP's own ψ₀, so where a section
+        // has several roots the point gets QPROP's (and the GPU kernel's, which solves each point on
+        // its own); later evaluations of the trim warm-start from it.
+        cache.clear();
         let solved = match mode {
             BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
             BladeMode::Free { stop_min, stop_max } => {

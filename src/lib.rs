@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod batch;
 pub mod design;
 pub mod error;
+pub mod gpu;
 pub mod list;
 pub mod metrics;
 pub mod output;

@@ -4,10 +4,11 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
 use freepitch::design::{load_design, Design};
+use freepitch::gpu::{choose_backend, BackendChoice, GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::physics::PivotSpec;
-use freepitch::sweep::backend::CpuBackend;
+use freepitch::sweep::backend::{Backend, CpuBackend};
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
 use freepitch::sweep::{
@@ -54,6 +55,9 @@ struct BenchArgs {
     /// Results file (JSON).
     #[arg(long, default_value = "results/bench.json")]
     out: PathBuf,
+    /// Skip the GPU path.
+    #[arg(long)]
+    cpu_only: bool,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -282,7 +286,7 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-struct Bar(Option<indicatif::ProgressBar>);
+struct Bar(Option<indicatif::ProgressBar>, bool);
 
 impl Observer for Bar {
     fn progress(&self, done: u64, total: u64) {
@@ -290,6 +294,21 @@ impl Observer for Bar {
             b.set_length(total);
             b.set_position(done);
         }
+    }
+    fn notice(&self, message: &str) {
+        match &self.0 {
+            Some(b) => b.println(format!("notice: {message}")),
+            None if !self.1 => eprintln!("notice: {message}"),
+            None => {}
+        }
+    }
+}
+
+fn backend_choice(b: BackendArg) -> BackendChoice {
+    match b {
+        BackendArg::Cpu => BackendChoice::Cpu,
+        BackendArg::Gpu => BackendChoice::Gpu,
+        BackendArg::Auto => BackendChoice::Auto,
     }
 }
 
@@ -303,18 +322,6 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
             None => base,
         }
     });
-    match a.backend {
-        BackendArg::Gpu => {
-            return Err(Error::invalid(
-                "--backend gpu: this build has no GPU backend yet (issue 4); use --backend cpu",
-            )
-            .into())
-        }
-        BackendArg::Auto if !a.quiet => {
-            eprintln!("backend auto: CPU path (this build has no GPU backend yet)")
-        }
-        _ => {}
-    }
     if a.threads == Some(0) {
         return Err(Error::invalid("--threads 0: give at least 1").into());
     }
@@ -334,13 +341,20 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let observer = Bar(bar);
+    let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
+    let (backend, note) = pool
+        .install(|| choose_backend(backend_choice(a.backend), &calibration))
+        .map_err(|e| Error::invalid(format!("--backend: {e}")))?;
+    if !a.quiet {
+        eprintln!("{note}");
+    }
+    let observer = Bar(bar, a.quiet);
     let opts = SweepOptions {
         out: out.clone(),
         shard,
         resume: a.resume,
     };
-    let summary = pool.install(|| run_sweep(&space, &opts, &CpuBackend, &observer))?;
+    let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
     if let Some(b) = &observer.0 {
         b.finish_and_clear();
     }
@@ -372,8 +386,12 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         .build()
         .context("starting worker threads")?;
     let (free, fixed) = (jobs(&space, false), jobs(&space, true));
-    let (trim_pps, trim_n, trim_s) = pool.install(|| throughput(&CpuBackend, &free, a.seconds));
-    let (fixed_pps, fixed_n, fixed_s) = pool.install(|| throughput(&CpuBackend, &fixed, a.seconds));
+    let (trim_pps, trim_n, trim_s) = pool
+        .install(|| throughput(&CpuBackend, &free, a.seconds))
+        .map_err(Error::invalid)?;
+    let (fixed_pps, fixed_n, fixed_s) = pool
+        .install(|| throughput(&CpuBackend, &fixed, a.seconds))
+        .map_err(Error::invalid)?;
     let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
     let opts = SweepOptions {
         out: tmp.clone(),
@@ -393,20 +411,65 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         })
         .unwrap_or_else(|| "unknown".into());
     println!(
-        "freepitch bench on {} ({} designs x {} J), CPU path, {threads} threads, {cpu}",
+        "freepitch bench on {} ({} designs x {} J = {} trimmed points per pass)",
         space.name,
         space.len(),
-        space.j.len()
+        space.j.len(),
+        space.len() * space.j.len()
     );
+    println!("  CPU path ({threads} threads, {cpu}):");
+    println!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
+    println!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
     println!(
-        "  trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)"
-    );
-    println!("  fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
-    println!(
-        "  sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
+        "    sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
         summary.points as f64 / summary.wall_s
     );
-    println!("  GPU path: not built (issue 4)");
+    let gpu_json = if a.cpu_only {
+        println!("  GPU path: skipped (--cpu-only)");
+        serde_json::Value::Null
+    } else {
+        match GpuContext::new() {
+            Err(e) => {
+                println!("  GPU path: {e}");
+                serde_json::json!({"error": e})
+            }
+            Ok(context) => {
+                let gpu = GpuBackend { context };
+                gpu.solve(&free[..free.len().min(8)])
+                    .map_err(Error::invalid)?; // warm-up: pipeline, buffers
+                let before = gpu.context.timings();
+                let (g_pps, g_n, g_s) =
+                    throughput(&gpu, &free, a.seconds).map_err(Error::invalid)?;
+                let after = gpu.context.timings();
+                let compute_pps =
+                    (after.points - before.points) as f64 / (after.compute_s - before.compute_s);
+                let label = if gpu.context.adapter.software {
+                    "  (software rasteriser: these are CPU timings, not GPU timings)"
+                } else {
+                    ""
+                };
+                println!("  GPU path ({}):{label}", gpu.describe());
+                println!("    trimmed points/s end to end (pack, upload, compute, readback): {g_pps:>12.0}   ({g_n} points in {g_s:.2} s)");
+                println!("    trimmed points/s of compute alone (submit to completion):     {compute_pps:>12.0}");
+                println!(
+                    "    ratio GPU end to end / CPU path: {:.2}x",
+                    g_pps / trim_pps
+                );
+                serde_json::json!({
+                    "adapter": gpu.context.adapter.name,
+                    "driver": gpu.context.adapter.driver,
+                    "wgpu_backend": gpu.context.adapter.backend,
+                    "device_type": gpu.context.adapter.device_type,
+                    "software_rasteriser": gpu.context.adapter.software,
+                    "trimmed_points_per_s": g_pps,
+                    "compute_only_trimmed_points_per_s": compute_pps,
+                    "upload_s": after.upload_s - before.upload_s,
+                    "compute_s": after.compute_s - before.compute_s,
+                    "readback_s": after.readback_s - before.readback_s,
+                })
+            }
+        }
+    };
     let json = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "space": a.space.display().to_string(),
@@ -415,7 +478,7 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         "cpu_trimmed_points_per_s": trim_pps,
         "cpu_fixed_points_per_s": fixed_pps,
         "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
-        "gpu": serde_json::Value::Null,
+        "gpu": gpu_json,
     });
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         prepare_out_dir(dir, "--out")?;

@@ -219,7 +219,9 @@ pub fn solve_trim<A: SectionModel>(
         // A closed bracket holds a + → − crossing: stable for the blade's motion even where a section
         // without a root makes the local derivative unreliable.
         let bracket_closed = matches!((lo, hi), (Some(a), Some(b)) if (b - a).abs() < s.tolerance);
-        if bracket_closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0) {
+        // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
+        let inside = x > s.stop_min && x < s.stop_max;
+        if bracket_closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0 && inside) {
             return done(x, l, PointStatus::Ok, n);
         }
     }

@@ -21,11 +21,20 @@ pub struct Job {
 }
 
 /// Solves batches of jobs; results per job, in job order, points in speed order.
-pub trait Backend: Sync {
+pub trait Backend: Sync + Send {
     /// A short description for logs and `run.json`.
     fn describe(&self) -> String;
-    /// Solves every job.
-    fn solve(&self, jobs: &[Job]) -> Vec<Vec<PointResult>>;
+    /// Solves every job; an error means none of the results can be used (the caller may retry the
+    /// jobs elsewhere).
+    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String>;
+    /// Designs per chunk this backend works best with (`None`: the space's own setting).
+    fn preferred_chunk_designs(&self) -> Option<usize> {
+        None
+    }
+    /// The GPU context, when this backend has one (for provenance and timings).
+    fn gpu(&self) -> Option<&crate::gpu::GpuContext> {
+        None
+    }
 }
 
 /// The f64 reference path, parallel over jobs with rayon (each job sequential along J, so warm
@@ -37,10 +46,11 @@ impl Backend for CpuBackend {
         format!("cpu (rayon, {} threads)", rayon::current_num_threads())
     }
 
-    fn solve(&self, jobs: &[Job]) -> Vec<Vec<PointResult>> {
-        jobs.par_iter()
+    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String> {
+        Ok(jobs
+            .par_iter()
             .with_max_len(1)
             .map(|j| solve_speeds(&j.blade, &j.fluid, j.rpm, &j.speeds, j.mode))
-            .collect()
+            .collect())
     }
 }

@@ -14,6 +14,7 @@ struct ShardRun {
     total: usize,
     inputs: String,
     objectives: Vec<String>,
+    resolution: f64,
 }
 
 fn read_run(dir: &Path) -> Result<ShardRun> {
@@ -43,6 +44,9 @@ fn read_run(dir: &Path) -> Result<ShardRun> {
             .as_str()
             .ok_or_else(|| bad("inputs_sha256"))?
             .to_string(),
+        resolution: v["rank_resolution"]
+            .as_f64()
+            .ok_or_else(|| bad("rank_resolution"))?,
         objectives: v["objectives"]
             .as_array()
             .ok_or_else(|| bad("objectives"))?
@@ -94,7 +98,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     runs.sort_by_key(|r| r.range.0);
     let first = &runs[0];
     for r in &runs {
-        if r.inputs != first.inputs || r.total != first.total || r.objectives != first.objectives {
+        if r.inputs != first.inputs
+            || r.total != first.total
+            || r.objectives != first.objectives
+            || r.resolution != first.resolution
+        {
             return Err(Error::invalid(format!(
                 "merge: {} comes from different inputs than {} (space, base design or objectives differ)",
                 r.dir.display(),
@@ -172,7 +180,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             )?);
         }
     }
-    write_ranked(out, &records)?;
+    write_ranked(out, &records, first.resolution)?;
     let run = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),
@@ -180,6 +188,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         "designs_total": first.total,
         "design_range": [0, first.total],
         "objectives": first.objectives,
+        "rank_resolution": first.resolution,
     });
     write_atomic(
         &out.join("run.json"),

@@ -30,6 +30,8 @@ use std::time::Instant;
 pub trait Observer: Sync {
     /// `done` of `total` trimmed points are complete.
     fn progress(&self, done: u64, total: u64);
+    /// Something the user should know (a backend fell back to the CPU path, …).
+    fn notice(&self, _message: &str) {}
 }
 
 /// An observer that ignores everything.
@@ -230,9 +232,41 @@ pub fn record_from_row(
     Ok(DesignRecord { row, objectives })
 }
 
+/// Objective values rounded to `resolution` of each objective's range over the records, so designs
+/// that differ only by round-off (a pitch offset that the free blade trims away, f32 against f64)
+/// tie instead of dominating each other by the last bit.
+pub fn quantize(records: &[DesignRecord], resolution: f64) -> Vec<Vec<f64>> {
+    let m = records.first().map_or(0, |r| r.objectives.len());
+    let mut lo = vec![f64::INFINITY; m];
+    let mut hi = vec![f64::NEG_INFINITY; m];
+    for r in records {
+        for (k, &x) in r.objectives.iter().enumerate() {
+            lo[k] = lo[k].min(x);
+            hi[k] = hi[k].max(x);
+        }
+    }
+    records
+        .iter()
+        .map(|r| {
+            r.objectives
+                .iter()
+                .enumerate()
+                .map(|(k, &x)| {
+                    let span = hi[k] - lo[k];
+                    if resolution > 0.0 && span > 0.0 {
+                        ((x - lo[k]) / (span * resolution)).round()
+                    } else {
+                        x
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Ranks the records and writes `designs.csv` and `pareto.csv` into `dir`. Returns rank-1 indices.
-pub fn write_ranked(dir: &Path, records: &[DesignRecord]) -> Result<Vec<usize>> {
-    let objs: Vec<Vec<f64>> = records.iter().map(|r| r.objectives.clone()).collect();
+pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Result<Vec<usize>> {
+    let objs = quantize(records, resolution);
     let (rank, crowd) = pareto::rank(&objs);
     let header = designs_header();
     let mut all = String::with_capacity(records.len() * 512);
@@ -263,6 +297,7 @@ pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<Poin
     let job = free_job(space, &d, prepared.blade, rpm);
     let mut pts = backend::CpuBackend
         .solve(std::slice::from_ref(&job))
+        .expect("the CPU path does not fail")
         .remove(0);
     fix_j(&mut pts, &space.j);
     (
@@ -391,7 +426,10 @@ pub fn run_sweep(
     let (start, end) = opts
         .shard
         .map_or((0, space.len()), |s| s.range(space.len()));
-    let chunk = space.chunk_designs;
+    let chunk = backend
+        .preferred_chunk_designs()
+        .unwrap_or(space.chunk_designs)
+        .max(1);
     let n_chunks = (end - start).div_ceil(chunk);
     let progress_path = opts.out.join(PROGRESS_FILE);
     let mut progress = Progress {
@@ -443,6 +481,8 @@ pub fn run_sweep(
     let mut fixed_cache: HashMap<usize, Metrics> = HashMap::new();
     let mut fixed_evaluated = 0u64;
     let mut last_sync = Instant::now();
+    let mut active: &dyn Backend = backend;
+    let mut fallback: Option<String> = None;
     obs.progress(
         (first_chunk * chunk * space.j.len()).min(total_points as usize) as u64,
         total_points,
@@ -485,7 +525,20 @@ pub fn run_sweep(
                 mode: BladeMode::Fixed { dbeta: 0.0 },
             });
         }
-        let mut results = backend.solve(&jobs);
+        let mut results = match active.solve(&jobs) {
+            Ok(r) => r,
+            Err(e) => {
+                // A device lost or out of memory mid-sweep: finish on the CPU path.
+                let msg = format!(
+                    "{} failed at designs {lo}..{hi}: {e}; finishing the sweep on the CPU path",
+                    active.describe()
+                );
+                obs.notice(&msg);
+                fallback = Some(msg);
+                active = &backend::CpuBackend;
+                active.solve(&jobs).expect("the CPU path does not fail")
+            }
+        };
         for r in results.iter_mut() {
             fix_j(r, &space.j);
         }
@@ -546,7 +599,7 @@ pub fn run_sweep(
     }
     points.commit()?;
     fixed.commit()?;
-    let pareto_ids = write_ranked(&opts.out, &records)?;
+    let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution)?;
     drop(designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
     let _ = std::fs::remove_file(&progress_path);
@@ -565,11 +618,28 @@ pub fn run_sweep(
         "space_sha256": space.space_sha256,
         "inputs_sha256": space.inputs_sha256,
         "backend": backend.describe(),
+        "backend_fallback": fallback,
+        "chunk_designs": chunk,
+        "gpu": backend.gpu().map(|g| {
+            let t = g.timings();
+            serde_json::json!({
+                "adapter": g.adapter.name,
+                "driver": g.adapter.driver,
+                "wgpu_backend": g.adapter.backend,
+                "device_type": g.adapter.device_type,
+                "software_rasteriser": g.adapter.software,
+                "upload_s": t.upload_s,
+                "compute_s": t.compute_s,
+                "readback_s": t.readback_s,
+                "points": t.points,
+            })
+        }),
         "threads": rayon::current_num_threads(),
         "designs_total": space.len(),
         "shard": opts.shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
         "design_range": [start, end],
         "objectives": space.objectives.iter().map(|o| format!("{}:{}", if o.maximise {"max"} else {"min"}, o.column)).collect::<Vec<_>>(),
+        "rank_resolution": space.rank_resolution,
         "designs": summary.designs,
         "trimmed_points": summary.points,
         "fixed_points_evaluated": summary.fixed_points,

@@ -56,6 +56,7 @@ struct OperatingFile {
 struct RankingFile {
     objectives: Option<Vec<String>>,
     envelope_fraction: Option<f64>,
+    resolution: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -184,6 +185,8 @@ pub struct Space {
     pub objectives: Vec<Objective>,
     /// Efficient-envelope fraction of the peak η.
     pub envelope_fraction: f64,
+    /// Ranking compares objectives rounded to this fraction of each objective's range.
+    pub rank_resolution: f64,
     /// Designs per chunk (unit of parallel work, streaming and resume).
     pub chunk_designs: usize,
 }
@@ -572,6 +575,12 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "ranking.envelope_fraction: {envelope_fraction} must be within (0, 1)"
         )));
     }
+    let rank_resolution = f.ranking.resolution.unwrap_or(DEFAULT_RANK_RESOLUTION);
+    if !(0.0..0.1).contains(&rank_resolution) {
+        return Err(bad(format!(
+            "ranking.resolution: {rank_resolution} must be within [0, 0.1)"
+        )));
+    }
     let chunk_designs = f.run.chunk_designs.unwrap_or(64);
     if chunk_designs == 0 {
         return Err(bad("run.chunk_designs: must be at least 1".into()));
@@ -608,6 +617,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
         j,
         objectives,
         envelope_fraction,
+        rank_resolution,
         chunk_designs,
     })
 }
@@ -622,6 +632,9 @@ fn geometry_file_text(base_path: &Path, base_text: &str) -> String {
     })
     .unwrap_or_default()
 }
+
+/// Default ranking resolution: 1e-4 of each objective's range (f32 GPU metrics agree to ~1e-5).
+pub const DEFAULT_RANK_RESOLUTION: f64 = 1e-4;
 
 /// Columns of `designs.csv` that can be ranking objectives.
 pub fn objective_columns() -> Vec<String> {

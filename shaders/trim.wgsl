@@ -1,0 +1,456 @@
+// freepitch: the physics core in WGSL, f32. One invocation solves one (design, V) point: fixed blade,
+// or the free blade trimmed between its stops. Mirrors src/physics/{real,airfoil,section,blade,trim}.rs
+// function for function (each tagged `mirrors …`); iteration counts are fixed bounds.
+// Keep the structs in sync with src/gpu/layout.rs (sizes and offsets are checked by tests/gpu_layout.rs).
+
+// ---- data (keep in sync with src/gpu/layout.rs) -------------------------------------------------
+
+struct Params {
+    n_points: u32,
+    row_stride: u32,   // invocations per dispatch row (2-D dispatch beyond 65,535 workgroups)
+    point_offset: u32, // first point of this dispatch
+    _pad: u32,
+}
+
+struct Panel {
+    r: f32, dr: f32, chord: f32, beta: f32,
+    arm: f32, cl0: f32, cla: f32, clmin: f32,
+    clmax: f32, cd0: f32, cd2u: f32, cd2l: f32,
+    clcd0: f32, reref: f32, reexp: f32, cm0: f32,
+}
+
+struct Design {
+    rho: f32, mu: f32, speed_of_sound: f32, blades: f32,
+    tip_radius: f32, omega: f32, stop_min: f32, stop_max: f32,
+    dbeta_fixed: f32, mode: u32, panel_offset: u32, n_panels: u32,
+}
+
+struct Point {
+    design: u32,
+    v: f32,
+}
+
+struct PointOut {
+    dbeta: f32, thrust: f32, torque: f32, moment: f32,
+    dmoment: f32, status: u32, reversed: u32, evaluations: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> panels: array<Panel>;
+@group(0) @binding(2) var<storage, read> designs: array<Design>;
+@group(0) @binding(3) var<storage, read> points: array<Point>;
+@group(0) @binding(4) var<storage, read_write> results: array<PointOut>;
+
+const PI: f32 = 3.14159265358979;
+const MAX_PANELS: u32 = 64u;
+const MODE_FREE: u32 = 0u;
+const STATUS_OK: u32 = 0u;
+const STATUS_STOP_MIN: u32 = 1u;
+const STATUS_STOP_MAX: u32 = 2u;
+const STATUS_REVERSED: u32 = 3u;
+const STATUS_NOT_CONVERGED: u32 = 4u;
+
+// ---- dual numbers: (value, d/dpsi, d/ddbeta) — mirrors src/physics/real.rs ----------------------
+
+alias D = vec3<f32>;
+
+fn dc(x: f32) -> D { return D(x, 0.0, 0.0); }
+fn dmul(a: D, b: D) -> D { return D(a.x * b.x, a.y * b.x + a.x * b.y, a.z * b.x + a.x * b.z); }
+fn ddiv(a: D, b: D) -> D {
+    let v = a.x / b.x;
+    return D(v, (a.y - v * b.y) / b.x, (a.z - v * b.z) / b.x);
+}
+fn dchain(a: D, v: f32, dv: f32) -> D { return D(v, a.y * dv, a.z * dv); }
+fn dsqrt(a: D) -> D { let s = sqrt(a.x); return dchain(a, s, 0.5 / s); }
+fn dsin(a: D) -> D { return dchain(a, sin(a.x), cos(a.x)); }
+fn dcos(a: D) -> D { return dchain(a, cos(a.x), -sin(a.x)); }
+fn dexp(a: D) -> D { let e = exp(a.x); return dchain(a, e, e); }
+fn dacos(a: D) -> D { return dchain(a, acos(a.x), -1.0 / sqrt(max(1.0 - a.x * a.x, 1e-30))); }
+fn datan2(y: D, x: D) -> D {
+    let r2 = y.x * y.x + x.x * x.x;
+    return D(atan2(y.x, x.x), (x.x * y.y - y.x * x.y) / r2, (x.x * y.z - y.x * x.z) / r2);
+}
+fn dpow(a: D, p: f32) -> D { let y = pow(a.x, p); return dchain(a, y, p * y / a.x); }
+fn dabs(a: D) -> D { if (a.x < 0.0) { return -a; } return a; }
+
+// ---- airfoil — mirrors LinearAirfoil::{lift, drag_moment} ----------------------------------------
+
+struct Lift { cl: D, stalled: bool }
+
+fn lift(p: Panel, alpha: D, mach: D) -> Lift {
+    let pg = dsqrt(dc(1.0) - dmul(mach, mach));
+    let cl = ddiv(dc(p.cl0) + alpha * p.cla, pg);
+    let alpha_cl0 = p.cl0 / p.cla;
+    if (cl.x > p.clmax) { return Lift(dcos(alpha - dc(alpha_cl0)) * p.clmax, true); }
+    if (cl.x < p.clmin) { return Lift(dcos(alpha - dc(alpha_cl0)) * p.clmin, true); }
+    return Lift(cl, false);
+}
+
+fn drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
+    var cd2 = p.cd2l;
+    if (cl.x > p.clcd0) { cd2 = p.cd2u; }
+    let dcl = cl - dc(p.clcd0);
+    let re_corr = dpow(re * (1.0 / p.reref), p.reexp);
+    var cd = dmul(dc(p.cd0) + dmul(dcl, dcl * cd2), re_corr);
+    if (mach.x > 0.7) {
+        let dm = mach - dc(0.7);
+        cd = cd + dmul(dmul(dm, dm), dm) * 10.0;
+    }
+    if (stalled) {
+        let alpha_cd0 = (p.clcd0 - p.cl0) / p.cla;
+        let s = dsin(alpha - dc(alpha_cd0));
+        cd = cd + dmul(s, s) * 2.0;
+    }
+    return cd;
+}
+
+// ---- section — mirrors section_residual / section_loads -----------------------------------------
+
+struct Residual {
+    residual: D, wa: D, wt: D, w: D, alpha: D, mach: D, re: D, cl: D,
+    stalled: bool, reversed: bool,
+}
+
+fn section_residual(psi: D, dbeta: D, p: Panel, d: Design, v: f32) -> Residual {
+    let ua = v;
+    let ut = d.omega * p.r;
+    let u = sqrt(ua * ua + ut * ut);
+    let wa = dc(0.5 * ua) + dsin(psi) * (0.5 * u);
+    let wt = dc(0.5 * ut) + dcos(psi) * (0.5 * u);
+    let vt = dc(ut) - wt;
+    let r_over_tip = p.r / d.tip_radius;
+    let lambda = ddiv(wa, wt) * r_over_tip;
+    let reversed = lambda.x <= 0.0;
+    var lambda_abs = dabs(lambda);
+    if (lambda_abs.x < 1e-12) { lambda_abs = dc(1e-12); }
+    var f = ddiv(dc(0.5 * d.blades * (1.0 - r_over_tip)), lambda_abs);
+    if (f.x > 20.0) { f = dc(20.0); }
+    let tip_factor = dacos(dexp(-f)) * (2.0 / PI);
+    let k = 4.0 * d.tip_radius / (PI * d.blades * p.r);
+    let lk = lambda * k;
+    let gamma = dmul(dmul(vt, tip_factor) * (4.0 * PI * p.r / d.blades), dsqrt(dc(1.0) + dmul(lk, lk)));
+    let w = dsqrt(dmul(wa, wa) + dmul(wt, wt));
+    let phi = datan2(wa, wt);
+    let alpha = dc(p.beta) + dbeta - phi;
+    var mach = w * (1.0 / d.speed_of_sound);
+    if (mach.x * mach.x > 0.9) { mach = dc(sqrt(0.9)); }
+    let re = w * (d.rho * p.chord / d.mu);
+    let l = lift(p, alpha, mach);
+    let residual = gamma - dmul(l.cl, w) * (0.5 * p.chord);
+    return Residual(residual, wa, wt, w, alpha, mach, re, l.cl, l.stalled, reversed);
+}
+
+struct SectionLoads { fa: D, ft: D, dm: D }
+
+fn section_loads(r: Residual, p: Panel, d: Design) -> SectionLoads {
+    let cd = drag(p, r.alpha, r.cl, r.stalled, r.re, r.mach);
+    let half_rho_c_w = r.w * (0.5 * d.rho * p.chord);
+    let fa = dmul(half_rho_c_w, dmul(r.cl, r.wt) - dmul(cd, r.wa));
+    let ft = dmul(half_rho_c_w, dmul(r.cl, r.wa) + dmul(cd, r.wt));
+    let q = dmul(r.w, r.w) * (0.5 * d.rho);
+    let cn = dmul(r.cl, dcos(r.alpha)) + dmul(cd, dsin(r.alpha));
+    let dm = dmul(q * (p.chord * p.chord), dc(p.cm0)) - dmul(q, cn) * (p.chord * p.arm);
+    return SectionLoads(fa, ft, dm);
+}
+
+fn residual_value(psi: f32, dbeta: f32, p: Panel, d: Design, v: f32) -> f32 {
+    return section_residual(dc(psi), dc(dbeta), p, d, v).residual.x;
+}
+
+// ---- section solve — mirrors solve_section (Newton, bracket, no-root closest approach) -----------
+
+struct Solution {
+    psi: f32, dpsi_ddbeta: f32, converged: bool, reversed: bool,
+    fa: f32, ft: f32, dm: f32, ddm: f32, dfa: f32, dft: f32,
+}
+
+// Accept a Newton step below this [rad]: QPROP's 1e-6 is below f32 resolution of the residual.
+const PSI_ACCEPT: f32 = 2e-5;
+const PSI_STEP_LIMIT: f32 = 0.1;
+const PSI_NEWTON_ITERS: i32 = 20;
+const PSI_SCAN_SAMPLES: i32 = 64;
+
+// Total derivative with ddbeta, psi following (0 where not finite).
+fn total(x: D, dpsi: f32) -> f32 {
+    let t = x.z + x.y * dpsi;
+    if (!(abs(t) < 1e30)) { return 0.0; }
+    return t;
+}
+
+// mirrors outputs()
+fn outputs(p: Panel, d: Design, r: Residual, psi: f32, s: f32, converged: bool) -> Solution {
+    let l = section_loads(r, p, d);
+    var dpsi = 0.0;
+    if (converged) { dpsi = -r.residual.z / r.residual.y; }
+    if (!(abs(dpsi) < 1e30)) { dpsi = 0.0; }
+    return Solution(psi + s, dpsi, converged, r.reversed,
+        l.fa.x + s * l.fa.y, l.ft.x + s * l.ft.y, l.dm.x + s * l.dm.y,
+        total(l.dm, dpsi), total(l.fa, dpsi), total(l.ft, dpsi));
+}
+
+fn eval_at(psi: f32, dbeta: f32, p: Panel, d: Design, v: f32, converged: bool) -> Solution {
+    let r = section_residual(D(psi, 1.0, 0.0), D(dbeta, 0.0, 1.0), p, d, v);
+    return outputs(p, d, r, psi, 0.0, converged);
+}
+
+struct NewtonOut { ok: bool, sol: Solution }
+
+// mirrors newton()
+fn newton(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> NewtonOut {
+    var psi = psi0;
+    for (var i = 0; i < PSI_NEWTON_ITERS; i++) {
+        let r = section_residual(D(psi, 1.0, 0.0), D(dbeta, 0.0, 1.0), p, d, v);
+        let res = r.residual.x;
+        let slope = r.residual.y;
+        if (!(abs(res) < 1e30) || !(abs(slope) < 1e30) || slope == 0.0) { break; }
+        let step = clamp(-res / slope, -PSI_STEP_LIMIT, PSI_STEP_LIMIT);
+        if (abs(step) < PSI_ACCEPT) {
+            return NewtonOut(true, outputs(p, d, r, psi, step, true));
+        }
+        psi += step;
+    }
+    return NewtonOut(false, Solution(psi, 0.0, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+}
+
+struct Root { psi: f32, converged: bool }
+
+// mirrors bisect()
+fn bisect(dbeta: f32, p: Panel, d: Design, v: f32, a0: f32, b0: f32, fa0: f32) -> Root {
+    var a = a0; var b = b0; var fa = fa0;
+    for (var i = 0; i < 40; i++) {
+        let m = 0.5 * (a + b);
+        let fm = residual_value(m, dbeta, p, d, v);
+        if ((fm <= 0.0) == (fa <= 0.0)) { a = m; fa = fm; } else { b = m; }
+    }
+    let psi = 0.5 * (a + b);
+    let scale = max(max(abs(d.omega * p.r), abs(v)) * p.chord, 1e-12);
+    return Root(psi, abs(residual_value(psi, dbeta, p, d, v)) <= 1e-5 * scale);
+}
+
+// mirrors golden_min_abs()
+fn golden_min_abs(dbeta: f32, p: Panel, d: Design, v: f32, x0_in: f32, x1_in: f32) -> f32 {
+    let g = 0.618033988749895;
+    var x0 = x0_in; var x1 = x1_in;
+    var m0 = x1 - g * (x1 - x0); var m1 = x0 + g * (x1 - x0);
+    var f0 = abs(residual_value(m0, dbeta, p, d, v));
+    var f1 = abs(residual_value(m1, dbeta, p, d, v));
+    for (var i = 0; i < 30; i++) {
+        if (f0 < f1) {
+            x1 = m1; m1 = m0; f1 = f0; m0 = x1 - g * (x1 - x0);
+            f0 = abs(residual_value(m0, dbeta, p, d, v));
+        } else {
+            x0 = m0; m0 = m1; f0 = f1; m1 = x0 + g * (x1 - x0);
+            f1 = abs(residual_value(m1, dbeta, p, d, v));
+        }
+    }
+    return 0.5 * (x0 + x1);
+}
+
+// mirrors bracket_psi()
+fn bracket_psi(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> Root {
+    let psi_u = atan2(v, d.omega * p.r);
+    let lo = psi_u - PI + 1e-4;
+    let h = (2.0 * PI - 2e-4) / f32(PSI_SCAN_SAMPLES);
+    var found = false;
+    var best_a = 0.0; var best_b = 0.0; var best_fa = 0.0;
+    var closest = lo; var closest_f = 3.0e38;
+    var a = lo;
+    var fa = residual_value(a, dbeta, p, d, v);
+    for (var i = 1; i <= PSI_SCAN_SAMPLES; i++) {
+        let b = lo + h * f32(i);
+        let fb = residual_value(b, dbeta, p, d, v);
+        if (abs(fb) < closest_f) { closest = b; closest_f = abs(fb); }
+        if (abs(fa) < 1e30 && abs(fb) < 1e30 && ((fa <= 0.0) != (fb <= 0.0))) {
+            let dist = abs(0.5 * (a + b) - psi0);
+            if (!found || dist < abs(0.5 * (best_a + best_b) - psi0)) {
+                found = true; best_a = a; best_b = b; best_fa = fa;
+            }
+        }
+        a = b; fa = fb;
+    }
+    if (found) { return bisect(dbeta, p, d, v, best_a, best_b, best_fa); }
+    return Root(golden_min_abs(dbeta, p, d, v, closest - h, closest + h), false);
+}
+
+// mirrors local_search()
+fn local_search(dbeta: f32, p: Panel, d: Design, v: f32, g: f32) -> Root {
+    let half = 0.15;
+    let h = 2.0 * half / 12.0;
+    var a = g - half;
+    var fa = residual_value(a, dbeta, p, d, v);
+    var closest = a; var closest_f = abs(fa);
+    for (var i = 1; i <= 12; i++) {
+        let b = g - half + h * f32(i);
+        let fb = residual_value(b, dbeta, p, d, v);
+        if (abs(fb) < closest_f) { closest = b; closest_f = abs(fb); }
+        if (abs(fa) < 1e30 && abs(fb) < 1e30 && ((fa <= 0.0) != (fb <= 0.0))) {
+            return bisect(dbeta, p, d, v, a, b, fa);
+        }
+        a = b; fa = fb;
+    }
+    return Root(golden_min_abs(dbeta, p, d, v, closest - h, closest + h), false);
+}
+
+// Per-invocation ψ cache — mirrors PsiCache / CachedRoot (0 cold, 1 root, 2 no root).
+var<private> cache_kind: array<u32, 64>;
+var<private> cache_psi: array<f32, 64>;
+var<private> cache_slope: array<f32, 64>;
+var<private> cache_at: array<f32, 64>;
+
+// mirrors qprop_psi_start()
+fn qprop_start(dbeta: f32, p: Panel, d: Design, v: f32) -> f32 {
+    return max(atan2(v, d.omega * p.r), p.beta + dbeta + p.cl0 / p.cla);
+}
+
+// mirrors solve_section()
+fn solve_section(i: u32, dbeta: f32, p: Panel, d: Design, v: f32) -> Solution {
+    let q = qprop_start(dbeta, p, d, v);
+    let kind = cache_kind[i];
+    if (kind == 1u) {
+        let n = newton(dbeta, p, d, v, cache_psi[i] + cache_slope[i] * (dbeta - cache_at[i]));
+        if (n.ok && !n.sol.reversed) { return n.sol; }
+    } else if (kind == 2u) {
+        let r = local_search(dbeta, p, d, v, cache_psi[i]);
+        if (r.converged) {
+            let n = newton(dbeta, p, d, v, r.psi);
+            if (n.ok) { return n.sol; }
+            return eval_at(r.psi, dbeta, p, d, v, true);
+        }
+        return eval_at(r.psi, dbeta, p, d, v, false);
+    }
+    let n = newton(dbeta, p, d, v, q);
+    if (n.ok) { return n.sol; }
+    let r = bracket_psi(dbeta, p, d, v, q);
+    return eval_at(r.psi, dbeta, p, d, v, r.converged);
+}
+
+// ---- blade — mirrors Blade::loads ------------------------------------------------------------------
+
+struct Loads {
+    thrust: f32, torque: f32, moment: f32, dmoment: f32, dthrust: f32, dtorque: f32,
+    unconverged: u32, reversed: u32,
+}
+
+fn blade_loads(d: Design, v: f32, dbeta: f32) -> Loads {
+    var out = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u);
+    for (var i = 0u; i < d.n_panels; i++) {
+        let p = panels[d.panel_offset + i];
+        let s = solve_section(i, dbeta, p, d, v);
+        if (s.converged && !s.reversed) {
+            cache_kind[i] = 1u; cache_psi[i] = s.psi; cache_slope[i] = s.dpsi_ddbeta; cache_at[i] = dbeta;
+        } else if (s.converged) {
+            cache_kind[i] = 0u;
+        } else {
+            cache_kind[i] = 2u; cache_psi[i] = s.psi;
+        }
+        if (!s.converged) { out.unconverged += 1u; }
+        if (s.reversed) { out.reversed += 1u; }
+        out.thrust += d.blades * s.fa * p.dr;
+        out.torque += d.blades * s.ft * p.r * p.dr;
+        out.moment += s.dm * p.dr;
+        out.dmoment += s.ddm * p.dr;
+        out.dthrust += d.blades * s.dfa * p.dr;
+        out.dtorque += d.blades * s.dft * p.r * p.dr;
+    }
+    return out;
+}
+
+fn moment_scale(d: Design, v: f32) -> f32 {
+    let q_tip = 0.5 * d.rho * (d.omega * d.tip_radius) * (d.omega * d.tip_radius) + 0.5 * d.rho * v * v;
+    var s = 0.0;
+    for (var i = 0u; i < d.n_panels; i++) {
+        let p = panels[d.panel_offset + i];
+        s += q_tip * p.chord * p.chord * p.dr;
+    }
+    return s;
+}
+
+// ---- trim — mirrors solve_trim (same search, f32 tolerances, fixed iteration bound) ------------
+
+const TRIM_MAX_ITERS: u32 = 60u;
+const TRIM_TOL: f32 = 1e-6;
+const TRIM_ACCEPT: f32 = 2e-5;
+const TRIM_SEARCH_STEP: f32 = 0.0872664626; // 5 deg
+
+fn classify(l: Loads, status: u32) -> u32 {
+    if (l.unconverged > 0u) { return STATUS_NOT_CONVERGED; }
+    if (status == STATUS_OK && l.reversed > 0u) { return STATUS_REVERSED; }
+    return status;
+}
+
+fn finish(x: f32, l: Loads, status: u32, n: u32) -> PointOut {
+    return PointOut(x, l.thrust, l.torque, l.moment, l.dmoment, classify(l, status), l.reversed, n);
+}
+
+fn solve_trim(d: Design, v: f32) -> PointOut {
+    var x = clamp(0.0, d.stop_min, d.stop_max);
+    var n = 1u;
+    var l = blade_loads(d, v, x);
+    let m_floor = 1e-7 * moment_scale(d, v);
+    var has_lo = false; var lo = 0.0;
+    var has_hi = false; var hi = 0.0;
+    var w1 = 1e30; var w2 = 1e30; // bracket widths one and two steps ago
+    loop {
+        if (n >= TRIM_MAX_ITERS) { break; }
+        let m = l.moment;
+        let dm = l.dmoment;
+        if (!(abs(m) < 1e30)) { break; }
+        if (abs(m) <= m_floor && dm < 0.0) { return finish(x, l, STATUS_OK, n); }
+        let step0 = -m / dm;
+        let landing = x + step0;
+        let inside = landing >= d.stop_min && landing <= d.stop_max && (!has_lo || landing > lo) && (!has_hi || landing < hi);
+        if (dm < 0.0 && abs(step0) < TRIM_ACCEPT && inside && l.unconverged == 0u) {
+            var c = l;
+            c.thrust = l.thrust + step0 * l.dthrust;
+            c.torque = l.torque + step0 * l.dtorque;
+            c.moment = l.moment + step0 * dm;
+            return finish(landing, c, STATUS_OK, n);
+        }
+        if (m > 0.0) { has_lo = true; lo = x; } else { has_hi = true; hi = x; }
+        var next = x;
+        if (has_lo && has_hi && lo < hi) {
+            let newton_x = x - m / dm;
+            let width = hi - lo;
+            let slow = width > 0.5 * w2;
+            w2 = w1; w1 = width;
+            if (dm < 0.0 && newton_x > lo && newton_x < hi && !slow) { next = newton_x; } else { next = 0.5 * (lo + hi); }
+        } else {
+            var newton_step = 3.0e38;
+            if (dm < 0.0) { newton_step = abs(m / dm); }
+            if (m > 0.0) {
+                if (x >= d.stop_max) { return finish(x, l, STATUS_STOP_MAX, n); }
+                next = min(x + min(newton_step, TRIM_SEARCH_STEP), d.stop_max);
+            } else {
+                if (x <= d.stop_min) { return finish(x, l, STATUS_STOP_MIN, n); }
+                next = max(x - min(newton_step, TRIM_SEARCH_STEP), d.stop_min);
+            }
+        }
+        let step = next - x;
+        let closed = has_lo && has_hi && abs(hi - lo) < TRIM_TOL;
+        x = next;
+        n += 1u;
+        l = blade_loads(d, v, x);
+        // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
+        let strictly_inside = x > d.stop_min && x < d.stop_max;
+        if (closed || (abs(step) < TRIM_TOL && l.dmoment < 0.0 && strictly_inside)) { return finish(x, l, STATUS_OK, n); }
+    }
+    var out = finish(x, l, STATUS_OK, n);
+    out.status = STATUS_NOT_CONVERGED;
+    return out;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let local_index = gid.y * params.row_stride + gid.x;
+    if (local_index >= params.n_points) { return; }
+    let index = params.point_offset + local_index;
+    let pt = points[index];
+    let d = designs[pt.design];
+    for (var i = 0u; i < MAX_PANELS; i++) { cache_kind[i] = 0u; }
+    if (d.mode == MODE_FREE) {
+        results[index] = solve_trim(d, pt.v);
+    } else {
+        let l = blade_loads(d, pt.v, d.dbeta_fixed);
+        results[index] = finish(d.dbeta_fixed, l, STATUS_OK, 1u);
+    }
+}
