@@ -5,10 +5,12 @@
 pub mod analyze;
 pub mod batch;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod list;
 pub mod metrics;
 pub mod output;
 pub mod physics;
+pub mod simulate;
 
 pub use error::{Error, Result};

@@ -7,6 +7,7 @@ use freepitch::design::{load_design, Design};
 use freepitch::list::parse_list;
 use freepitch::output::prepare_out_dir;
 use freepitch::physics::PivotSpec;
+use freepitch::simulate;
 use freepitch::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,6 +23,20 @@ struct Cli {
 enum Command {
     /// Analyse one design along a J or V list (free blade trimmed, or fixed).
     Analyze(AnalyzeArgs),
+    /// Time-domain run of a free and a fixed blade with a motor on a flight-speed profile.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// Simulation file (*.sim.toml; format in docs/simulate.md).
+    sim: PathBuf,
+    /// Output directory [default: results/<sim file stem>/].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No summary on stdout.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -185,10 +200,31 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let sim = simulate::load_simulation(&a.sim)?;
+    let out = a.out.unwrap_or_else(|| simulate::default_out_dir(&a.sim));
+    prepare_out_dir(&out, "--out")?;
+    let result = simulate::run(&sim);
+    simulate::write_results(&out, &sim, &result)
+        .with_context(|| format!("writing into {}", out.display()))?;
+    if !a.quiet {
+        print!("{}", simulate::summary(&sim, &result));
+        println!("  wrote {} ({:.2} s)", out.display(), started.elapsed().as_secs_f64());
+    }
+    for t in [&result.free, &result.fixed] {
+        if let Some(why) = &t.ended_early {
+            eprintln!("warning: the {} run ended early: {why}", t.mode.name());
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
+        Command::Simulate(a) => run_simulate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
