@@ -254,7 +254,7 @@ impl DynamicModel {
                 return Err(format!("{name} {x} must be zero or positive"));
             }
         }
-        if !(self.stops.min < self.stops.max) {
+        if self.stops.min.is_nan() || self.stops.max.is_nan() || self.stops.min >= self.stops.max {
             return Err("the lower stop must be below the upper stop".into());
         }
         self.motor.validate()?;

@@ -158,14 +158,16 @@ impl Energy {
     pub fn disk_residual(&self) -> f64 {
         self.motor_work - (self.shaft_work + self.disk_damping_loss + self.disk_kinetic_change)
     }
-    /// Pivot work − (pitch damping losses + stop losses + blade kinetic energy change) [J], where the
-    /// stops' loss is −(stop work) − (stop spring energy change); zero up to the integration error.
+    /// Pivot work − (pitch damping losses + stop losses + blade kinetic energy change + stop spring
+    /// energy change) [J], where the stops' loss is −(stop work) − (stop spring energy change); zero up
+    /// to the integration error.
     pub fn blade_residual(&self) -> f64 {
         self.pivot_work
             - (self.blade_damping_loss
                 + self.aero_damping_loss
                 + self.stop_loss()
-                + self.blade_kinetic_change)
+                + self.blade_kinetic_change
+                + self.stop_potential_change)
     }
     /// Energy the stop dampers dissipated [J].
     pub fn stop_loss(&self) -> f64 {

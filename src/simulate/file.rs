@@ -203,7 +203,8 @@ pub fn load_simulation(path: &Path) -> Result<Simulation> {
         .parent()
         .unwrap_or(Path::new("."))
         .join(f.design.get_ref());
-    let design = load_design(&design_path)?;
+    let design =
+        load_design(&design_path).map_err(|e| cx.err(&f.design, format!("design: {e}")))?;
     if !design.has_pitching_data() {
         return Err(cx.err(
             &f.design,

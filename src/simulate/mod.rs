@@ -332,6 +332,24 @@ fn just_before(samples: &[Sample], t: f64) -> Option<&Sample> {
     samples.iter().rev().find(|s| s.t < t)
 }
 
+/// Frequency [Hz] and damping ratio of the free blade's pitch oscillation about the state of
+/// sample `s`: stiffness −dM/dθ from the blade-element solve, inertia I_pitch, damping b_b + c_θ.
+/// `None` when the blade is statically unstable there or on a stop.
+pub fn pitch_mode(m: &DynamicModel, s: &Sample) -> Option<(f64, f64)> {
+    if s.status.on_stop() {
+        return None;
+    }
+    let c = m.condition(s.omega, s.v);
+    let stiffness = -m.blade.loads(&c, s.dbeta, None, true, None).dmoment_ddbeta;
+    if stiffness.is_nan() || stiffness <= 0.0 {
+        return None;
+    }
+    let i = m.pitch_inertia();
+    let w = (stiffness / i).sqrt();
+    let damping = m.blade_damping + s.aero_damping;
+    Some((w / (2.0 * std::f64::consts::PI), damping / (2.0 * i * w)))
+}
+
 /// A short human summary: the model, then each run's state at the profile's corners.
 pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
     let m = &sim.model;
@@ -379,6 +397,7 @@ pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
         if let Some(last) = at_or_before(&t.samples, sim.settings.end_time) {
             rows.push(last);
         }
+        rows.dedup_by(|a, b| a.t == b.t);
         for s in rows {
             out += &format!(
                 "    t {:>7.3} s  V {:>6.2} m/s  {:>6.0} rpm  dbeta {:>7.3} deg ({:>6.3} rad)  thrust {:>7.2} N  load {:>6.3} N·m  {}\n",
@@ -391,6 +410,11 @@ pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
                 s.load_torque,
                 s.status.as_str()
             );
+        }
+        if let (Mode::Free, Some(s)) = (t.mode, t.samples.last()) {
+            if let Some((f, zeta)) = pitch_mode(m, s) {
+                out += &format!("    pitch mode at the end: {f:.1} Hz, damping ratio {zeta:.3}\n");
+            }
         }
         let e = &t.energy;
         out += &format!(
