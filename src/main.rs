@@ -210,7 +210,11 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing into {}", out.display()))?;
     if !a.quiet {
         print!("{}", simulate::summary(&sim, &result));
-        println!("  wrote {} ({:.2} s)", out.display(), started.elapsed().as_secs_f64());
+        println!(
+            "  wrote {} ({:.2} s)",
+            out.display(),
+            started.elapsed().as_secs_f64()
+        );
     }
     for t in [&result.free, &result.fixed] {
         if let Some(why) = &t.ended_early {
