@@ -205,7 +205,7 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let sim = simulate::load_simulation(&a.sim)?;
     let out = a.out.unwrap_or_else(|| simulate::default_out_dir(&a.sim));
     prepare_out_dir(&out, "--out")?;
-    let result = simulate::run(&sim);
+    let result = simulate::run(&sim)?;
     simulate::write_results(&out, &sim, &result)
         .with_context(|| format!("writing into {}", out.display()))?;
     if !a.quiet {

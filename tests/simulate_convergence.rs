@@ -61,7 +61,7 @@ fn free_run_converges_with_tolerance() {
     let mut sim = load(dir.path(), "conv.sim.toml", &text);
     let run = |tol: f64, sim: &mut freepitch::simulate::Simulation| {
         sim.settings.tolerance = tol;
-        simulate(&sim.model, Mode::Free, &sim.settings)
+        simulate(&sim.model, Mode::Free, &sim.settings).unwrap()
     };
     let reference = run(1e-11, &mut sim);
     assert!(reference.ended_early.is_none());
@@ -95,10 +95,10 @@ fn output_step_does_not_steer_the_solution() {
     sim.settings.tolerance = 1e-9;
     sim.settings.output_step = 0.001;
     sim.settings.max_step = 0.001;
-    let fine = simulate(&sim.model, Mode::Free, &sim.settings);
+    let fine = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     sim.settings.output_step = 0.01;
     sim.settings.max_step = 0.01;
-    let coarse = simulate(&sim.model, Mode::Free, &sim.settings);
+    let coarse = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     for c in &coarse.samples {
         let f = at(&fine, c.t);
         assert!((f.t - c.t).abs() < 1e-12);
@@ -118,10 +118,13 @@ fn stall_crossings_leave_a_small_error_floor() {
     let dir = tempfile::tempdir().unwrap();
     let mut sim = load(dir.path(), "conv.sim.toml", &profile());
     sim.settings.tolerance = 1e-11;
-    let reference = simulate(&sim.model, Mode::Free, &sim.settings);
+    let reference = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     for tol in [1e-5, 1e-7] {
         sim.settings.tolerance = tol;
-        let d = deviation(&simulate(&sim.model, Mode::Free, &sim.settings), &reference);
+        let d = deviation(
+            &simulate(&sim.model, Mode::Free, &sim.settings).unwrap(),
+            &reference,
+        );
         eprintln!(
             "shipped airfoil, tolerance {tol:e}: max |Δrpm| {:.3e}, |Δθ| {:.3e} deg",
             d[0], d[1]

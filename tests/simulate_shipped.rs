@@ -14,7 +14,7 @@ fn shipped(name: &str) -> (Trajectory, Trajectory) {
         .join("designs")
         .join(name);
     let sim = load_simulation(&p).unwrap();
-    let r = run(&sim);
+    let r = run(&sim).unwrap();
     assert!(r.free.ended_early.is_none() && r.fixed.ended_early.is_none());
     (r.free, r.fixed)
 }

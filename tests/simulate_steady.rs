@@ -36,7 +36,7 @@ fn free_blade_settles_on_the_static_trim_electric() {
         "steady.sim.toml",
         &steady(ELECTRIC, 30.0, 5000.0, 1.5, ""),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings);
+    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     assert!(t.ended_early.is_none(), "{:?}", t.ended_early);
     let s = last(&t);
     let trim = check_trim(&sim, s);
@@ -71,7 +71,7 @@ fn free_blade_settles_on_the_static_trim_ic() {
         "steady.sim.toml",
         &steady(IC, 45.0, 7000.0, 1.5, ""),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings);
+    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     let s = last(&t);
     let trim = check_trim(&sim, s);
     assert!((s.dbeta - trim.dbeta).to_degrees().abs() < 0.1);
@@ -98,7 +98,8 @@ fn fixed_blade_settles_where_the_torques_balance() {
             dbeta: sim.fixed_dbeta,
         },
         &sim.settings,
-    );
+    )
+    .unwrap();
     let s = last(&t);
     assert_eq!(s.dbeta, (-3f64).to_radians());
     assert!(
@@ -121,7 +122,7 @@ fn blade_rests_on_a_stop() {
         "stop.sim.toml",
         &steady(ELECTRIC, 45.0, 6000.0, 1.5, stops),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings);
+    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
     assert!(t.ended_early.is_none(), "{:?}", t.ended_early);
     let s = last(&t);
     assert_eq!(s.status, PointStatus::StopMax);

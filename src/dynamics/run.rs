@@ -3,6 +3,7 @@
 
 use super::dopri::{Dopri5, Failure, Tolerance};
 use super::model::*;
+use crate::error::Error;
 use crate::physics::{solve_trim, PointStatus, PsiCache, TrimSettings};
 use std::f64::consts::PI;
 
@@ -70,6 +71,15 @@ impl RunSettings {
                 "initial speed {} rad/s must be positive",
                 self.initial_omega
             ));
+        }
+        if !(0.0..1.0).contains(&self.stall_fraction) {
+            return Err(format!(
+                "stall fraction {} must lie within [0, 1)",
+                self.stall_fraction
+            ));
+        }
+        if self.max_steps == 0 {
+            return Err("the step budget must be at least 1".into());
         }
         if let Some(d) = self.initial_dbeta {
             if !d.is_finite() {
@@ -279,8 +289,23 @@ pub fn initial_dbeta(model: &DynamicModel, settings: &RunSettings) -> f64 {
     solve_trim(&model.blade, &c, 0.0, &s, &mut PsiCache::new()).dbeta
 }
 
-/// Runs `model` in `mode` from t = 0 to the end time. Settings must be valid.
-pub fn simulate(model: &DynamicModel, mode: Mode, settings: &RunSettings) -> Trajectory {
+/// Runs `model` in `mode` from t = 0 to the end time. Refuses an invalid model or settings (the
+/// message names the setting); a run that fails numerically is returned up to where it stopped, with
+/// [`Trajectory::ended_early`] saying why.
+pub fn simulate(
+    model: &DynamicModel,
+    mode: Mode,
+    settings: &RunSettings,
+) -> crate::error::Result<Trajectory> {
+    model.validate().map_err(Error::invalid)?;
+    settings.validate().map_err(Error::invalid)?;
+    if let Mode::Fixed { dbeta } = mode {
+        if !dbeta.is_finite() {
+            return Err(Error::invalid(
+                "the fixed blade rotation must be a finite number",
+            ));
+        }
+    }
     let mut y = [0.0; STATE_LEN];
     y[OMEGA] = settings.initial_omega;
     y[THETA] = match mode {
@@ -374,13 +399,13 @@ pub fn simulate(model: &DynamicModel, mode: Mode, settings: &RunSettings) -> Tra
     stats.rejected_steps = dp.stats.rejected;
     stats.evaluations = dp.stats.evaluations;
     stats.unconverged_evaluations = unconverged;
-    Trajectory {
+    Ok(Trajectory {
         mode,
         samples,
         energy,
         stats,
         ended_early,
-    }
+    })
 }
 
 #[cfg(test)]

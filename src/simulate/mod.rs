@@ -93,21 +93,19 @@ pub fn default_out_dir(path: &Path) -> PathBuf {
 }
 
 /// Runs the free and the fixed blade (on two threads; each run is sequential and deterministic).
-pub fn run(sim: &Simulation) -> SimulationResult {
+pub fn run(sim: &Simulation) -> Result<SimulationResult> {
+    let fixed_mode = Mode::Fixed {
+        dbeta: sim.fixed_dbeta,
+    };
     let (free, fixed) = std::thread::scope(|s| {
-        let h = s.spawn(|| {
-            simulate(
-                &sim.model,
-                Mode::Fixed {
-                    dbeta: sim.fixed_dbeta,
-                },
-                &sim.settings,
-            )
-        });
+        let h = s.spawn(|| simulate(&sim.model, fixed_mode, &sim.settings));
         let free = simulate(&sim.model, Mode::Free, &sim.settings);
         (free, h.join().expect("the fixed run does not panic"))
     });
-    SimulationResult { free, fixed }
+    Ok(SimulationResult {
+        free: free?,
+        fixed: fixed?,
+    })
 }
 
 /// The time-series columns.
