@@ -5,12 +5,14 @@
 pub mod analyze;
 pub mod batch;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod gpu;
 pub mod list;
 pub mod metrics;
 pub mod output;
 pub mod physics;
+pub mod simulate;
 pub mod sweep;
 
 pub use error::{Error, Result};

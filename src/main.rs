@@ -8,6 +8,7 @@ use freepitch::gpu::{choose_backend, BackendChoice, GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::physics::PivotSpec;
+use freepitch::simulate;
 use freepitch::sweep::backend::{Backend, CpuBackend};
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
@@ -39,6 +40,20 @@ enum Command {
     Merge(MergeArgs),
     /// Measure trimmed and fixed-pitch points per second on a space (default: the shipped one).
     Bench(BenchArgs),
+    /// Time-domain run of a free and a fixed blade with a motor on a flight-speed profile.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// Simulation file (*.sim.toml; format in docs/simulate.md).
+    sim: PathBuf,
+    /// Output directory [default: results/<sim file stem>/].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No summary on stdout.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -554,6 +569,30 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let sim = simulate::load_simulation(&a.sim)?;
+    let out = a.out.unwrap_or_else(|| simulate::default_out_dir(&a.sim));
+    prepare_out_dir(&out, "--out")?;
+    let result = simulate::run(&sim)?;
+    simulate::write_results(&out, &sim, &result)
+        .with_context(|| format!("writing into {}", out.display()))?;
+    if !a.quiet {
+        print!("{}", simulate::summary(&sim, &result));
+        println!(
+            "  wrote {} ({:.2} s)",
+            out.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    for t in [&result.free, &result.fixed] {
+        if let Some(why) = &t.ended_early {
+            eprintln!("warning: the {} run ended early: {why}", t.mode.name());
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -571,6 +610,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => run_sweep_cmd(a),
         Command::Merge(a) => run_merge(a),
         Command::Bench(a) => run_bench(a),
+        Command::Simulate(a) => run_simulate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
