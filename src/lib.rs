@@ -10,5 +10,6 @@ pub mod list;
 pub mod metrics;
 pub mod output;
 pub mod physics;
+pub mod pod;
 
 pub use error::{Error, Result};

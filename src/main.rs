@@ -22,6 +22,8 @@ struct Cli {
 enum Command {
     /// Analyse one design along a J or V list (free blade trimmed, or fixed).
     Analyze(AnalyzeArgs),
+    /// Proper orthogonal decomposition of distributions over a configuration space, and a surrogate.
+    Pod(PodArgs),
 }
 
 #[derive(Args)]
@@ -73,6 +75,75 @@ struct AnalyzeArgs {
     /// No summary on stdout.
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Args)]
+struct PodArgs {
+    /// Wide CSV: one row per configuration, the --params columns, every other numeric column a point.
+    snapshots: PathBuf,
+    /// Parameter columns, comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    params: Vec<String>,
+    /// Keep exactly K modes.
+    #[arg(long, conflicts_with = "energy")]
+    modes: Option<usize>,
+    /// Keep the fewest modes whose cumulative energy fraction reaches this (default 0.999).
+    #[arg(long)]
+    energy: Option<f64>,
+    /// Subtract the mean distribution first (the seed does not).
+    #[arg(long)]
+    center: bool,
+    /// Coefficient interpolation: auto (cubic on a full grid, rbf otherwise), cubic, linear, rbf.
+    #[arg(long, default_value = "auto")]
+    surrogate: String,
+    /// Also predict the distributions at these configurations (a CSV with the --params columns).
+    #[arg(long)]
+    predict: Option<PathBuf>,
+    /// Output directory (default results/pod-<snapshots stem>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No summary on stdout.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn run_pod(a: PodArgs) -> anyhow::Result<()> {
+    use freepitch::pod::{self, ModeSelection, PodOptions};
+    let opts = PodOptions {
+        modes: match (a.modes, a.energy) {
+            (Some(k), _) => ModeSelection::Count(k),
+            (None, Some(f)) => ModeSelection::Energy(f),
+            (None, None) => ModeSelection::Energy(pod::DEFAULT_ENERGY),
+        },
+        center: a.center,
+        surrogate: a.surrogate.parse()?,
+    };
+    let out = a.out.clone().unwrap_or_else(|| {
+        let stem = a.snapshots.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        PathBuf::from("results").join(format!("pod-{stem}"))
+    });
+    let snaps = pod::read_snapshots(&a.snapshots, &a.params)?;
+    let queries = a.predict.as_ref().map(|q| pod::read_queries(q, &a.params)).transpose()?;
+    let result = pod::decompose(&snaps, &opts)?;
+    let predictions = queries.as_ref().map(|q| pod::predict_queries(&result, q)).transpose()?;
+    prepare_out_dir(&out, "--out")?;
+    pod::write_outputs(&out, &result).with_context(|| format!("writing into {}", out.display()))?;
+    if let (Some(q), Some(p)) = (&queries, &predictions) {
+        pod::write_predictions(&out, &result, q, p).with_context(|| format!("writing into {}", out.display()))?;
+    }
+    if !a.quiet {
+        print!("{}", result.summary());
+        if let Some(p) = &predictions {
+            let outside = p.iter().filter(|p| p.extrapolated).count();
+            println!(
+                "  {} predictions{}",
+                p.len(),
+                if outside > 0 { format!(", {outside} outside the sampled ranges (extrapolated)") } else { String::new() }
+            );
+        }
+        println!("  wrote {}", out.display());
+    }
+    Ok(())
 }
 
 fn finite(flag: &str, x: f64) -> Result<f64, Error> {
@@ -189,6 +260,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
+        Command::Pod(a) => run_pod(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

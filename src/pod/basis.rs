@@ -1,0 +1,203 @@
+//! The numeric core of the decomposition: thin SVD of the snapshot matrix (faer), the POD basis and the
+//! reconstruction errors. No I/O.
+//!
+//! U (m × n) = W·S·Vᵀ gives the modes Φ = V, λ = s²/(m−1) and A = U·Φ = W·S: the eigen-decomposition
+//! of C = UᵀU/(m−1) without forming C (whose rounding would square U's condition number). For m ≥ n the
+//! SVD runs on the n × n triangle R of U = QR (Q is never formed), then A = U·Φ_K costs one thin product;
+//! for m < n it runs on U itself.
+
+use crate::error::{Error, Result};
+use faer::{Mat, MatRef};
+use rayon::prelude::*;
+
+/// The decomposition truncated to K modes.
+pub(crate) struct Basis {
+    /// All min(m, n) singular values, descending.
+    pub singular_values: Vec<f64>,
+    /// K modes, each of length n, orthonormal; sign: the largest-magnitude entry is positive.
+    pub modes: Vec<Vec<f64>>,
+    /// m rows of K coefficients, a_ik = u_i·φ_k.
+    pub coefficients: Vec<Vec<f64>>,
+}
+
+/// Thin SVD of the row-major m × n `values`; `choose` picks K from the singular values.
+pub(crate) fn decompose_matrix(
+    values: &[f64],
+    m: usize,
+    n: usize,
+    choose: impl FnOnce(&[f64]) -> Result<usize>,
+) -> Result<Basis> {
+    let u = MatRef::from_row_major_slice(values, m, n);
+    let no_convergence =
+        |_| Error::invalid("POD: the singular value decomposition did not converge");
+    if m >= n {
+        let r = u.qr().thin_R().to_owned();
+        let svd = r.thin_svd().map_err(no_convergence)?;
+        let s: Vec<f64> = (0..n).map(|i| svd.S()[i]).collect();
+        let k = choose(&s)?;
+        let v = svd.V();
+        let signs: Vec<f64> = (0..k)
+            .map(|j| sign_of_largest((0..n).map(|i| v[(i, j)])))
+            .collect();
+        let phi = Mat::from_fn(n, k, |i, j| signs[j] * v[(i, j)]);
+        let a = u * phi.as_ref();
+        Ok(Basis {
+            singular_values: s,
+            modes: (0..k)
+                .map(|j| (0..n).map(|i| phi[(i, j)]).collect())
+                .collect(),
+            coefficients: (0..m)
+                .map(|i| (0..k).map(|j| a[(i, j)]).collect())
+                .collect(),
+        })
+    } else {
+        let svd = u.thin_svd().map_err(no_convergence)?;
+        let s: Vec<f64> = (0..m).map(|i| svd.S()[i]).collect();
+        let k = choose(&s)?;
+        let (w, v) = (svd.U(), svd.V());
+        let signs: Vec<f64> = (0..k)
+            .map(|j| sign_of_largest((0..n).map(|i| v[(i, j)])))
+            .collect();
+        Ok(Basis {
+            modes: (0..k)
+                .map(|j| (0..n).map(|i| signs[j] * v[(i, j)]).collect())
+                .collect(),
+            coefficients: (0..m)
+                .map(|i| (0..k).map(|j| signs[j] * s[j] * w[(i, j)]).collect())
+                .collect(),
+            singular_values: s,
+        })
+    }
+}
+
+/// +1 or −1: the sign that makes the entry of largest magnitude positive (the first such entry on ties),
+/// so a mode's orientation does not depend on the SVD's internals.
+fn sign_of_largest(x: impl Iterator<Item = f64>) -> f64 {
+    let mut best = 0.0f64;
+    for v in x {
+        if v.abs() > best.abs() {
+            best = v;
+        }
+    }
+    if best < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// rms and max |error| of `target − Σ_k c_k φ_k` (one configuration).
+pub(crate) fn distribution_error(
+    target: &[f64],
+    coefficients: &[f64],
+    modes: &[Vec<f64>],
+) -> (f64, f64) {
+    let mut sum = 0.0;
+    let mut max = 0.0f64;
+    for (j, t) in target.iter().enumerate() {
+        let e = t - coefficients
+            .iter()
+            .zip(modes)
+            .map(|(c, phi)| c * phi[j])
+            .sum::<f64>();
+        sum += e * e;
+        max = max.max(e.abs());
+    }
+    ((sum / target.len() as f64).sqrt(), max)
+}
+
+/// Reconstruction error over the whole matrix with the first K = 1, 2, …, modes.len() modes: (rms over
+/// all m·n entries, max |entry|) for each K. One pass over the rows; rows are summed in fixed chunks in
+/// a fixed order, so the figures do not depend on the thread count.
+pub(crate) fn reconstruction_errors(
+    values: &[f64],
+    n: usize,
+    modes: &[Vec<f64>],
+    coefficients: &[Vec<f64>],
+) -> Vec<(f64, f64)> {
+    let k = modes.len();
+    let m = coefficients.len();
+    const CHUNK: usize = 64;
+    let partial: Vec<(Vec<f64>, Vec<f64>)> = (0..m.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut sum = vec![0.0; k];
+            let mut max = vec![0.0f64; k];
+            let mut resid = vec![0.0; n];
+            for (i, a) in coefficients.iter().enumerate().skip(c * CHUNK).take(CHUNK) {
+                resid.copy_from_slice(&values[i * n..(i + 1) * n]);
+                for (kk, phi) in modes.iter().enumerate() {
+                    let (mut s, mut mx) = (0.0, 0.0f64);
+                    for (r, p) in resid.iter_mut().zip(phi) {
+                        *r -= a[kk] * p;
+                        s += *r * *r;
+                        mx = mx.max(r.abs());
+                    }
+                    sum[kk] += s;
+                    max[kk] = max[kk].max(mx);
+                }
+            }
+            (sum, max)
+        })
+        .collect();
+    let mut sum = vec![0.0; k];
+    let mut max = vec![0.0f64; k];
+    for (s, mx) in &partial {
+        for kk in 0..k {
+            sum[kk] += s[kk];
+            max[kk] = max[kk].max(mx[kk]);
+        }
+    }
+    let count = (m * n) as f64;
+    sum.iter()
+        .zip(&max)
+        .map(|(s, mx)| ((s / count).sqrt(), *mx))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_shapes_give_the_same_spectrum_and_modes() {
+        // A 6 × 4 matrix and its 4 × 6 sub-block paths: compare the tall path against its transpose's
+        // wide path through the singular values (shared by U and Uᵀ), to rounding (1e-12 relative).
+        let (m, n) = (6, 4);
+        let vals: Vec<f64> = (0..m * n)
+            .map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0)
+            .collect();
+        let tall = decompose_matrix(&vals, m, n, |s| Ok(s.len())).unwrap();
+        let mut t = vec![0.0; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                t[j * m + i] = vals[i * n + j];
+            }
+        }
+        let wide = decompose_matrix(&t, n, m, |s| Ok(s.len())).unwrap();
+        for (a, b) in tall.singular_values.iter().zip(&wide.singular_values) {
+            assert!(
+                (a - b).abs() < 1e-12 * tall.singular_values[0],
+                "{a} vs {b}"
+            );
+        }
+        // The wide path's coefficients (W·S) are the tall path's modes scaled by s, up to sign.
+        for k in 0..n {
+            let s = tall.singular_values[k];
+            for j in 0..n {
+                let a = wide.coefficients[j][k].abs();
+                let b = (s * tall.modes[k][j]).abs();
+                assert!(
+                    (a - b).abs() < 1e-11 * tall.singular_values[0],
+                    "mode {k} point {j}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn sign_convention_makes_the_largest_entry_positive() {
+        assert_eq!(sign_of_largest([0.1, -0.9, 0.5].into_iter()), -1.0);
+        assert_eq!(sign_of_largest([0.1, 0.9, -0.5].into_iter()), 1.0);
+    }
+}

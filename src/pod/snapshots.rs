@@ -1,0 +1,434 @@
+//! Snapshot sets (one distribution per configuration) and query sets, built in memory or read from the
+//! wide CSV: one row per configuration, the named parameter columns, every other numeric column a point.
+
+use crate::error::{Error, Result};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Distributions over a configuration space: m configurations × n points, with d parameters each.
+#[derive(Clone, Debug)]
+pub struct Snapshots {
+    params: Vec<String>,
+    points: Vec<String>,
+    param_values: Vec<Vec<f64>>,
+    values: Vec<f64>,
+    source: Option<PathBuf>,
+    lines: Vec<usize>,
+    ignored_columns: Vec<String>,
+}
+
+impl Snapshots {
+    /// Builds a snapshot set in memory (the sweep's path): `param_values[i]` holds configuration i's
+    /// parameters in `params` order, `values` is row-major (configuration i, point j at `i·n + j`).
+    /// Refuses mismatched shapes, repeated names and non-finite numbers.
+    pub fn new(
+        params: Vec<String>,
+        points: Vec<String>,
+        param_values: Vec<Vec<f64>>,
+        values: Vec<f64>,
+    ) -> Result<Snapshots> {
+        let (m, n) = (param_values.len(), points.len());
+        if params.is_empty() {
+            return Err(Error::invalid(
+                "snapshots: no parameters (the surrogate needs at least one)",
+            ));
+        }
+        if n == 0 {
+            return Err(Error::invalid("snapshots: no points"));
+        }
+        if values.len() != m * n {
+            return Err(Error::invalid(format!(
+                "snapshots: {} values for {m} configurations × {n} points",
+                values.len()
+            )));
+        }
+        let mut seen = HashMap::new();
+        for name in params.iter().chain(&points) {
+            if seen.insert(name.as_str(), ()).is_some() {
+                return Err(Error::invalid(format!(
+                    "snapshots: name '{name}' used twice"
+                )));
+            }
+        }
+        for (i, row) in param_values.iter().enumerate() {
+            if row.len() != params.len() {
+                return Err(Error::invalid(format!(
+                    "snapshots: configuration {} has {} parameters, expected {}",
+                    i + 1,
+                    row.len(),
+                    params.len()
+                )));
+            }
+            if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+                return Err(Error::invalid(format!(
+                    "snapshots: configuration {}, parameter '{}': not a finite number",
+                    i + 1,
+                    params[j]
+                )));
+            }
+        }
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "snapshots: configuration {}, point '{}': not a finite number",
+                k / n + 1,
+                points[k % n]
+            )));
+        }
+        Ok(Snapshots {
+            params,
+            points,
+            param_values,
+            values,
+            source: None,
+            lines: Vec::new(),
+            ignored_columns: Vec::new(),
+        })
+    }
+
+    /// Parameter names.
+    pub fn params(&self) -> &[String] {
+        &self.params
+    }
+    /// Point names (the distribution's columns).
+    pub fn points(&self) -> &[String] {
+        &self.points
+    }
+    /// Number of configurations m.
+    pub fn configurations(&self) -> usize {
+        self.param_values.len()
+    }
+    /// Parameters of every configuration.
+    pub fn param_values(&self) -> &[Vec<f64>] {
+        &self.param_values
+    }
+    /// All values, row-major m × n.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+    /// The distribution of configuration `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.points.len();
+        &self.values[i * n..(i + 1) * n]
+    }
+    /// The file read, if any.
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+    /// Text columns of the file that were skipped (no cell of them is a number).
+    pub fn ignored_columns(&self) -> &[String] {
+        &self.ignored_columns
+    }
+    /// "row L" (the file line) or "configuration i" for messages about configuration `i` (0-based).
+    pub fn describe(&self, i: usize) -> String {
+        match self.lines.get(i) {
+            Some(line) => format!("line {line}"),
+            None => format!("configuration {}", i + 1),
+        }
+    }
+    /// An error about the whole set, naming the file when there is one.
+    pub(crate) fn error(&self, msg: String) -> Error {
+        match &self.source {
+            Some(p) => Error::file(p, msg),
+            None => Error::invalid(format!("snapshots: {msg}")),
+        }
+    }
+}
+
+/// Configurations to predict: parameter values in the order of `params`.
+#[derive(Clone, Debug)]
+pub struct Queries {
+    /// Parameter names (those of the decomposition).
+    pub params: Vec<String>,
+    /// One row per query.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// Reads a wide snapshot CSV. `params` name the parameter columns; every other column whose cells are
+/// numbers is a point, a column with no number in it (e.g. a name) is skipped. Lines starting with `#`
+/// are comments. Errors name the file, the line and the column.
+pub fn read_snapshots(path: &Path, params: &[String]) -> Result<Snapshots> {
+    let table = read_table(path, params)?;
+    let n_cols = table.header.len();
+    let is_param: Vec<bool> = (0..n_cols).map(|c| table.param_cols.contains(&c)).collect();
+    let point_cols: Vec<usize> = (0..n_cols)
+        .filter(|&c| !is_param[c] && table.numeric[c])
+        .collect();
+    if point_cols.is_empty() {
+        return Err(Error::file(
+            path,
+            "no point columns: every column is a --params column or text; the distribution's values go in the other columns",
+        ));
+    }
+    let m = table.lines.len();
+    let mut values = Vec::with_capacity(m * point_cols.len());
+    let mut param_values = Vec::with_capacity(m);
+    for i in 0..m {
+        let row = &table.cells[i * table.width..(i + 1) * table.width];
+        param_values.push(
+            table
+                .param_cols
+                .iter()
+                .map(|&c| row[table.slot[c]])
+                .collect(),
+        );
+        values.extend(point_cols.iter().map(|&c| row[table.slot[c]]));
+    }
+    let ignored = (0..n_cols)
+        .filter(|&c| !table.numeric[c])
+        .map(|c| table.header[c].clone())
+        .collect();
+    Ok(Snapshots {
+        params: params.to_vec(),
+        points: point_cols
+            .iter()
+            .map(|&c| table.header[c].clone())
+            .collect(),
+        param_values,
+        values,
+        source: Some(path.to_path_buf()),
+        lines: table.lines,
+        ignored_columns: ignored,
+    })
+}
+
+/// Reads the configurations to predict: a CSV with (at least) the `params` columns; other columns are
+/// ignored, so a snapshot file can serve as its own query.
+pub fn read_queries(path: &Path, params: &[String]) -> Result<Queries> {
+    let table = read_table(path, params)?;
+    let m = table.lines.len();
+    let values = (0..m)
+        .map(|i| {
+            let row = &table.cells[i * table.width..(i + 1) * table.width];
+            table
+                .param_cols
+                .iter()
+                .map(|&c| row[table.slot[c]])
+                .collect()
+        })
+        .collect();
+    Ok(Queries {
+        params: params.to_vec(),
+        values,
+    })
+}
+
+/// A parsed CSV: the numeric columns' cells row-major (`width` per row, column c at `slot[c]`).
+struct Table {
+    header: Vec<String>,
+    param_cols: Vec<usize>,
+    numeric: Vec<bool>,
+    slot: Vec<usize>,
+    width: usize,
+    cells: Vec<f64>,
+    lines: Vec<usize>,
+}
+
+enum Cell {
+    Number(f64),
+    NonFinite,
+    Text,
+}
+
+fn classify(text: &str) -> Cell {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() => Cell::Number(v),
+        Ok(_) => Cell::NonFinite,
+        Err(_) => Cell::Text,
+    }
+}
+
+fn show(text: &str) -> String {
+    if text.is_empty() {
+        "an empty cell".into()
+    } else {
+        format!("'{text}'")
+    }
+}
+
+/// Reads header and rows. Which columns are numbers is decided on the first data row and held to in
+/// every later row, so a stray word in a numeric column is reported where it is, not skipped.
+fn read_table(path: &Path, params: &[String]) -> Result<Table> {
+    let mut seen_param = HashMap::new();
+    for p in params {
+        if seen_param.insert(p.as_str(), ()).is_some() {
+            return Err(Error::invalid(format!("--params: '{p}' is given twice")));
+        }
+    }
+    if params.is_empty() {
+        return Err(Error::invalid(
+            "--params: name at least one parameter column",
+        ));
+    }
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .buffer_capacity(1 << 20)
+        .from_reader(file);
+    let csv_err = |e: csv::Error| -> Error {
+        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+        match e.into_kind() {
+            csv::ErrorKind::Io(io) => Error::io(path, io),
+            csv::ErrorKind::Utf8 { .. } => Error::parse(path, line, "not UTF-8 text"),
+            other => Error::parse(path, line, format!("{other:?}")),
+        }
+    };
+    let mut rec = csv::StringRecord::new();
+    if !rdr.read_record(&mut rec).map_err(csv_err)? {
+        return Err(Error::file(
+            path,
+            "empty file: expected a header naming the parameter and point columns, then one row per configuration",
+        ));
+    }
+    let header_line = rec.position().map(|p| p.line() as usize).unwrap_or(1);
+    let header: Vec<String> = rec.iter().map(str::to_string).collect();
+    let mut index = HashMap::new();
+    for (c, name) in header.iter().enumerate() {
+        if name.is_empty() {
+            return Err(Error::parse(
+                path,
+                header_line,
+                format!("column {} has no name", c + 1),
+            ));
+        }
+        if let Some(first) = index.insert(name.as_str(), c) {
+            return Err(Error::parse(
+                path,
+                header_line,
+                format!(
+                    "column '{name}' appears twice (columns {} and {})",
+                    first + 1,
+                    c + 1
+                ),
+            ));
+        }
+    }
+    let mut param_cols = Vec::with_capacity(params.len());
+    for p in params {
+        match index.get(p.as_str()) {
+            Some(&c) => param_cols.push(c),
+            None => {
+                let shown: Vec<&str> = header.iter().take(8).map(String::as_str).collect();
+                let more = if header.len() > 8 {
+                    format!(", … ({} columns)", header.len())
+                } else {
+                    String::new()
+                };
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "no column '{p}' for --params (the header has {}{more})",
+                        shown.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    let n_cols = header.len();
+    let mut numeric = vec![true; n_cols];
+    let mut slot = vec![usize::MAX; n_cols];
+    let mut width = 0;
+    let mut first_row: Vec<String> = Vec::new();
+    let mut first_line = 0;
+    let mut cells = Vec::new();
+    let mut lines = Vec::new();
+    while rdr.read_record(&mut rec).map_err(csv_err)? {
+        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+        if rec.len() != n_cols {
+            let what = if rec.len() < n_cols {
+                format!("first missing column '{}'", header[rec.len()])
+            } else {
+                "extra cells past the last column".to_string()
+            };
+            return Err(Error::parse(
+                path,
+                line,
+                format!(
+                    "{} cells, the header names {n_cols} columns ({what})",
+                    rec.len()
+                ),
+            ));
+        }
+        if lines.is_empty() {
+            // The first row decides which columns hold numbers.
+            first_line = line;
+            first_row = rec.iter().map(str::to_string).collect();
+            for (c, text) in first_row.iter().enumerate() {
+                match classify(text) {
+                    Cell::Number(_) => {
+                        slot[c] = width;
+                        width += 1;
+                    }
+                    Cell::NonFinite => {
+                        return Err(Error::parse(
+                            path,
+                            line,
+                            format!("column '{}': '{text}' is not a finite number", header[c]),
+                        ))
+                    }
+                    Cell::Text => numeric[c] = false,
+                }
+            }
+            if let Some(&c) = param_cols.iter().find(|&&c| !numeric[c]) {
+                return Err(Error::parse(
+                    path,
+                    line,
+                    format!(
+                        "column '{}' (a --params column): {} is not a number",
+                        header[c],
+                        show(&first_row[c])
+                    ),
+                ));
+            }
+        }
+        for (c, text) in rec.iter().enumerate() {
+            match (numeric[c], classify(text)) {
+                (true, Cell::Number(v)) => cells.push(v),
+                (true, Cell::NonFinite) => {
+                    return Err(Error::parse(
+                        path,
+                        line,
+                        format!("column '{}': '{text}' is not a finite number", header[c]),
+                    ))
+                }
+                (true, Cell::Text) => {
+                    return Err(Error::parse(
+                        path,
+                        line,
+                        format!("column '{}': {} is not a number", header[c], show(text)),
+                    ))
+                }
+                (false, Cell::Text) => {}
+                (false, _) => {
+                    return Err(Error::parse(
+                        path,
+                        first_line,
+                        format!(
+                            "column '{}': {} is not a number, but line {line} holds {text} in that column",
+                            header[c],
+                            show(&first_row[c])
+                        ),
+                    ))
+                }
+            }
+        }
+        lines.push(line);
+    }
+    if lines.is_empty() {
+        return Err(Error::file(
+            path,
+            "no configurations: the file has a header and no rows",
+        ));
+    }
+    Ok(Table {
+        header,
+        param_cols,
+        numeric,
+        slot,
+        width,
+        cells,
+        lines,
+    })
+}
