@@ -2,6 +2,7 @@
 //! wide CSV: one row per configuration, the named parameter columns, every other numeric column a point.
 
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -260,30 +261,14 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
         ));
     }
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .buffer_capacity(1 << 20)
-        .from_reader(file);
-    let csv_err = |e: csv::Error| -> Error {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        match e.into_kind() {
-            csv::ErrorKind::Io(io) => Error::io(path, io),
-            csv::ErrorKind::Utf8 { .. } => Error::parse(path, line, "not UTF-8 text"),
-            other => Error::parse(path, line, format!("{other:?}")),
-        }
-    };
-    let mut rec = csv::StringRecord::new();
-    if !rdr.read_record(&mut rec).map_err(csv_err)? {
+    let mut lines = Lines::new(std::io::BufReader::with_capacity(1 << 20, file), path);
+    let Some((header_line, header)) = lines.next_record()? else {
         return Err(Error::file(
             path,
             "empty file: expected a header naming the parameter and point columns, then one row per configuration",
         ));
-    }
-    let header_line = rec.position().map(|p| p.line() as usize).unwrap_or(1);
-    let header: Vec<String> = rec.iter().map(str::to_string).collect();
+    };
+    let header: Vec<String> = header.into_iter().map(|f| f.into_owned()).collect();
     let mut index = HashMap::new();
     for (c, name) in header.iter().enumerate() {
         if name.is_empty() {
@@ -333,9 +318,8 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
     let mut first_row: Vec<String> = Vec::new();
     let mut first_line = 0;
     let mut cells = Vec::new();
-    let mut lines = Vec::new();
-    while rdr.read_record(&mut rec).map_err(csv_err)? {
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+    let mut rows = Vec::new();
+    while let Some((line, rec)) = lines.next_record()? {
         if rec.len() != n_cols {
             let what = if rec.len() < n_cols {
                 format!("first missing column '{}'", header[rec.len()])
@@ -351,10 +335,10 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
                 ),
             ));
         }
-        if lines.is_empty() {
+        if rows.is_empty() {
             // The first row decides which columns hold numbers.
             first_line = line;
-            first_row = rec.iter().map(str::to_string).collect();
+            first_row = rec.iter().map(|f| f.to_string()).collect();
             for (c, text) in first_row.iter().enumerate() {
                 match classify(text) {
                     Cell::Number(_) => {
@@ -384,6 +368,7 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
             }
         }
         for (c, text) in rec.iter().enumerate() {
+            let text: &str = text;
             match (numeric[c], classify(text)) {
                 (true, Cell::Number(v)) => cells.push(v),
                 (true, Cell::NonFinite) => {
@@ -414,9 +399,9 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
                 }
             }
         }
-        lines.push(line);
+        rows.push(line);
     }
-    if lines.is_empty() {
+    if rows.is_empty() {
         return Err(Error::file(
             path,
             "no configurations: the file has a header and no rows",
@@ -429,6 +414,107 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
         slot,
         width,
         cells,
-        lines,
+        lines: rows,
     })
+}
+
+/// Lines of a CSV file, numbered as an editor numbers them: blank lines and lines starting with `#`
+/// are skipped, fields are split at commas, trimmed, and may be double-quoted (`""` for a quote; a
+/// quoted field cannot span lines).
+struct Lines<'a, R> {
+    reader: R,
+    path: &'a Path,
+    line: usize,
+    buf: String,
+}
+
+impl<'a, R: std::io::BufRead> Lines<'a, R> {
+    fn new(reader: R, path: &'a Path) -> Self {
+        Lines {
+            reader,
+            path,
+            line: 0,
+            buf: String::new(),
+        }
+    }
+
+    /// The next record and its 1-based line number.
+    fn next_record(&mut self) -> Result<Option<(usize, Vec<Cow<'_, str>>)>> {
+        loop {
+            self.buf.clear();
+            self.line += 1;
+            let read = self
+                .reader
+                .read_line(&mut self.buf)
+                .map_err(|e| match e.kind() {
+                    std::io::ErrorKind::InvalidData => {
+                        Error::parse(self.path, self.line, "not UTF-8 text")
+                    }
+                    _ => Error::io(self.path, e),
+                })?;
+            if read == 0 {
+                return Ok(None);
+            }
+            let text = self.buf.trim();
+            if text.is_empty() || text.starts_with('#') {
+                continue;
+            }
+            let line = self.line;
+            return split_fields(self.buf.trim_end_matches(['\n', '\r']))
+                .map(|f| Some((line, f)))
+                .map_err(|m| Error::parse(self.path, line, m));
+        }
+    }
+}
+
+/// Splits one CSV line into trimmed fields.
+fn split_fields(line: &str) -> std::result::Result<Vec<Cow<'_, str>>, String> {
+    let mut fields = Vec::new();
+    let mut rest = line;
+    loop {
+        let t = rest.trim_start();
+        if let Some(quoted) = t.strip_prefix('"') {
+            let mut value = String::new();
+            let mut chars = quoted.char_indices();
+            let end = loop {
+                match chars.next() {
+                    Some((i, '"')) if quoted[i + 1..].starts_with('"') => {
+                        value.push('"');
+                        chars.next();
+                    }
+                    Some((i, '"')) => break i + 1,
+                    Some((_, c)) => value.push(c),
+                    None => {
+                        return Err(format!(
+                            "field {} has an unterminated quote",
+                            fields.len() + 1
+                        ))
+                    }
+                }
+            };
+            fields.push(Cow::Owned(value));
+            let after = quoted[end..].trim_start();
+            match after.strip_prefix(',') {
+                Some(r) => rest = r,
+                None if after.is_empty() => return Ok(fields),
+                None => {
+                    return Err(format!(
+                        "field {}: text after the closing quote",
+                        fields.len()
+                    ))
+                }
+            }
+        } else {
+            match t.find(',') {
+                Some(i) => {
+                    fields.push(Cow::Borrowed(t[..i].trim_end()));
+                    rest = &t[i + 1..];
+                }
+                None => {
+                    fields.push(Cow::Borrowed(t.trim_end()));
+                    return Ok(fields);
+                }
+            }
+        }
+    }
 }

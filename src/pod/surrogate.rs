@@ -3,7 +3,7 @@
 //! The parameters are first sorted into levels (values within 1e-9 of a parameter's range are one
 //! level). A parameter with a single level is constant and leaves the interpolation; the rest span the
 //! space. When every combination of levels occurs exactly once the configurations form a full grid and
-//! the coefficients are interpolated by tensor-product natural cubic splines (or linear), one axis at a
+//! the coefficients are interpolated by tensor-product not-a-knot cubic splines (or linear), one axis at a
 //! time; otherwise by radial basis functions (see `rbf`). `Auto` takes the grid when there is one.
 
 use super::grid::Grid;
@@ -20,7 +20,7 @@ pub enum SurrogateChoice {
     /// Tensor-product cubic on a full grid, radial basis functions otherwise.
     #[default]
     Auto,
-    /// Tensor-product natural cubic splines (the configurations must form a full grid).
+    /// Tensor-product not-a-knot cubic splines (the configurations must form a full grid).
     Cubic,
     /// Tensor-product linear (full grid).
     Linear,
@@ -163,7 +163,7 @@ impl Surrogate {
                 }
                 let grid = Grid::fit(&dims, coefficients, kind);
                 let (method, how) = match kind {
-                    Kind::Cubic => ("grid-cubic", "tensor-product natural cubic splines"),
+                    Kind::Cubic => ("grid-cubic", "tensor-product not-a-knot cubic splines"),
                     Kind::Linear => ("grid-linear", "tensor-product linear interpolation"),
                 };
                 let description = format!(
