@@ -119,17 +119,29 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         surrogate: a.surrogate.parse()?,
     };
     let out = a.out.clone().unwrap_or_else(|| {
-        let stem = a.snapshots.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let stem = a
+            .snapshots
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         PathBuf::from("results").join(format!("pod-{stem}"))
     });
     let snaps = pod::read_snapshots(&a.snapshots, &a.params)?;
-    let queries = a.predict.as_ref().map(|q| pod::read_queries(q, &a.params)).transpose()?;
+    let queries = a
+        .predict
+        .as_ref()
+        .map(|q| pod::read_queries(q, &a.params))
+        .transpose()?;
     let result = pod::decompose(&snaps, &opts)?;
-    let predictions = queries.as_ref().map(|q| pod::predict_queries(&result, q)).transpose()?;
+    let predictions = queries
+        .as_ref()
+        .map(|q| pod::predict_queries(&result, q))
+        .transpose()?;
     prepare_out_dir(&out, "--out")?;
     pod::write_outputs(&out, &result).with_context(|| format!("writing into {}", out.display()))?;
     if let (Some(q), Some(p)) = (&queries, &predictions) {
-        pod::write_predictions(&out, &result, q, p).with_context(|| format!("writing into {}", out.display()))?;
+        pod::write_predictions(&out, &result, q, p)
+            .with_context(|| format!("writing into {}", out.display()))?;
     }
     if !a.quiet {
         print!("{}", result.summary());
@@ -138,7 +150,11 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
             println!(
                 "  {} predictions{}",
                 p.len(),
-                if outside > 0 { format!(", {outside} outside the sampled ranges (extrapolated)") } else { String::new() }
+                if outside > 0 {
+                    format!(", {outside} outside the sampled ranges (extrapolated)")
+                } else {
+                    String::new()
+                }
             );
         }
         println!("  wrote {}", out.display());

@@ -92,18 +92,49 @@ pub(crate) fn distribution_error(
     coefficients: &[f64],
     modes: &[Vec<f64>],
 ) -> (f64, f64) {
-    let mut sum = 0.0;
-    let mut max = 0.0f64;
-    for (j, t) in target.iter().enumerate() {
-        let e = t - coefficients
-            .iter()
-            .zip(modes)
-            .map(|(c, phi)| c * phi[j])
-            .sum::<f64>();
-        sum += e * e;
-        max = max.max(e.abs());
+    let mut resid = target.to_vec();
+    for (c, phi) in coefficients.iter().zip(modes) {
+        subtract(&mut resid, *c, phi);
     }
+    let (sum, max) = sum_sq_and_max(&resid);
     ((sum / target.len() as f64).sqrt(), max)
+}
+
+/// r −= c·φ.
+fn subtract(r: &mut [f64], c: f64, phi: &[f64]) {
+    for (r, p) in r.iter_mut().zip(phi) {
+        *r -= c * p;
+    }
+}
+
+/// Σr² and max |r|, with four independent accumulators (the hot loop of the error passes; a fixed
+/// grouping, so the result does not vary between runs).
+fn sum_sq_and_max(r: &[f64]) -> (f64, f64) {
+    let mut s = [0.0f64; 4];
+    let mut m = [0.0f64; 4];
+    let chunks = r.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            s[l] += c[l] * c[l];
+            let a = c[l].abs();
+            m[l] = if a > m[l] { a } else { m[l] };
+        }
+    }
+    for (l, v) in tail.iter().enumerate() {
+        s[l] += v * v;
+        m[l] = m[l].max(v.abs());
+    }
+    // NaN in r shows as NaN, not as a silently smaller maximum.
+    let nan = if r.iter().any(|v| v.is_nan()) {
+        f64::NAN
+    } else {
+        0.0
+    };
+    (
+        (s[0] + s[1]) + (s[2] + s[3]),
+        m[0].max(m[1]).max(m[2]).max(m[3]) + nan,
+    )
 }
 
 /// Reconstruction error over the whole matrix with the first K = 1, 2, …, modes.len() modes: (rms over
@@ -124,15 +155,11 @@ pub(crate) fn reconstruction_errors(
             let mut sum = vec![0.0; k];
             let mut max = vec![0.0f64; k];
             let mut resid = vec![0.0; n];
-            for (i, a) in coefficients.iter().enumerate().skip(c * CHUNK).take(CHUNK) {
+            for i in c * CHUNK..((c + 1) * CHUNK).min(m) {
                 resid.copy_from_slice(&values[i * n..(i + 1) * n]);
                 for (kk, phi) in modes.iter().enumerate() {
-                    let (mut s, mut mx) = (0.0, 0.0f64);
-                    for (r, p) in resid.iter_mut().zip(phi) {
-                        *r -= a[kk] * p;
-                        s += *r * *r;
-                        mx = mx.max(r.abs());
-                    }
+                    subtract(&mut resid, coefficients[i][kk], phi);
+                    let (s, mx) = sum_sq_and_max(&resid);
                     sum[kk] += s;
                     max[kk] = max[kk].max(mx);
                 }

@@ -55,22 +55,23 @@ impl Grid {
 
     /// Coefficients at `q` (one value per axis).
     pub(crate) fn predict(&self, q: &[f64]) -> Vec<f64> {
-        let mut cur: Vec<f64> = self.values.clone();
+        let mut cur: Option<Vec<f64>> = None;
         for (axis, &qa) in self.axes.iter().zip(q) {
+            let src = cur.as_deref().unwrap_or(&self.values);
             let w = axis.weights(qa);
-            // Axis a is outermost in what is left: cur is (levels × block).
-            let block = cur.len() / axis.len();
+            // Axis a is outermost in what is left: src is (levels × block).
+            let block = src.len() / axis.len();
             let mut next = vec![0.0; block];
             for (i, wi) in w.iter().enumerate() {
                 if *wi != 0.0 {
-                    for (nb, cb) in next.iter_mut().zip(&cur[i * block..(i + 1) * block]) {
-                        *nb += wi * cb;
+                    for (nb, sb) in next.iter_mut().zip(&src[i * block..(i + 1) * block]) {
+                        *nb += wi * sb;
                     }
                 }
             }
-            cur = next;
+            cur = Some(next);
         }
-        cur
+        cur.expect("a grid has at least one axis")
     }
 
     /// For every configuration, one prediction per axis: the 1-D interpolant along that axis through

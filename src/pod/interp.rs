@@ -136,7 +136,7 @@ impl Interp1 {
         let ni = n - 2; // unknowns M_1..M_{n−2}: index k ↔ knot k+1
                         // T: sub[k] multiplies unknown k−1 in row k, sup[k] unknown k+1.
         let mut diag: Vec<f64> = (0..ni).map(|k| 2.0 * (h(k) + h(k + 1))).collect();
-        let mut sub: Vec<f64> = (0..ni).map(|k| h(k)).collect();
+        let mut sub: Vec<f64> = (0..ni).map(&h).collect();
         let mut sup: Vec<f64> = (0..ni).map(|k| h(k + 1)).collect();
         let (h0, h1) = (h(0), h(1));
         diag[0] += h0 * (h0 + h1) / h1;

@@ -127,6 +127,21 @@ pub struct PodResult {
     pub loo: Vec<ErrorNorms>,
     /// The interpolation of the coefficients.
     pub surrogate: Surrogate,
+    /// Wall-clock time of each stage (not written to the files, which stay deterministic).
+    pub timings: PodTimings,
+}
+
+/// Wall-clock seconds spent in each stage of [`decompose`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PodTimings {
+    /// Centring and the thin SVD, modes and coefficients.
+    pub svd_s: f64,
+    /// Reconstruction errors for K = 1…K.
+    pub reconstruction_s: f64,
+    /// Fitting the surrogate.
+    pub surrogate_s: f64,
+    /// Leave-one-out errors.
+    pub loo_s: f64,
 }
 
 /// A surrogate prediction at one configuration.
@@ -168,6 +183,13 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         }
         _ => {}
     }
+    let mut last = std::time::Instant::now();
+    let mut lap = move || {
+        let now = std::time::Instant::now();
+        let dt = now.duration_since(last).as_secs_f64();
+        last = now;
+        dt
+    };
     let mean = opts.center.then(|| {
         let mut mu = vec![0.0; n];
         for i in 0..m {
@@ -214,12 +236,15 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         }
     })?;
     let spectrum = spectrum.expect("set by the selection");
+    let svd_s = lap();
     let reconstruction = basis::reconstruction_errors(values, n, &basis.modes, &basis.coefficients)
         .into_iter()
         .map(|(rms, max)| ErrorNorms { rms, max })
         .collect();
+    let reconstruction_s = lap();
 
     let surrogate = Surrogate::fit(snaps, &basis.coefficients, opts.surrogate)?;
+    let surrogate_s = lap();
     let candidates = surrogate.leave_one_out()?;
     let loo = candidates
         .par_iter()
@@ -244,6 +269,12 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
             worst
         })
         .collect();
+    let timings = PodTimings {
+        svd_s,
+        reconstruction_s,
+        surrogate_s,
+        loo_s: lap(),
+    };
 
     let s0 = basis.singular_values.first().copied().unwrap_or(0.0);
     let cutoff = s0 * m.max(n) as f64 * f64::EPSILON;
@@ -269,6 +300,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         reconstruction,
         loo,
         surrogate,
+        timings,
     })
 }
 
@@ -388,6 +420,11 @@ impl PodResult {
                 0 => String::new(),
                 u => format!(" ({u} configurations undefined: no fit without them)"),
             }
+        );
+        let t = &self.timings;
+        s += &format!(
+            "  time: svd {:.2} s, reconstruction {:.2} s, surrogate {:.2} s, leave-one-out {:.2} s\n",
+            t.svd_s, t.reconstruction_s, t.surrogate_s, t.loo_s
         );
         s
     }
