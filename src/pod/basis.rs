@@ -20,6 +20,18 @@ pub(crate) struct Basis {
     pub coefficients: Vec<Vec<f64>>,
 }
 
+/// faer's degree of parallelism, pinned. Its blocked QR, SVD and products round differently for each
+/// degree but not for the number of threads that run them, so a fixed degree keeps the outputs
+/// byte-identical whatever the rayon pool size. 4: on the 2-core box degrees 2 and 4 take the same
+/// 0.9 s on the 10,000 × 1,000 SVD, against 1.15 s sequential.
+const FAER_DEGREE: usize = 4;
+
+/// Pins faer's process-wide parallelism to [`FAER_DEGREE`] (nothing else in freepitch uses faer).
+pub(crate) fn pin_parallelism() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| faer::set_global_parallelism(faer::Par::rayon(FAER_DEGREE)));
+}
+
 /// Thin SVD of the row-major m × n `values`; `choose` picks K from the singular values.
 pub(crate) fn decompose_matrix(
     values: &[f64],
@@ -27,6 +39,7 @@ pub(crate) fn decompose_matrix(
     n: usize,
     choose: impl FnOnce(&[f64]) -> Result<usize>,
 ) -> Result<Basis> {
+    pin_parallelism();
     let u = MatRef::from_row_major_slice(values, m, n);
     let no_convergence =
         |_| Error::invalid("POD: the singular value decomposition did not converge");

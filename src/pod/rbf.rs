@@ -64,6 +64,7 @@ impl Rbf {
         dims: &[Dimension],
         coefficients: &[Vec<f64>],
     ) -> Result<Rbf> {
+        super::basis::pin_parallelism();
         let m = coefficients.len();
         let q = dims.len() + 1;
         if m < q + 1 {
