@@ -126,11 +126,12 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
             .unwrap_or_default();
         PathBuf::from("results").join(format!("pod-{stem}"))
     });
-    let snaps = pod::read_snapshots(&a.snapshots, &a.params)?;
+    let params: Vec<String> = a.params.iter().map(|p| p.trim().to_string()).collect();
+    let snaps = pod::read_snapshots(&a.snapshots, &params)?;
     let queries = a
         .predict
         .as_ref()
-        .map(|q| pod::read_queries(q, &a.params))
+        .map(|q| pod::read_queries(q, &params))
         .transpose()?;
     let result = pod::decompose(&snaps, &opts)?;
     let predictions = queries

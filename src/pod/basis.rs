@@ -201,8 +201,9 @@ mod tests {
 
     #[test]
     fn both_shapes_give_the_same_spectrum_and_modes() {
-        // A 6 × 4 matrix and its 4 × 6 sub-block paths: compare the tall path against its transpose's
-        // wide path through the singular values (shared by U and Uᵀ), to rounding (1e-12 relative).
+        // A 6 × 4 matrix goes the tall path (QR, then SVD of R), its 4 × 6 transpose the wide path (SVD
+        // of U). U and Uᵀ share singular values, and Uᵀ's coefficients W·S are U's modes scaled by s:
+        // both to rounding, 1e-12 / 1e-11 of s₁ (entries O(1), ε·s₁ ≈ 1e-15).
         let (m, n) = (6, 4);
         let vals: Vec<f64> = (0..m * n)
             .map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0)

@@ -13,7 +13,9 @@
 //! let pod = decompose(&snaps, &opts)?;
 //! let cp = pod.predict(&[3.5, 0.4])?; // the whole distribution at an unsampled (α, h)
 //! let two_modes = pod.distribution(&cp.coefficients[..2]); // the same with the first two modes only
-//! write_outputs("results/pod-cp".as_ref(), &pod)?;
+//! let dir = std::path::Path::new("results/pod-cp");
+//! freepitch::output::prepare_out_dir(dir, "--out")?; // write_outputs needs the directory
+//! write_outputs(dir, &pod)?;
 //! # Ok(()) }
 //! ```
 //!

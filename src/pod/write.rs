@@ -164,3 +164,19 @@ pub fn write_predictions(
     }
     f.commit()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_with_commas_or_quotes_are_quoted() {
+        assert_eq!(field("x0"), "x0");
+        assert_eq!(field("x,2"), "\"x,2\"");
+        assert_eq!(field("say \"hi\""), "\"say \"\"hi\"\"\"");
+        assert_eq!(
+            header(&["mode"], &["a".into(), "b,c".into()]),
+            "mode,a,\"b,c\""
+        );
+    }
+}
