@@ -83,7 +83,7 @@ fn check_known_rank(m: usize, n: usize) {
         1.0,
         "the running sum ends at exactly 1"
     );
-    for a in 0..3 {
+    for (a, sigma) in SIGMA.iter().enumerate() {
         for b in 0..3 {
             let dot: f64 = pod.modes[a]
                 .iter()
@@ -115,7 +115,7 @@ fn check_known_rank(m: usize, n: usize) {
             );
         }
         for i in 0..m {
-            let want = sv * SIGMA[a] * dct(m, a + 1, i);
+            let want = sv * sigma * dct(m, a + 1, i);
             assert!(
                 (pod.coefficients[i][a] - want).abs() < 1e-11,
                 "a[{i}][{a}] {} vs {want}",
