@@ -32,54 +32,70 @@ pub(crate) fn pin_parallelism() {
     ONCE.call_once(|| faer::set_global_parallelism(faer::Par::rayon(FAER_DEGREE)));
 }
 
-/// Thin SVD of the row-major m × n `values`; `choose` picks K from the singular values.
-pub(crate) fn decompose_matrix(
-    values: &[f64],
-    m: usize,
-    n: usize,
-    choose: impl FnOnce(&[f64]) -> Result<usize>,
-) -> Result<Basis> {
+/// The thin SVD of U, before truncation.
+pub(crate) struct Factored<'a> {
+    u: MatRef<'a, f64>,
+    /// All min(m, n) singular values, descending.
+    pub singular_values: Vec<f64>,
+    /// Right singular vectors, n × min(m, n).
+    v: Mat<f64>,
+    /// Left singular vectors, m × min(m, n): kept on the wide path only (A = W·S there).
+    w: Option<Mat<f64>>,
+}
+
+/// Thin SVD of the row-major m × n `values`.
+pub(crate) fn thin_svd(values: &[f64], m: usize, n: usize) -> Result<Factored<'_>> {
     pin_parallelism();
     let u = MatRef::from_row_major_slice(values, m, n);
     let no_convergence =
         |_| Error::invalid("POD: the singular value decomposition did not converge");
-    if m >= n {
-        let r = u.qr().thin_R().to_owned();
-        let svd = r.thin_svd().map_err(no_convergence)?;
-        let s: Vec<f64> = (0..n).map(|i| svd.S()[i]).collect();
-        let k = choose(&s)?;
-        let v = svd.V();
+    let (svd, w) = if m >= n {
+        let svd = u.qr().thin_R().thin_svd().map_err(no_convergence)?;
+        (svd, None)
+    } else {
+        let svd = u.thin_svd().map_err(no_convergence)?;
+        let w = svd.U().to_owned();
+        (svd, Some(w))
+    };
+    let r = m.min(n);
+    Ok(Factored {
+        u,
+        singular_values: (0..r).map(|i| svd.S()[i]).collect(),
+        v: svd.V().to_owned(),
+        w,
+    })
+}
+
+impl Factored<'_> {
+    /// The first `k` modes (sign-fixed) and the coefficients on them.
+    pub(crate) fn truncate(self, k: usize) -> Basis {
+        let (m, n) = (self.u.nrows(), self.u.ncols());
+        let v = &self.v;
         let signs: Vec<f64> = (0..k)
             .map(|j| sign_of_largest((0..n).map(|i| v[(i, j)])))
             .collect();
         let phi = Mat::from_fn(n, k, |i, j| signs[j] * v[(i, j)]);
-        let a = u * phi.as_ref();
-        Ok(Basis {
-            singular_values: s,
+        let s = &self.singular_values;
+        let coefficients = match &self.w {
+            // Tall: A = U·Φ_K, one thin product.
+            None => {
+                let a = self.u * phi.as_ref();
+                (0..m)
+                    .map(|i| (0..k).map(|j| a[(i, j)]).collect())
+                    .collect()
+            }
+            // Wide: A = W·S, already at hand.
+            Some(w) => (0..m)
+                .map(|i| (0..k).map(|j| signs[j] * s[j] * w[(i, j)]).collect())
+                .collect(),
+        };
+        Basis {
             modes: (0..k)
                 .map(|j| (0..n).map(|i| phi[(i, j)]).collect())
                 .collect(),
-            coefficients: (0..m)
-                .map(|i| (0..k).map(|j| a[(i, j)]).collect())
-                .collect(),
-        })
-    } else {
-        let svd = u.thin_svd().map_err(no_convergence)?;
-        let s: Vec<f64> = (0..m).map(|i| svd.S()[i]).collect();
-        let k = choose(&s)?;
-        let (w, v) = (svd.U(), svd.V());
-        let signs: Vec<f64> = (0..k)
-            .map(|j| sign_of_largest((0..n).map(|i| v[(i, j)])))
-            .collect();
-        Ok(Basis {
-            modes: (0..k)
-                .map(|j| (0..n).map(|i| signs[j] * v[(i, j)]).collect())
-                .collect(),
-            coefficients: (0..m)
-                .map(|i| (0..k).map(|j| signs[j] * s[j] * w[(i, j)]).collect())
-                .collect(),
-            singular_values: s,
-        })
+            coefficients,
+            singular_values: self.singular_values,
+        }
     }
 }
 
@@ -208,14 +224,14 @@ mod tests {
         let vals: Vec<f64> = (0..m * n)
             .map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0)
             .collect();
-        let tall = decompose_matrix(&vals, m, n, |s| Ok(s.len())).unwrap();
+        let tall = thin_svd(&vals, m, n).unwrap().truncate(n);
         let mut t = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
                 t[j * m + i] = vals[i * n + j];
             }
         }
-        let wide = decompose_matrix(&t, n, m, |s| Ok(s.len())).unwrap();
+        let wide = thin_svd(&t, n, m).unwrap().truncate(n);
         for (a, b) in tall.singular_values.iter().zip(&wide.singular_values) {
             assert!(
                 (a - b).abs() < 1e-12 * tall.singular_values[0],

@@ -211,33 +211,28 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
     });
     let values = centred.as_deref().unwrap_or(snaps.values());
 
-    let mut spectrum = None;
-    let basis = basis::decompose_matrix(values, m, n, |s| {
-        let sp = Spectrum::new(s, m);
-        let k = match opts.modes {
-            ModeSelection::Count(k) => k,
-            ModeSelection::Energy(f) => sp
-                .cumulative
-                .iter()
-                .position(|&c| c >= f)
-                .map_or(s.len(), |j| j + 1),
-        };
-        let zero = sp.total == 0.0;
-        spectrum = Some(sp);
-        if zero {
-            Err(snaps.error(format!(
-                "every snapshot is zero{}: nothing to decompose",
-                if opts.center {
-                    " after subtracting the mean (all configurations alike)"
-                } else {
-                    ""
-                }
-            )))
-        } else {
-            Ok(k)
-        }
-    })?;
-    let spectrum = spectrum.expect("set by the selection");
+    let factored = basis::thin_svd(values, m, n)?;
+    let spectrum = Spectrum::new(&factored.singular_values, m);
+    if spectrum.total == 0.0 {
+        return Err(snaps.error(format!(
+            "every snapshot is zero{}: nothing to decompose",
+            if opts.center {
+                " after subtracting the mean (all configurations alike)"
+            } else {
+                ""
+            }
+        )));
+    }
+    let k = match opts.modes {
+        ModeSelection::Count(k) => k,
+        // The last cumulative is exactly 1, so any f ≤ 1 is reached.
+        ModeSelection::Energy(f) => spectrum
+            .cumulative
+            .iter()
+            .position(|&c| c >= f)
+            .map_or(m.min(n), |j| j + 1),
+    };
+    let basis = factored.truncate(k);
     let svd_s = lap();
     let reconstruction = basis::reconstruction_errors(values, n, &basis.modes, &basis.coefficients)
         .into_iter()
