@@ -50,7 +50,9 @@ pub(crate) fn thin_svd(values: &[f64], m: usize, n: usize) -> Result<Factored<'_
     let no_convergence =
         |_| Error::invalid("POD: the singular value decomposition did not converge");
     let (svd, w) = if m >= n {
-        let svd = u.qr().thin_R().thin_svd().map_err(no_convergence)?;
+        // R copied out so the m × n QR factor is freed before the SVD runs (peak memory).
+        let r = u.qr().thin_R().to_owned();
+        let svd = r.thin_svd().map_err(no_convergence)?;
         (svd, None)
     } else {
         let svd = u.thin_svd().map_err(no_convergence)?;
