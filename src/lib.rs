@@ -12,6 +12,7 @@ pub mod list;
 pub mod metrics;
 pub mod output;
 pub mod physics;
+pub mod pod;
 pub mod simulate;
 pub mod sweep;
 
