@@ -106,6 +106,10 @@ struct SweepArgs {
     /// No progress bar or summary.
     #[arg(long, short)]
     quiet: bool,
+    /// Also write spanwise distributions (cl, alpha, dT/dr, dQ/dr, dM/dr) of every free point into
+    /// DIR/distributions/, wide CSVs ready for `freepitch pod`.
+    #[arg(long)]
+    distributions: bool,
 }
 
 #[derive(Args)]
@@ -456,6 +460,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         out: out.clone(),
         shard,
         resume: a.resume,
+        distributions: a.distributions,
     };
     let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
     if let Some(b) = &observer.0 {
@@ -500,6 +505,7 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         out: tmp.clone(),
         shard: None,
         resume: false,
+        distributions: false,
     };
     let summary =
         pool.install(|| run_sweep(&space, &opts, &CpuBackend, &freepitch::sweep::Silent))?;

@@ -94,6 +94,7 @@ fn gpu_matches_cpu_on_the_shipped_space() {
         out: d.to_path_buf(),
         shard: None,
         resume: false,
+        distributions: false,
     };
     run_sweep(&space, &opts(&cpu_dir), &CpuBackend, &Silent).unwrap();
     let gpu = GpuBackend { context: ctx };

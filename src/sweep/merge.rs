@@ -129,7 +129,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         )));
     }
     prepare_out_dir(out, "--out")?;
-    for name in ["points.csv", "fixed_points.csv"] {
+    let mut names: Vec<String> = vec!["points.csv".into(), "fixed_points.csv".into()];
+    if runs.iter().all(|r| r.dir.join("distributions").is_dir()) {
+        prepare_out_dir(&out.join("distributions"), "--out")?;
+        names.extend(
+            super::DISTRIBUTIONS
+                .iter()
+                .map(|(n, _)| format!("distributions/{n}.csv")),
+        );
+    }
+    for name in &names {
         let mut f = AtomicFile::create(&out.join(name))?;
         let mut header = None;
         for r in &runs {

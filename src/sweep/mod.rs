@@ -81,6 +81,53 @@ pub struct SweepOptions {
     pub shard: Option<Shard>,
     /// Continue from the completed chunks of an interrupted run in `out`.
     pub resume: bool,
+    /// Also write the spanwise distributions of every free point (`distributions/*.csv`).
+    pub distributions: bool,
+}
+
+/// The spanwise quantities `--distributions` writes, one file each, and how to read them off a panel.
+pub const DISTRIBUTIONS: [(&str, fn(&crate::physics::SectionRecord) -> f64); 5] = [
+    ("cl", |r| r.cl),
+    ("alpha_deg", |r| r.alpha.to_degrees()),
+    ("dT_dr_N_per_m", |r| r.dt_dr),
+    ("dQ_dr_N", |r| r.dq_dr),
+    ("dM_dr_N", |r| r.dm_dr),
+];
+
+/// Header of a distribution file: a text case id (so POD skips it), the space's varying axes and J
+/// (the `--params` of `freepitch pod`), then one column per panel named by its r/R.
+fn distribution_header(
+    space: &Space,
+    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+) -> String {
+    let mut h = vec!["case".to_string()];
+    h.extend(
+        varying_axes(space)
+            .iter()
+            .map(|&k| match (k, space.axes.pivot) {
+                (4, space::PivotAxis::StaticMargin) => "static_margin".to_string(),
+                (4, space::PivotAxis::ChordFraction) => "pivot_x_over_c".to_string(),
+                _ => space::AXIS_NAMES[k].to_string(),
+            }),
+    );
+    h.push("J".into());
+    h.extend(
+        blade
+            .panels
+            .iter()
+            .map(|p| format!("rR{:.4}", p.r / blade.tip_radius)),
+    );
+    h.join(",")
+}
+
+/// Axis slots with more than one value (the parameters a surrogate interpolates over).
+pub fn varying_axes(space: &Space) -> Vec<usize> {
+    (0..space::AXIS_NAMES.len())
+        .filter(|&k| {
+            let v = &space.axes.values[k];
+            v.iter().any(|x| *x != v[0])
+        })
+        .collect()
 }
 
 /// What a finished sweep reports.
@@ -412,6 +459,7 @@ struct Progress {
     points_len: u64,
     fixed_len: u64,
     designs_len: u64,
+    distribution_lens: Vec<u64>,
 }
 
 /// Runs the sweep (or one shard of it) on `backend`, writing into `opts.out`.
@@ -441,6 +489,7 @@ pub fn run_sweep(
         points_len: 0,
         fixed_len: 0,
         designs_len: 0,
+        distribution_lens: Vec::new(),
     };
     let previous: Option<Progress> = if opts.resume {
         std::fs::read_to_string(&progress_path)
@@ -461,7 +510,27 @@ pub fn run_sweep(
     let mut points = GrowingFile::open(&opts.out.join("points.csv"), lens.map(|l| l.0))?;
     let mut fixed = GrowingFile::open(&opts.out.join("fixed_points.csv"), lens.map(|l| l.1))?;
     let mut designs = GrowingFile::open(&opts.out.join("designs.rows"), lens.map(|l| l.2))?;
+    let mut dist_files = Vec::new();
+    if opts.distributions {
+        let dir = opts.out.join("distributions");
+        prepare_out_dir(&dir, "--out")?;
+        for (k, (name, _)) in DISTRIBUTIONS.iter().enumerate() {
+            let len = resumed
+                .as_ref()
+                .and_then(|p| p.distribution_lens.get(k).copied());
+            dist_files.push(GrowingFile::open(&dir.join(format!("{name}.csv")), len)?);
+        }
+    }
     let first_chunk = resumed.as_ref().map_or(0, |p| p.chunks_done);
+    if first_chunk > 0
+        && resumed
+            .as_ref()
+            .is_some_and(|p| p.distribution_lens.len() != dist_files.len())
+    {
+        return Err(Error::invalid(
+            "--resume: the interrupted run was started with a different --distributions setting",
+        ));
+    }
     if first_chunk == 0 {
         points.write(&(points_header() + "\n"))?;
         fixed.write(&format!("{GEOMETRY_COLUMNS},{POINT_COLUMNS}\n"))?;
@@ -573,6 +642,23 @@ pub fn run_sweep(
                 records.len() + 2,
             )?);
         }
+        if opts.distributions {
+            let rows = distribution_rows(
+                space,
+                &params,
+                &jobs[..params.len()],
+                &results[..params.len()],
+            );
+            if first_chunk == 0 && c == 0 {
+                let header = distribution_header(space, &jobs[0].blade) + "\n";
+                for f in dist_files.iter_mut() {
+                    f.write(&header)?;
+                }
+            }
+            for (f, text) in dist_files.iter_mut().zip(rows) {
+                f.write(&text)?;
+            }
+        }
         points.write(&text)?;
         fixed.write(&fixed_text)?;
         designs.write(&design_text)?;
@@ -591,6 +677,10 @@ pub fn run_sweep(
             progress.points_len = points.len;
             progress.fixed_len = fixed.len;
             progress.designs_len = designs.len;
+            for f in dist_files.iter_mut() {
+                f.sync()?;
+            }
+            progress.distribution_lens = dist_files.iter().map(|f| f.len).collect();
             let json =
                 serde_json::to_string(&progress).map_err(|e| Error::invalid(e.to_string()))?;
             write_atomic(&progress_path, &json)?;
@@ -599,6 +689,9 @@ pub fn run_sweep(
     }
     points.commit()?;
     fixed.commit()?;
+    for f in dist_files {
+        f.commit()?;
+    }
     let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution)?;
     drop(designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
@@ -640,6 +733,7 @@ pub fn run_sweep(
         "design_range": [start, end],
         "objectives": space.objectives.iter().map(|o| format!("{}:{}", if o.maximise {"max"} else {"min"}, o.column)).collect::<Vec<_>>(),
         "rank_resolution": space.rank_resolution,
+        "distributions": opts.distributions,
         "designs": summary.designs,
         "trimmed_points": summary.points,
         "fixed_points_evaluated": summary.fixed_points,
@@ -652,6 +746,49 @@ pub fn run_sweep(
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
     Ok(summary)
+}
+
+/// The distribution rows of one chunk's free points, one text per quantity of [`DISTRIBUTIONS`]: each
+/// point's sections evaluated exactly at its roots (as `analyze --sections`).
+fn distribution_rows(
+    space: &Space,
+    params: &[DesignParams],
+    jobs: &[Job],
+    results: &[Vec<PointResult>],
+) -> Vec<String> {
+    use rayon::prelude::*;
+    let axes = varying_axes(space);
+    let per_design: Vec<Vec<String>> = params
+        .par_iter()
+        .zip(jobs.par_iter().zip(results.par_iter()))
+        .map(|(p, (job, pts))| {
+            let mut texts = vec![String::new(); DISTRIBUTIONS.len()];
+            let mut rec = Vec::new();
+            for pt in pts {
+                let c = crate::batch::condition(&job.blade, &job.fluid, job.rpm, pt.v);
+                job.blade.loads(&c, pt.dbeta, None, false, Some(&mut rec));
+                let mut prefix = format!("d{}-J{}", p.design_id, fmt_f64(pt.j));
+                for &k in &axes {
+                    prefix.push(',');
+                    prefix.push_str(&fmt_f64(p.values[k]));
+                }
+                prefix.push(',');
+                prefix.push_str(&fmt_f64(pt.j));
+                for (t, (_, get)) in texts.iter_mut().zip(DISTRIBUTIONS.iter()) {
+                    t.push_str(&prefix);
+                    for r in &rec {
+                        t.push(',');
+                        t.push_str(&fmt_f64(get(r)));
+                    }
+                    t.push('\n');
+                }
+            }
+            texts
+        })
+        .collect();
+    (0..DISTRIBUTIONS.len())
+        .map(|k| per_design.iter().map(|t| t[k].as_str()).collect())
+        .collect()
 }
 
 /// The lowest design id with this design's geometry.
