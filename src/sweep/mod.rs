@@ -85,8 +85,11 @@ pub struct SweepOptions {
     pub distributions: bool,
 }
 
+/// Reads one quantity off a panel of the radial dump.
+pub type SectionValue = fn(&crate::physics::SectionRecord) -> f64;
+
 /// The spanwise quantities `--distributions` writes, one file each, and how to read them off a panel.
-pub const DISTRIBUTIONS: [(&str, fn(&crate::physics::SectionRecord) -> f64); 5] = [
+pub const DISTRIBUTIONS: [(&str, SectionValue); 5] = [
     ("cl", |r| r.cl),
     ("alpha_deg", |r| r.alpha.to_degrees()),
     ("dT_dr_N_per_m", |r| r.dt_dr),
