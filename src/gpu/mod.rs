@@ -97,16 +97,34 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 impl GpuContext {
     /// Opens the best adapter (high performance preference; `WGPU_BACKEND` selects e.g. `gl`).
     pub fn new() -> Result<GpuContext, String> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
-        .map_err(|e| format!("no GPU adapter found ({e})"))?;
-        Self::from_adapter(&adapter)
+        // WGPU_BACKEND picks the backend when set; otherwise the primary APIs (Vulkan, Metal, DX12)
+        // first and GL only if they have no adapter (probing GL's platforms prints noise on headless
+        // Linux).
+        let tries: Vec<Option<wgpu::Backends>> = if std::env::var_os("WGPU_BACKEND").is_some() {
+            vec![None]
+        } else {
+            vec![
+                Some(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12),
+                Some(wgpu::Backends::GL),
+            ]
+        };
+        let mut last = String::new();
+        for backends in tries {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            if let Some(b) = backends {
+                desc.backends = b;
+            }
+            let instance = wgpu::Instance::new(desc);
+            let options = wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                ..Default::default()
+            };
+            match pollster::block_on(instance.request_adapter(&options)) {
+                Ok(adapter) => return Self::from_adapter(&adapter),
+                Err(e) => last = one_line(e),
+            }
+        }
+        Err(format!("no GPU adapter found ({last})"))
     }
 
     /// Builds the context on a given adapter.

@@ -319,23 +319,22 @@ pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Re
     let objs = quantize(records, resolution);
     let (rank, crowd) = pareto::rank(&objs);
     let header = designs_header();
-    let mut all = String::with_capacity(records.len() * 512);
-    let mut front = String::new();
-    all.push_str(&header);
-    all.push('\n');
-    front.push_str(&header);
-    front.push('\n');
+    // Streamed: a big sweep's designs.csv need not fit in memory twice.
+    let mut all = crate::output::AtomicFile::create(&dir.join("designs.csv"))?;
+    let mut front = crate::output::AtomicFile::create(&dir.join("pareto.csv"))?;
+    all.line(&header)?;
+    front.line(&header)?;
     let mut pareto_ids = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        let line = format!("{},{},{}\n", r.row, rank[i], fmt_f64(crowd[i]));
+        let line = format!("{},{},{}", r.row, rank[i], fmt_f64(crowd[i]));
         if rank[i] == 1 {
-            front.push_str(&line);
+            front.line(&line)?;
             pareto_ids.push(i);
         }
-        all.push_str(&line);
+        all.line(&line)?;
     }
-    write_atomic(&dir.join("designs.csv"), &all)?;
-    write_atomic(&dir.join("pareto.csv"), &front)?;
+    all.commit()?;
+    front.commit()?;
     Ok(pareto_ids)
 }
 
