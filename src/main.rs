@@ -199,6 +199,11 @@ struct PodArgs {
     /// Also predict the distributions at these configurations (a CSV with the --params columns).
     #[arg(long)]
     predict: Option<PathBuf>,
+    /// Integration weights (a CSV: header = point columns, one row of weights, e.g. the sweep's
+    /// distributions/panel_widths.csv): writes integrated.csv, the error of the weighted sum (e.g.
+    /// thrust from dT/dr) against the number of modes.
+    #[arg(long)]
+    weights: Option<PathBuf>,
     /// Output directory (default results/pod-<snapshots stem>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -240,12 +245,31 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .transpose()?;
     prepare_out_dir(&out, "--out")?;
     pod::write_outputs(&out, &result).with_context(|| format!("writing into {}", out.display()))?;
+    let integrated = match &a.weights {
+        Some(w) => {
+            let weights = pod::integrated::read_weights(w, snaps.points())?;
+            let e = pod::integrated::integrated_errors(&snaps, &result, &weights);
+            pod::integrated::write_integrated(&out, &e)?;
+            e
+        }
+        None => Vec::new(),
+    };
     if let (Some(q), Some(p)) = (&queries, &predictions) {
         pod::write_predictions(&out, &result, q, p)
             .with_context(|| format!("writing into {}", out.display()))?;
     }
     if !a.quiet {
         print!("{}", result.summary());
+        if !integrated.is_empty() {
+            let list: Vec<String> = integrated
+                .iter()
+                .map(|e| format!("K={} {:.2e}", e.modes, e.max_relative))
+                .collect();
+            println!(
+                "  integrated quantity, worst error / max |sum|: {}",
+                list.join(", ")
+            );
+        }
         if let Some(p) = &predictions {
             let outside = p.iter().filter(|p| p.extrapolated).count();
             println!(

@@ -141,3 +141,53 @@ fn distributions_survive_shards_and_merge() {
         );
     }
 }
+
+#[test]
+fn pod_cli_reports_integrated_error_against_modes() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("s");
+    sweep(&out, &[]);
+    let dist = out.join("distributions");
+    let pod_out = t.path().join("pod");
+    let o = Command::new(BIN)
+        .args([
+            "pod",
+            dist.join("dT_dr_N_per_m.csv").to_str().unwrap(),
+            "--params",
+            "static_margin,cm0,chord_scale,straight_chord_fraction,J",
+            "--modes",
+            "8",
+            "--weights",
+            dist.join("panel_widths.csv").to_str().unwrap(),
+            "--out",
+            pod_out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rel = column(&pod_out.join("integrated.csv"), "max_relative_error");
+    assert_eq!(rel.len(), 8);
+    // Thrust from 2 and 6 modes, as the seed's figs. 21–22 (< 3 %, < 1 %); all 8 modes better still.
+    assert!(rel[1] < 0.03 && rel[5] < 0.01 && rel[7] < rel[0], "{rel:?}");
+    // A weights file that misses a point column is refused, naming it.
+    let bad = t.path().join("w.csv");
+    std::fs::write(&bad, "rR0.1670\n0.004\n").unwrap();
+    let o = Command::new(BIN)
+        .args([
+            "pod",
+            dist.join("dT_dr_N_per_m.csv").to_str().unwrap(),
+            "--params",
+            "static_margin,cm0,chord_scale,straight_chord_fraction,J",
+            "--weights",
+            bad.to_str().unwrap(),
+            "--out",
+            t.path().join("p2").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("w.csv") && err.contains("rR0.2010"),
+        "{err}"
+    );
+}

@@ -34,6 +34,7 @@
 
 mod basis;
 mod grid;
+pub mod integrated;
 mod interp;
 mod plot;
 mod rbf;

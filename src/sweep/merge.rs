@@ -137,6 +137,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
                 .iter()
                 .map(|(n, _)| format!("distributions/{n}.csv")),
         );
+        let widths = runs[0].dir.join("distributions/panel_widths.csv");
+        if widths.exists() {
+            let to = out.join("distributions/panel_widths.csv");
+            std::fs::copy(&widths, &to).map_err(|e| Error::io(&to, e))?;
+        }
     }
     for name in &names {
         let mut f = AtomicFile::create(&out.join(name))?;

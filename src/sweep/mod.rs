@@ -123,6 +123,31 @@ fn distribution_header(
     h.join(",")
 }
 
+/// `panel_widths.csv`: the integration weights of the distribution columns (dr [m] of each panel), for
+/// `freepitch pod --weights`. Written when every design of the space has the same panels (no
+/// diameter axis); otherwise the widths differ per geometry and the file is not written.
+fn write_panel_widths(
+    space: &Space,
+    dir: &Path,
+    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+) -> Result<()> {
+    let path = dir.join("panel_widths.csv");
+    if space.axes.values[0]
+        .iter()
+        .any(|d| *d != space.axes.values[0][0])
+    {
+        let _ = std::fs::remove_file(&path);
+        return Ok(());
+    }
+    let header: Vec<String> = blade
+        .panels
+        .iter()
+        .map(|p| format!("rR{:.4}", p.r / blade.tip_radius))
+        .collect();
+    let row: Vec<String> = blade.panels.iter().map(|p| fmt_f64(p.dr)).collect();
+    write_atomic(&path, &format!("{}\n{}\n", header.join(","), row.join(",")))
+}
+
 /// Axis slots with more than one value (the parameters a surrogate interpolates over).
 pub fn varying_axes(space: &Space) -> Vec<usize> {
     (0..space::AXIS_NAMES.len())
@@ -656,6 +681,7 @@ pub fn run_sweep(
                 for f in dist_files.iter_mut() {
                     f.write(&header)?;
                 }
+                write_panel_widths(space, &opts.out.join("distributions"), &jobs[0].blade)?;
             }
             for (f, text) in dist_files.iter_mut().zip(rows) {
                 f.write(&text)?;
