@@ -250,6 +250,9 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
             let weights = pod::integrated::read_weights(w, snaps.points())?;
             let e = pod::integrated::integrated_errors(&snaps, &result, &weights);
             pod::integrated::write_integrated(&out, &e)?;
+            if let (Some(q), Some(p)) = (&queries, &predictions) {
+                pod::integrated::write_predicted_integrals(&out, q, p, &weights)?;
+            }
             e
         }
         None => Vec::new(),

@@ -115,3 +115,29 @@ pub fn write_integrated(dir: &Path, errors: &[IntegratedError]) -> Result<()> {
     }
     f.commit()
 }
+
+/// Writes `predicted_integrals.csv`: each query's parameters and the weighted sum of its predicted
+/// distribution (e.g. the thrust of a design never computed).
+pub fn write_predicted_integrals(
+    dir: &Path,
+    queries: &super::Queries,
+    predictions: &[super::Prediction],
+    weights: &[f64],
+) -> Result<()> {
+    let mut f = AtomicFile::create(&dir.join("predicted_integrals.csv"))?;
+    f.line(&format!(
+        "{},integral,extrapolated",
+        queries.params.join(",")
+    ))?;
+    for (q, p) in queries.values.iter().zip(predictions) {
+        let sum: f64 = p.values.iter().zip(weights).map(|(a, w)| a * w).sum();
+        let params: Vec<String> = q.iter().map(|&x| fmt_f64(x)).collect();
+        f.line(&format!(
+            "{},{},{}",
+            params.join(","),
+            fmt_f64(sum),
+            u8::from(p.extrapolated)
+        ))?;
+    }
+    f.commit()
+}
