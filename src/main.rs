@@ -715,6 +715,13 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so printing into a closed pipe (`| head`) would panic; a command-line
+    // tool should just stop.
+    #[cfg(unix)]
+    // SAFETY: resetting a signal to its default action at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(),
