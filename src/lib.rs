@@ -10,6 +10,7 @@ pub mod error;
 pub mod gpu;
 pub mod list;
 pub mod metrics;
+pub mod mission;
 pub mod output;
 pub mod physics;
 pub mod pod;

@@ -44,6 +44,24 @@ enum Command {
     Simulate(SimulateArgs),
     /// Proper orthogonal decomposition of distributions over a configuration space, and a surrogate.
     Pod(PodArgs),
+    /// Thrust-equals-drag trim of a distributed-propulsion aircraft; designs ranked by mission energy.
+    Mission(MissionArgs),
+}
+
+#[derive(Args)]
+struct MissionArgs {
+    /// Aircraft file (*.aircraft.toml; format in docs/mission.md).
+    aircraft: PathBuf,
+    /// Propeller designs: design files (any format `analyze` reads) or space files (*.space.toml,
+    /// every design of the space).
+    #[arg(required = true)]
+    designs: Vec<PathBuf>,
+    /// Output directory [default: results/mission-<aircraft name>/].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No summary on stdout.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -681,6 +699,30 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
+    use freepitch::mission;
+    let started = std::time::Instant::now();
+    let aircraft = mission::load_aircraft(&a.aircraft)?;
+    let candidates = mission::load_candidates(&a.designs)?;
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));
+    prepare_out_dir(&out, "--out")?;
+    let run = mission::run_mission(&aircraft, &candidates);
+    mission::write::write_mission(&out, &aircraft, &run)
+        .with_context(|| format!("writing into {}", out.display()))?;
+    if !a.quiet {
+        print!("{}", mission::write::summary(&aircraft, &run));
+        println!(
+            "  wrote {}/mission_{{points,designs}}.csv ({:.2} s, {} blade evaluations)",
+            out.display(),
+            started.elapsed().as_secs_f64(),
+            run.evaluations
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -700,6 +742,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => run_bench(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
+        Command::Mission(a) => run_mission_cmd(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

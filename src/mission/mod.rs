@@ -1,0 +1,271 @@
+//! `freepitch mission`: a distributed-propulsion aircraft flown on each propeller design
+//! (PHYSICS.md §9, seed 001 eqs. 1–2). At every listed speed and mission leg, the rpm at which
+//! n_props·T = D (+ m·g·ẇ/U when climbing), the blade trimmed at that rpm; the same for the design's
+//! fixed-pitch twin (blade locked at δβ = 0). Designs are ranked by mission energy, top speed and
+//! static thrust. Pure model and solver: no printing; the writers are in [`write`].
+
+pub mod aircraft;
+pub mod solve;
+pub mod write;
+
+pub use aircraft::{load_aircraft, parse_aircraft, Aircraft, DragPoint, Leg, Limits};
+pub use solve::{static_thrust, trim_rpm, Infeasible, RpmTrim, StaticThrust};
+
+use crate::batch::BladeMode;
+use crate::design::Design;
+use crate::sweep::pareto;
+use rayon::prelude::*;
+
+/// A propeller design to fly.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    /// Its id (argument order for design files, `design_id` for a space).
+    pub design_id: usize,
+    /// A human name.
+    pub name: String,
+    /// The design.
+    pub design: Design,
+}
+
+/// How the blades are held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Hold {
+    /// Free to pitch between the design's stops, trimmed.
+    Free,
+    /// The fixed-pitch twin: locked at δβ = 0.
+    Fixed,
+}
+
+impl Hold {
+    /// The CSV spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Hold::Free => "free",
+            Hold::Fixed => "fixed",
+        }
+    }
+}
+
+/// What a point is for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Case {
+    /// A listed speed (level flight).
+    Speed,
+    /// A mission leg (its index in `Aircraft::legs`).
+    Leg(usize),
+}
+
+/// One flight condition solved for one design and hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MissionPoint {
+    /// Speed or leg.
+    pub case: Case,
+    /// Flight speed U [m/s].
+    pub v_mps: f64,
+    /// Climb rate ẇ [m/s].
+    pub climb_rate_mps: f64,
+    /// Drag polar there.
+    pub drag: DragPoint,
+    /// Thrust each propeller must give [N].
+    pub thrust_per_prop_n: f64,
+    /// The operating point found.
+    pub trim: RpmTrim,
+}
+
+impl MissionPoint {
+    /// True when some rpm within the limits meets the thrust.
+    pub fn feasible(&self) -> bool {
+        self.trim.infeasible.is_none()
+    }
+    /// Shaft power of all propellers [W].
+    pub fn power_total_w(&self, n_props: u32) -> f64 {
+        self.trim.point.power * n_props as f64
+    }
+}
+
+/// One design (or its twin) over the whole mission.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignOutcome {
+    /// The candidate's id.
+    pub design_id: usize,
+    /// Its name.
+    pub name: String,
+    /// Free or fixed.
+    pub hold: Hold,
+    /// The listed speeds, in order, then the legs, in order.
+    pub points: Vec<MissionPoint>,
+    /// Static thrust of one rotor at the highest rpm the limits allow.
+    pub static_thrust: StaticThrust,
+    /// Shaft energy of all propellers over the legs [J]; `None` when a leg is infeasible.
+    pub mission_energy_j: Option<f64>,
+    /// Largest listed speed that is feasible [m/s] (`None` when none is).
+    pub max_speed_mps: Option<f64>,
+    /// Pareto rank (1 = non-dominated) among all designs and twins.
+    pub pareto_rank: u32,
+    /// Crowding distance within its front.
+    pub crowding: f64,
+}
+
+/// Everything one mission run produces.
+#[derive(Clone, Debug)]
+pub struct MissionRun {
+    /// Per design and hold, sorted by design id, free before fixed.
+    pub designs: Vec<DesignOutcome>,
+    /// Blade-load evaluations spent in all.
+    pub evaluations: u64,
+}
+
+/// Flies one candidate with the blade held as `hold`.
+pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
+    let prepared = c.design.prepare();
+    let blade = &prepared.blade;
+    let fluid = aircraft.fluid;
+    let mode = match hold {
+        Hold::Free => BladeMode::Free {
+            stop_min: c.design.stops_deg.0.to_radians(),
+            stop_max: c.design.stops_deg.1.to_radians(),
+        },
+        Hold::Fixed => BladeMode::Fixed { dbeta: 0.0 },
+    };
+    let n = aircraft.n_props as f64;
+    let mut points = Vec::new();
+    let mut dbeta = 0.0;
+    let solve = |case: Case, v: f64, climb: f64, dbeta: &mut f64| {
+        let drag = aircraft.drag(v, climb);
+        let t = drag.thrust_required_n / n;
+        let trim = trim_rpm(blade, &fluid, mode, aircraft, v, t, *dbeta);
+        if trim.point.status != crate::physics::PointStatus::NotConverged {
+            *dbeta = trim.point.dbeta;
+        }
+        MissionPoint {
+            case,
+            v_mps: v,
+            climb_rate_mps: climb,
+            drag,
+            thrust_per_prop_n: t,
+            trim,
+        }
+    };
+    for &v in &aircraft.speeds {
+        points.push(solve(Case::Speed, v, 0.0, &mut dbeta));
+    }
+    for (i, leg) in aircraft.legs.iter().enumerate() {
+        let start = points
+            .iter()
+            .filter(|p| p.case == Case::Speed)
+            .min_by(|a, b| (a.v_mps - leg.v_mps).abs().total_cmp(&(b.v_mps - leg.v_mps).abs()))
+            .map_or(0.0, |p| p.trim.point.dbeta);
+        let mut d = start;
+        points.push(solve(Case::Leg(i), leg.v_mps, leg.climb_rate_mps, &mut d));
+    }
+    let legs = points.iter().filter_map(|p| match p.case {
+        Case::Leg(i) => Some((i, p)),
+        Case::Speed => None,
+    });
+    let mut energy = Some(0.0);
+    for (i, p) in legs {
+        energy = match (energy, p.feasible()) {
+            (Some(e), true) => Some(e + p.power_total_w(aircraft.n_props) * aircraft.legs[i].time_s),
+            _ => None,
+        };
+    }
+    let max_speed_mps = points
+        .iter()
+        .filter(|p| p.case == Case::Speed && p.feasible())
+        .map(|p| p.v_mps)
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+    DesignOutcome {
+        design_id: c.design_id,
+        name: c.name.clone(),
+        hold,
+        points,
+        static_thrust: static_thrust(blade, &fluid, mode, aircraft),
+        mission_energy_j: energy,
+        max_speed_mps,
+        pareto_rank: 0,
+        crowding: 0.0,
+    }
+}
+
+/// Objective value standing in for an infeasible mission's energy (ranks behind any feasible one
+/// while keeping the crowding distances finite).
+pub const INFEASIBLE_ENERGY_J: f64 = 1e30;
+
+/// The ranking objectives of an outcome, all maximised: −energy, max speed, static thrust (all
+/// propellers).
+pub fn objectives(d: &DesignOutcome, n_props: u32) -> Vec<f64> {
+    let t = d.static_thrust.point.thrust * n_props as f64;
+    vec![
+        -d.mission_energy_j.unwrap_or(INFEASIBLE_ENERGY_J),
+        d.max_speed_mps.unwrap_or(0.0),
+        if t.is_finite() { t } else { 0.0 },
+    ]
+}
+
+/// Flies every candidate free (when it has pitching data) and fixed, in parallel, and ranks them
+/// all together.
+pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun {
+    let jobs: Vec<(usize, Hold)> = candidates
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            let free = c.design.has_pitching_data().then_some((i, Hold::Free));
+            free.into_iter().chain([(i, Hold::Fixed)])
+        })
+        .collect();
+    let mut designs: Vec<DesignOutcome> = jobs
+        .par_iter()
+        .map(|&(i, hold)| fly(aircraft, &candidates[i], hold))
+        .collect();
+    designs.sort_by(|a, b| (a.design_id, a.hold).cmp(&(b.design_id, b.hold)));
+    let objs: Vec<Vec<f64>> = designs
+        .iter()
+        .map(|d| objectives(d, aircraft.n_props))
+        .collect();
+    let (ranks, crowding) = pareto::rank(&objs);
+    for (d, (r, c)) in designs.iter_mut().zip(ranks.into_iter().zip(crowding)) {
+        d.pareto_rank = r;
+        d.crowding = c;
+    }
+    let evaluations = designs
+        .iter()
+        .map(|d| {
+            d.points
+                .iter()
+                .map(|p| p.trim.evaluations as u64)
+                .sum::<u64>()
+                + d.static_thrust.evaluations as u64
+        })
+        .sum();
+    MissionRun {
+        designs,
+        evaluations,
+    }
+}
+
+/// Candidates from design files and space files (every design of a space, named `SPACE#ID` with
+/// the space's own `design_id`), numbered 0, 1, … in argument order.
+pub fn load_candidates(paths: &[std::path::PathBuf]) -> crate::Result<Vec<Candidate>> {
+    let mut out = Vec::new();
+    for path in paths {
+        if path.to_string_lossy().ends_with(".space.toml") {
+            let space = crate::sweep::space::load_space(path)?;
+            for id in 0..space.len() {
+                let p = space.params(id);
+                out.push(Candidate {
+                    design_id: out.len(),
+                    name: format!("{}#{id}", space.name),
+                    design: space.design(&p),
+                });
+            }
+        } else {
+            let design = crate::design::load_design(path)?;
+            out.push(Candidate {
+                design_id: out.len(),
+                name: design.geometry.name.clone(),
+                design,
+            });
+        }
+    }
+    Ok(out)
+}

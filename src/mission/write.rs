@@ -1,0 +1,204 @@
+//! Writers of `mission_points.csv` and `mission_designs.csv` (columns in docs/mission.md).
+
+use super::{Aircraft, Case, MissionRun};
+use crate::error::Result;
+use crate::output::{fmt_f64, write_atomic};
+use std::path::Path;
+
+/// Header of `mission_points.csv`.
+pub const POINTS_HEADER: &str = "design_id,design,blade,case,leg,v_mps,climb_rate_mps,cl,cd,drag_n,\
+thrust_required_n,thrust_per_prop_n,rpm,j,dbeta_deg,torque_per_prop_nm,power_per_prop_w,power_total_w,\
+eta,tip_mach,status,feasible,reason,evaluations";
+
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(fmt_f64).unwrap_or_default()
+}
+
+/// The text of `mission_points.csv`: one row per design, hold and flight condition.
+pub fn points_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
+    let n = aircraft.n_props as f64;
+    let mut out = String::from(POINTS_HEADER);
+    out.push('\n');
+    for d in &run.designs {
+        for p in &d.points {
+            let (case, leg) = match p.case {
+                Case::Speed => ("speed", String::new()),
+                Case::Leg(i) => ("leg", aircraft.legs[i].name.clone()),
+            };
+            let r = &p.trim.point;
+            let row = [
+                d.design_id.to_string(),
+                csv_text(&d.name),
+                d.hold.as_str().into(),
+                case.into(),
+                leg,
+                fmt_f64(p.v_mps),
+                fmt_f64(p.climb_rate_mps),
+                fmt_f64(p.drag.cl),
+                fmt_f64(p.drag.cd),
+                fmt_f64(p.drag.drag_n),
+                fmt_f64(p.drag.thrust_required_n),
+                fmt_f64(r.thrust),
+                fmt_f64(r.rpm),
+                fmt_f64(r.j),
+                fmt_f64(r.dbeta.to_degrees()),
+                fmt_f64(r.torque),
+                fmt_f64(r.power),
+                fmt_f64(r.power * n),
+                fmt_f64(r.eta),
+                fmt_f64(p.trim.tip_mach),
+                r.status.as_str().into(),
+                p.feasible().to_string(),
+                p.trim
+                    .infeasible
+                    .map(|i| i.as_str())
+                    .unwrap_or("")
+                    .to_string(),
+                p.trim.evaluations.to_string(),
+            ];
+            out.push_str(&row.join(","));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Column-name form of a speed: `36.7` → `36p7`.
+fn speed_tag(v: f64) -> String {
+    fmt_f64(v).replace('.', "p")
+}
+
+/// The text of `mission_designs.csv`: one row per design and hold, ranked together.
+pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
+    let n = aircraft.n_props as f64;
+    let mut head: Vec<String> = [
+        "design_id",
+        "design",
+        "blade",
+        "mission_feasible",
+        "mission_energy_j",
+        "mission_energy_wh",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for &v in &aircraft.speeds {
+        head.push(format!("power_total_w_v{}", speed_tag(v)));
+    }
+    for l in &aircraft.legs {
+        head.push(format!("power_total_w_leg_{}", l.name));
+    }
+    head.extend(
+        [
+            "infeasible_points",
+            "max_speed_mps",
+            "max_speed_method",
+            "static_thrust_n",
+            "static_rpm",
+            "static_power_total_w",
+            "static_limit",
+            "pareto_rank",
+            "crowding",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    let mut out = head.join(",");
+    out.push('\n');
+    for d in &run.designs {
+        let mut row = vec![
+            d.design_id.to_string(),
+            csv_text(&d.name),
+            d.hold.as_str().into(),
+            d.mission_energy_j.is_some().to_string(),
+            opt(d.mission_energy_j),
+            opt(d.mission_energy_j.map(|e| e / 3600.0)),
+        ];
+        for p in &d.points {
+            row.push(if p.feasible() {
+                fmt_f64(p.trim.point.power * n)
+            } else {
+                String::new()
+            });
+        }
+        let s = &d.static_thrust;
+        row.extend([
+            d.points.iter().filter(|p| !p.feasible()).count().to_string(),
+            opt(d.max_speed_mps),
+            "listed".into(),
+            fmt_f64(s.point.thrust * n),
+            fmt_f64(s.point.rpm),
+            fmt_f64(s.point.power * n),
+            s.limit.as_str().into(),
+            d.pareto_rank.to_string(),
+            fmt_f64(d.crowding),
+        ]);
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes both CSVs into `dir` (which must exist), each atomically.
+pub fn write_mission(dir: &Path, aircraft: &Aircraft, run: &MissionRun) -> Result<()> {
+    write_atomic(&dir.join("mission_points.csv"), &points_csv(aircraft, run))?;
+    write_atomic(&dir.join("mission_designs.csv"), &designs_csv(aircraft, run))
+}
+
+/// A few lines for a terminal: per design and hold, the power at each listed speed.
+pub fn summary(aircraft: &Aircraft, run: &MissionRun) -> String {
+    let n = aircraft.n_props as f64;
+    let mut s = format!(
+        "{}: {} kg, {} propellers, rho {} kg/m^3; {} designs x {} holds\n",
+        aircraft.name,
+        aircraft.mass_kg,
+        aircraft.n_props,
+        aircraft.fluid.rho,
+        run.designs
+            .iter()
+            .map(|d| d.design_id)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
+        2
+    );
+    for d in &run.designs {
+        s.push_str(&format!(
+            "  design {} {} ({}), rank {}: energy {}, max speed {}, static thrust {:.1} N\n",
+            d.design_id,
+            d.name,
+            d.hold.as_str(),
+            d.pareto_rank,
+            d.mission_energy_j
+                .map_or("infeasible".into(), |e| format!("{:.1} Wh", e / 3600.0)),
+            d.max_speed_mps
+                .map_or("none".into(), |v| format!("{v} m/s")),
+            d.static_thrust.point.thrust * n
+        ));
+        for p in d.points.iter().filter(|p| p.case == Case::Speed) {
+            let r = &p.trim.point;
+            s.push_str(&format!(
+                "    U {:>5.1} m/s: D {:>6.2} N, {:>7.0} rpm, {:>6.1} W/prop, {:>7.1} W total, eta {:.3}, dbeta {:>6.2} deg, J {:.3}{}\n",
+                p.v_mps,
+                p.drag.drag_n,
+                r.rpm,
+                r.power,
+                r.power * n,
+                r.eta,
+                r.dbeta.to_degrees(),
+                r.j,
+                p.trim
+                    .infeasible
+                    .map_or(String::new(), |i| format!("  INFEASIBLE ({})", i.as_str()))
+            ));
+        }
+    }
+    s
+}
