@@ -82,7 +82,11 @@ fn integrated_thrust_and_torque_against_mode_count() {
     // first-order correction (ψ below 1e-6 rad, δβ below 1e-5 rad), so they agree to O(step²).
     for i in 0..m {
         let d = (integral(&train.dt_dr[i], &dr) - train.thrust[i]).abs() / train.thrust[i].abs();
-        assert!(d < 1e-8, "J {}: sum of dT/dr differs from T by {d:e}", train.j[i]);
+        assert!(
+            d < 1e-8,
+            "J {}: sum of dT/dr differs from T by {d:e}",
+            train.j[i]
+        );
     }
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     let mut recon = Vec::new();

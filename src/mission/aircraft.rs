@@ -177,9 +177,8 @@ impl Aircraft {
         let q_s = 0.5 * self.fluid.rho * u * u * self.wing_area_m2;
         let weight = self.mass_kg * G0;
         let cl = weight / q_s;
-        let cd = self.cd0_wing
-            + self.cd0_extra
-            + cl * cl / (PI * self.aspect_ratio * self.oswald_e);
+        let cd =
+            self.cd0_wing + self.cd0_extra + cl * cl / (PI * self.aspect_ratio * self.oswald_e);
         let drag_n = q_s * cd;
         DragPoint {
             cl,

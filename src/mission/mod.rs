@@ -153,7 +153,11 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
         let start = points
             .iter()
             .filter(|p| p.case == Case::Speed)
-            .min_by(|a, b| (a.v_mps - leg.v_mps).abs().total_cmp(&(b.v_mps - leg.v_mps).abs()))
+            .min_by(|a, b| {
+                (a.v_mps - leg.v_mps)
+                    .abs()
+                    .total_cmp(&(b.v_mps - leg.v_mps).abs())
+            })
             .map_or(0.0, |p| p.trim.point.dbeta);
         let mut d = start;
         points.push(solve(Case::Leg(i), leg.v_mps, leg.climb_rate_mps, &mut d));
@@ -165,7 +169,9 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
     let mut energy = Some(0.0);
     for (i, p) in legs {
         energy = match (energy, p.feasible()) {
-            (Some(e), true) => Some(e + p.power_total_w(aircraft.n_props) * aircraft.legs[i].time_s),
+            (Some(e), true) => {
+                Some(e + p.power_total_w(aircraft.n_props) * aircraft.legs[i].time_s)
+            }
             _ => None,
         };
     }
@@ -202,6 +208,38 @@ pub fn objectives(d: &DesignOutcome, n_props: u32) -> Vec<f64> {
     ]
 }
 
+/// Ranking compares objectives rounded to this fraction of each objective's range, so designs
+/// equal but for the last bits (e.g. free blades that differ only in rest pitch, which trim alike)
+/// tie instead of dominating each other.
+pub const RANK_RESOLUTION: f64 = 1e-6;
+
+/// Objectives rounded to `resolution` of each one's range over the designs (the infeasible-energy
+/// stand-in is left out of the range and kept as it is).
+pub fn quantize(objs: &[Vec<f64>], resolution: f64) -> Vec<Vec<f64>> {
+    let m = objs.first().map_or(0, Vec::len);
+    let mut out = objs.to_vec();
+    for k in 0..m {
+        let real = || {
+            objs.iter()
+                .map(move |o| o[k])
+                .filter(|x| x.abs() < INFEASIBLE_ENERGY_J)
+        };
+        let lo = real().fold(f64::INFINITY, f64::min);
+        let hi = real().fold(f64::NEG_INFINITY, f64::max);
+        let step = (hi - lo) * resolution;
+        if step > 0.0 && step.is_finite() {
+            for o in out.iter_mut() {
+                if o[k].abs() < INFEASIBLE_ENERGY_J {
+                    o[k] = ((o[k] - lo) / step).round();
+                } else {
+                    o[k] = o[k].signum() * 10.0 / resolution;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Flies every candidate free (when it has pitching data) and fixed, in parallel, and ranks them
 /// all together.
 pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun {
@@ -222,7 +260,7 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         .iter()
         .map(|d| objectives(d, aircraft.n_props))
         .collect();
-    let (ranks, crowding) = pareto::rank(&objs);
+    let (ranks, crowding) = pareto::rank(&quantize(&objs, RANK_RESOLUTION));
     for (d, (r, c)) in designs.iter_mut().zip(ranks.into_iter().zip(crowding)) {
         d.pareto_rank = r;
         d.crowding = c;

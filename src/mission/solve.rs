@@ -163,11 +163,7 @@ fn brent<T: Copy>(
         a = b;
         fa = fb;
         pay_a = pay_b;
-        b += if d.abs() > tol1 {
-            d
-        } else {
-            tol1.copysign(xm)
-        };
+        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
         let (fnew, pnew) = f(b);
         fb = fnew;
         pay_b = pnew;
@@ -257,11 +253,11 @@ pub fn trim_rpm(
         lo,
         (hi, f_hi, p_hi),
         1e-12 * cap,
-        THRUST_TOLERANCE * thrust_n,
+        THRUST_TOLERANCE * thrust_n.abs(),
         100,
     );
     let n = rotor.evaluations;
-    let why = if p.status == PointStatus::NotConverged || f.abs() > THRUST_ACCEPT * thrust_n {
+    let why = if p.status == PointStatus::NotConverged || f.abs() > THRUST_ACCEPT * thrust_n.abs() {
         Some(Infeasible::NoTrim)
     } else if p.power > lim.max_power_w {
         Some(Infeasible::PowerLimit)

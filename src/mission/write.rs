@@ -131,7 +131,11 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
         }
         let s = &d.static_thrust;
         row.extend([
-            d.points.iter().filter(|p| !p.feasible()).count().to_string(),
+            d.points
+                .iter()
+                .filter(|p| !p.feasible())
+                .count()
+                .to_string(),
             opt(d.max_speed_mps),
             "listed".into(),
             fmt_f64(s.point.thrust * n),
@@ -150,7 +154,10 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
 /// Writes both CSVs into `dir` (which must exist), each atomically.
 pub fn write_mission(dir: &Path, aircraft: &Aircraft, run: &MissionRun) -> Result<()> {
     write_atomic(&dir.join("mission_points.csv"), &points_csv(aircraft, run))?;
-    write_atomic(&dir.join("mission_designs.csv"), &designs_csv(aircraft, run))
+    write_atomic(
+        &dir.join("mission_designs.csv"),
+        &designs_csv(aircraft, run),
+    )
 }
 
 /// A few lines for a terminal: per design and hold, the power at each listed speed.
