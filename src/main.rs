@@ -709,12 +709,12 @@ fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));
     prepare_out_dir(&out, "--out")?;
     let run = mission::run_mission(&aircraft, &candidates);
-    mission::write::write_mission(&out, &aircraft, &run)
+    mission::write::write_mission(&out, &aircraft, &candidates, &run)
         .with_context(|| format!("writing into {}", out.display()))?;
     if !a.quiet {
         print!("{}", mission::write::summary(&aircraft, &run));
         println!(
-            "  wrote {}/mission_{{points,designs}}.csv ({:.2} s, {} blade evaluations)",
+            "  wrote {}/mission_{{points,designs}}.csv and mission.json ({:.2} s, {} blade evaluations)",
             out.display(),
             started.elapsed().as_secs_f64(),
             run.evaluations

@@ -255,7 +255,7 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         .par_iter()
         .map(|&(i, hold)| fly(aircraft, &candidates[i], hold))
         .collect();
-    designs.sort_by(|a, b| (a.design_id, a.hold).cmp(&(b.design_id, b.hold)));
+    designs.sort_by_key(|a| (a.design_id, a.hold));
     let objs: Vec<Vec<f64>> = designs
         .iter()
         .map(|d| objectives(d, aircraft.n_props))

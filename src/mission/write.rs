@@ -1,6 +1,6 @@
 //! Writers of `mission_points.csv` and `mission_designs.csv` (columns in docs/mission.md).
 
-use super::{Aircraft, Case, MissionRun};
+use super::{Aircraft, Candidate, Case, MissionRun, RANK_RESOLUTION};
 use crate::error::Result;
 use crate::output::{fmt_f64, write_atomic};
 use std::path::Path;
@@ -151,12 +151,57 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
     out
 }
 
-/// Writes both CSVs into `dir` (which must exist), each atomically.
-pub fn write_mission(dir: &Path, aircraft: &Aircraft, run: &MissionRun) -> Result<()> {
+/// Provenance of a run (`mission.json`): version, inputs, resolved air, ranking settings. No
+/// timings, so the same inputs give the same bytes.
+pub fn provenance_json(aircraft: &Aircraft, candidates: &[Candidate], run: &MissionRun) -> String {
+    let designs: Vec<serde_json::Value> = candidates
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "design_id": c.design_id,
+                "name": c.name,
+                "source": c.design.source.display().to_string(),
+                "has_pitching_data": c.design.has_pitching_data(),
+            })
+        })
+        .collect();
+    let v = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "aircraft": aircraft.source.display().to_string(),
+        "aircraft_name": aircraft.name,
+        "air": {
+            "altitude_m": aircraft.altitude_m,
+            "rho": aircraft.fluid.rho,
+            "mu": aircraft.fluid.mu,
+            "speed_of_sound": aircraft.fluid.speed_of_sound,
+        },
+        "legs_from_file": aircraft.legs_given,
+        "designs": designs,
+        "ranking": {
+            "objectives": ["min:mission_energy_j", "max:max_speed_mps", "max:static_thrust_n"],
+            "resolution": RANK_RESOLUTION,
+        },
+        "max_speed_method": "listed",
+        "blade_evaluations": run.evaluations,
+    });
+    serde_json::to_string_pretty(&v).expect("json") + "\n"
+}
+
+/// Writes both CSVs and `mission.json` into `dir` (which must exist), each atomically.
+pub fn write_mission(
+    dir: &Path,
+    aircraft: &Aircraft,
+    candidates: &[Candidate],
+    run: &MissionRun,
+) -> Result<()> {
     write_atomic(&dir.join("mission_points.csv"), &points_csv(aircraft, run))?;
     write_atomic(
         &dir.join("mission_designs.csv"),
         &designs_csv(aircraft, run),
+    )?;
+    write_atomic(
+        &dir.join("mission.json"),
+        &provenance_json(aircraft, candidates, run),
     )
 }
 
