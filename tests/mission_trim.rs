@@ -67,7 +67,24 @@ fn trim_residual_at_every_feasible_point_of_the_shipped_run() {
     // 3 speeds + 3 legs each, all feasible for this propeller.
     assert_eq!(check_residuals(&a, &run), 12);
     for d in &run.designs {
-        assert_eq!(d.max_speed_mps, Some(51.4));
+        // Max speed by bisection (the shipped file's `max_speed = "bisect"`): feasible there, not
+        // 0.02 m/s faster.
+        let vmax = d.max_speed_mps.expect("a feasible speed");
+        assert!(vmax > 51.4, "{vmax}");
+        let prepared = c[0].design.prepare();
+        let mode = match d.hold {
+            Hold::Free => freepitch::batch::BladeMode::Free {
+                stop_min: (-30f64).to_radians(),
+                stop_max: 40f64.to_radians(),
+            },
+            Hold::Fixed => freepitch::batch::BladeMode::Fixed { dbeta: 0.0 },
+        };
+        let at = |u: f64| {
+            let t = a.drag(u, 0.0).thrust_required_n / a.n_props as f64;
+            freepitch::mission::trim_rpm(&prepared.blade, &a.fluid, mode, &a, u, t, 0.0)
+        };
+        assert!(at(vmax).infeasible.is_none(), "{:?}", at(vmax));
+        assert!(at(vmax + 0.02).infeasible.is_some());
         let e = d.mission_energy_j.expect("feasible mission");
         // Energy = sum of the legs' total power x time.
         let mut sum = 0.0;
@@ -228,5 +245,36 @@ fn infeasible_points_are_reported_with_their_reason() {
         let climb = d.points.iter().find(|p| p.case == Case::Leg(0)).unwrap();
         assert!(climb.drag.thrust_required_n < 0.0);
         assert_eq!(climb.trim.infeasible, Some(Infeasible::MinRpm));
+    }
+}
+
+#[test]
+fn found_points_agree_with_the_analyze_path() {
+    // The rpm found, fed back to batch::solve_speeds (what `freepitch analyze --rpm R --v U` runs),
+    // gives the same trimmed thrust, power and dbeta.
+    let a = shipped_aircraft();
+    let c = load_candidates(&[da4052()]).unwrap();
+    let run = run_mission(&a, &c);
+    let prepared = c[0].design.prepare();
+    for d in &run.designs {
+        let mode = match d.hold {
+            Hold::Free => freepitch::batch::BladeMode::Free {
+                stop_min: (-30f64).to_radians(),
+                stop_max: 40f64.to_radians(),
+            },
+            Hold::Fixed => freepitch::batch::BladeMode::Fixed { dbeta: 0.0 },
+        };
+        for p in d.points.iter().filter(|p| p.case == Case::Speed) {
+            let r = p.trim.point;
+            let again =
+                freepitch::batch::solve_speeds(&prepared.blade, &a.fluid, r.rpm, &[p.v_mps], mode)
+                    [0];
+            assert!(
+                (again.thrust - r.thrust).abs() < 1e-8 * r.thrust,
+                "{again:?} vs {r:?}"
+            );
+            assert!((again.power - r.power).abs() < 1e-8 * r.power);
+            assert!((again.dbeta - r.dbeta).abs() < 1e-8);
+        }
     }
 }

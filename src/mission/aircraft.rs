@@ -64,6 +64,7 @@ enum ListSpec {
 #[serde(deny_unknown_fields)]
 struct SpeedsSection {
     v_mps: ListSpec,
+    max_speed: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -84,6 +85,29 @@ struct LimitsSection {
     max_tip_mach: Option<f64>,
     max_power_w: Option<f64>,
 }
+
+/// How the max feasible speed is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MaxSpeedMethod {
+    /// The largest listed speed that is feasible.
+    Listed,
+    /// Bisection on level-flight feasibility above the largest feasible listed speed, to
+    /// [`MAX_SPEED_TOLERANCE_MPS`].
+    Bisect,
+}
+
+impl MaxSpeedMethod {
+    /// The CSV spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MaxSpeedMethod::Listed => "listed",
+            MaxSpeedMethod::Bisect => "bisect",
+        }
+    }
+}
+
+/// Width of the bracket at which the max-speed bisection stops [m/s].
+pub const MAX_SPEED_TOLERANCE_MPS: f64 = 0.01;
 
 /// One mission leg: a time at a speed, optionally climbing.
 #[derive(Clone, Debug, PartialEq)]
@@ -138,6 +162,8 @@ pub struct Aircraft {
     pub altitude_m: Option<f64>,
     /// Speeds of the performance sweep [m/s], ascending.
     pub speeds: Vec<f64>,
+    /// How the max feasible speed is found.
+    pub max_speed: MaxSpeedMethod,
     /// Mission legs (when the file gives none: one hour at each listed speed).
     pub legs: Vec<Leg>,
     /// True when `legs` came from the file.
@@ -297,6 +323,16 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
     if let Some(a) = atm.speed_of_sound {
         fluid.speed_of_sound = positive("atmosphere.speed_of_sound", a)?;
     }
+    let max_speed = match f.speeds.max_speed.as_deref() {
+        None | Some("listed") => MaxSpeedMethod::Listed,
+        Some("bisect") => MaxSpeedMethod::Bisect,
+        Some(m) => {
+            return Err(bad(
+                "speeds.max_speed",
+                format!("'{m}' is not one of listed, bisect"),
+            ))
+        }
+    };
     let mut speeds = match f.speeds.v_mps {
         ListSpec::Text(t) => parse_list(&t).map_err(|m| bad("speeds.v_mps", m))?,
         ListSpec::Values(v) => v,
@@ -418,6 +454,7 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
         fluid,
         altitude_m,
         speeds,
+        max_speed,
         legs,
         legs_given,
         limits,

@@ -8,7 +8,10 @@ pub mod aircraft;
 pub mod solve;
 pub mod write;
 
-pub use aircraft::{load_aircraft, parse_aircraft, Aircraft, DragPoint, Leg, Limits};
+pub use aircraft::{
+    load_aircraft, parse_aircraft, Aircraft, DragPoint, Leg, Limits, MaxSpeedMethod,
+    MAX_SPEED_TOLERANCE_MPS,
+};
 pub use solve::{static_thrust, trim_rpm, Infeasible, RpmTrim, StaticThrust};
 
 use crate::batch::BladeMode;
@@ -175,11 +178,21 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
             _ => None,
         };
     }
-    let max_speed_mps = points
+    let listed_max = points
         .iter()
         .filter(|p| p.case == Case::Speed && p.feasible())
-        .map(|p| p.v_mps)
-        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+        .map(|p| (p.v_mps, p.trim.point.dbeta))
+        .fold(None, |m: Option<(f64, f64)>, v| match m {
+            Some(m) if m.0 >= v.0 => Some(m),
+            _ => Some(v),
+        });
+    let max_speed_mps = match (aircraft.max_speed, listed_max) {
+        (MaxSpeedMethod::Bisect, Some((v, dbeta))) => {
+            let above = aircraft.speeds.iter().copied().find(|&u| u > v);
+            Some(bisect_max_speed(aircraft, blade, mode, v, above, dbeta))
+        }
+        (_, m) => m.map(|m| m.0),
+    };
     DesignOutcome {
         design_id: c.design_id,
         name: c.name.clone(),
@@ -191,6 +204,51 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
         pareto_rank: 0,
         crowding: 0.0,
     }
+}
+
+/// Largest level-flight speed that is feasible, by bisection between `feasible` [m/s] and `above`
+/// (the next listed speed, known infeasible; when none, the speed doubles from `feasible` until
+/// infeasible or the tip-Mach limit makes any rpm impossible).
+fn bisect_max_speed(
+    aircraft: &Aircraft,
+    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+    mode: BladeMode,
+    feasible: f64,
+    above: Option<f64>,
+    dbeta: f64,
+) -> f64 {
+    let n = aircraft.n_props as f64;
+    let mut dbeta = dbeta;
+    let ok = |u: f64, dbeta: &mut f64| {
+        let t = aircraft.drag(u, 0.0).thrust_required_n / n;
+        let r = trim_rpm(blade, &aircraft.fluid, mode, aircraft, u, t, *dbeta);
+        if r.infeasible.is_none() {
+            *dbeta = r.point.dbeta;
+        }
+        r.infeasible.is_none()
+    };
+    let mut lo = feasible;
+    let mut hi = match above {
+        Some(h) => h,
+        None => {
+            let ceiling = aircraft.fluid.speed_of_sound * aircraft.limits.max_tip_mach.min(1.0);
+            let mut h = 2.0 * lo;
+            while h < ceiling && ok(h, &mut dbeta) {
+                lo = h;
+                h *= 2.0;
+            }
+            h.min(ceiling)
+        }
+    };
+    while hi - lo > MAX_SPEED_TOLERANCE_MPS {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid, &mut dbeta) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// Objective value standing in for an infeasible mission's energy (ranks behind any feasible one

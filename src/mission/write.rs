@@ -137,7 +137,7 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
                 .count()
                 .to_string(),
             opt(d.max_speed_mps),
-            "listed".into(),
+            aircraft.max_speed.as_str().into(),
             fmt_f64(s.point.thrust * n),
             fmt_f64(s.point.rpm),
             fmt_f64(s.point.power * n),
@@ -181,7 +181,7 @@ pub fn provenance_json(aircraft: &Aircraft, candidates: &[Candidate], run: &Miss
             "objectives": ["min:mission_energy_j", "max:max_speed_mps", "max:static_thrust_n"],
             "resolution": RANK_RESOLUTION,
         },
-        "max_speed_method": "listed",
+        "max_speed_method": aircraft.max_speed.as_str(),
         "blade_evaluations": run.evaluations,
     });
     serde_json::to_string_pretty(&v).expect("json") + "\n"
