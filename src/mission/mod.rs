@@ -103,6 +103,8 @@ pub struct DesignOutcome {
     pub mission_energy_j: Option<f64>,
     /// Largest listed speed that is feasible [m/s] (`None` when none is).
     pub max_speed_mps: Option<f64>,
+    /// Blade-load evaluations of the max-speed bisection.
+    pub max_speed_evaluations: u32,
     /// Pareto rank (1 = non-dominated) among all designs and twins.
     pub pareto_rank: u32,
     /// Crowding distance within its front.
@@ -186,12 +188,13 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
             Some(m) if m.0 >= v.0 => Some(m),
             _ => Some(v),
         });
-    let max_speed_mps = match (aircraft.max_speed, listed_max) {
+    let (max_speed_mps, max_speed_evaluations) = match (aircraft.max_speed, listed_max) {
         (MaxSpeedMethod::Bisect, Some((v, dbeta))) => {
             let above = aircraft.speeds.iter().copied().find(|&u| u > v);
-            Some(bisect_max_speed(aircraft, blade, mode, v, above, dbeta))
+            let (v, n) = bisect_max_speed(aircraft, blade, mode, v, above, dbeta);
+            (Some(v), n)
         }
-        (_, m) => m.map(|m| m.0),
+        (_, m) => (m.map(|m| m.0), 0),
     };
     DesignOutcome {
         design_id: c.design_id,
@@ -201,6 +204,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
         static_thrust: static_thrust(blade, &fluid, mode, aircraft),
         mission_energy_j: energy,
         max_speed_mps,
+        max_speed_evaluations,
         pareto_rank: 0,
         crowding: 0.0,
     }
@@ -216,12 +220,14 @@ fn bisect_max_speed(
     feasible: f64,
     above: Option<f64>,
     dbeta: f64,
-) -> f64 {
+) -> (f64, u32) {
     let n = aircraft.n_props as f64;
     let mut dbeta = dbeta;
-    let ok = |u: f64, dbeta: &mut f64| {
+    let mut evaluations = 0u32;
+    let mut ok = |u: f64, dbeta: &mut f64| {
         let t = aircraft.drag(u, 0.0).thrust_required_n / n;
         let r = trim_rpm(blade, &aircraft.fluid, mode, aircraft, u, t, *dbeta);
+        evaluations += r.evaluations;
         if r.infeasible.is_none() {
             *dbeta = r.point.dbeta;
         }
@@ -248,7 +254,7 @@ fn bisect_max_speed(
             hi = mid;
         }
     }
-    lo
+    (lo, evaluations)
 }
 
 /// Objective value standing in for an infeasible mission's energy (ranks behind any feasible one
@@ -331,6 +337,7 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
                 .map(|p| p.trim.evaluations as u64)
                 .sum::<u64>()
                 + d.static_thrust.evaluations as u64
+                + d.max_speed_evaluations as u64
         })
         .sum();
     MissionRun {
