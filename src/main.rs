@@ -56,6 +56,12 @@ struct MissionArgs {
     /// every design of the space).
     #[arg(required = true)]
     designs: Vec<PathBuf>,
+    /// With a space file: fly only the best designs of its sweep's designs.csv (see --top).
+    #[arg(long, requires = "top")]
+    designs_csv: Option<PathBuf>,
+    /// With --designs-csv: how many (by pareto_rank, then crowding).
+    #[arg(long, requires = "designs_csv")]
+    top: Option<usize>,
     /// Output directory [default: results/mission-<aircraft name>/].
     #[arg(long)]
     out: Option<PathBuf>,
@@ -703,7 +709,23 @@ fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
     use freepitch::mission;
     let started = std::time::Instant::now();
     let aircraft = mission::load_aircraft(&a.aircraft)?;
-    let candidates = mission::load_candidates(&a.designs)?;
+    let only = match (&a.designs_csv, a.top) {
+        (Some(csv), Some(top)) => {
+            let spaces = a.designs.iter().filter(|p| is_space(p)).count();
+            if spaces != 1 || a.designs.len() != 1 {
+                return Err(Error::invalid(
+                    "--designs-csv: give exactly one space file (the one its sweep ran)",
+                )
+                .into());
+            }
+            if top == 0 {
+                return Err(Error::invalid("--top 0: give at least 1").into());
+            }
+            Some(mission::top_designs(csv, top)?)
+        }
+        _ => None,
+    };
+    let candidates = mission::load_candidates_with(&a.designs, only.as_deref())?;
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));

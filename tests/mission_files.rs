@@ -177,3 +177,41 @@ fn mission_command_end_to_end() {
     );
     assert!(!out3.join("mission_points.csv").exists());
 }
+
+#[test]
+fn top_designs_of_a_sweep_table() {
+    use freepitch::mission::{load_candidates_with, top_designs};
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("designs.csv");
+    std::fs::write(
+        &csv,
+        "design_id,cm0,pareto_rank,crowding\n0,0.02,2,inf\n1,0.04,1,0.5\n2,0.06,1,inf\n3,0.02,3,inf\n4,0.04,1,0.7\n",
+    )
+    .unwrap();
+    // Rank 1 first (crowding descending: 2 (inf), 4 (0.7), 1 (0.5)), returned in id order.
+    assert_eq!(top_designs(&csv, 2).unwrap(), vec![2, 4]);
+    assert_eq!(top_designs(&csv, 4).unwrap(), vec![0, 1, 2, 4]);
+    assert_eq!(top_designs(&csv, 99).unwrap().len(), 5);
+    // A lone space keeps its design ids.
+    let space = std::path::PathBuf::from(format!("{ROOT}/designs/da4052-40mm.space.toml"));
+    let c = load_candidates_with(std::slice::from_ref(&space), Some(&[2, 4])).unwrap();
+    assert_eq!(
+        c.iter().map(|c| c.design_id).collect::<Vec<_>>(),
+        vec![2, 4]
+    );
+    assert_eq!(c[1].name, "da4052-40mm#4");
+    // Refusals name the file and line.
+    std::fs::write(&csv, "design_id,pareto_rank,crowding\n0,x,1\n").unwrap();
+    let e = top_designs(&csv, 1).unwrap_err().to_string();
+    assert!(
+        e.contains("designs.csv:2:") && e.contains("pareto_rank"),
+        "{e}"
+    );
+    std::fs::write(&csv, "id,rank\n0,1\n").unwrap();
+    let e = top_designs(&csv, 1).unwrap_err().to_string();
+    assert!(
+        e.contains("designs.csv:1:") && e.contains("design_id"),
+        "{e}"
+    );
+    assert!(load_candidates_with(&[space], Some(&[27])).is_err());
+}

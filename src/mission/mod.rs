@@ -346,17 +346,79 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
     }
 }
 
-/// Candidates from design files and space files (every design of a space, named `SPACE#ID` with
-/// the space's own `design_id`), numbered 0, 1, … in argument order.
-pub fn load_candidates(paths: &[std::path::PathBuf]) -> crate::Result<Vec<Candidate>> {
+/// Ids of the `top` best designs of a sweep's `designs.csv`: by `pareto_rank` ascending, then
+/// `crowding` descending, then `design_id`; returned in id order.
+pub fn top_designs(path: &std::path::Path, top: usize) -> crate::Result<Vec<usize>> {
+    use crate::Error;
+    let mut r = csv::Reader::from_path(path).map_err(|e| Error::file(path, e.to_string()))?;
+    let head = r
+        .headers()
+        .map_err(|e| Error::file(path, e.to_string()))?
+        .clone();
+    let col = |name: &str| {
+        head.iter().position(|h| h == name).ok_or_else(|| {
+            Error::parse(
+                path,
+                1,
+                format!("no '{name}' column: give the designs.csv of a `freepitch sweep` run"),
+            )
+        })
+    };
+    let (id_col, rank_col, crowd_col) = (col("design_id")?, col("pareto_rank")?, col("crowding")?);
+    let mut rows: Vec<(u32, f64, usize)> = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let line = i + 2;
+        let rec = rec.map_err(|e| Error::parse(path, line, e.to_string()))?;
+        let get = |c: usize, what: &str| -> crate::Result<&str> {
+            rec.get(c)
+                .ok_or_else(|| Error::parse(path, line, format!("missing {what}")))
+        };
+        let id = get(id_col, "design_id")?
+            .parse::<usize>()
+            .map_err(|_| Error::parse(path, line, "design_id: not a whole number"))?;
+        let rank = get(rank_col, "pareto_rank")?
+            .parse::<u32>()
+            .map_err(|_| Error::parse(path, line, "pareto_rank: not a whole number"))?;
+        let crowd = get(crowd_col, "crowding")?
+            .parse::<f64>()
+            .map_err(|_| Error::parse(path, line, "crowding: not a number"))?;
+        rows.push((rank, crowd, id));
+    }
+    rows.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2)));
+    let mut ids: Vec<usize> = rows.iter().take(top).map(|r| r.2).collect();
+    ids.sort_unstable();
+    Ok(ids)
+}
+
+/// Candidates from design files and space files; from a space, every design (or those of `only`,
+/// space `design_id`s), named `SPACE#ID`. Numbered 0, 1, … in argument order, except that a lone
+/// space file keeps its own `design_id`s (so the rows join its sweep's `designs.csv`).
+pub fn load_candidates_with(
+    paths: &[std::path::PathBuf],
+    only: Option<&[usize]>,
+) -> crate::Result<Vec<Candidate>> {
     let mut out = Vec::new();
     for path in paths {
         if path.to_string_lossy().ends_with(".space.toml") {
             let space = crate::sweep::space::load_space(path)?;
-            for id in 0..space.len() {
+            let ids: Vec<usize> = match only {
+                None => (0..space.len()).collect(),
+                Some(list) => {
+                    if let Some(bad) = list.iter().find(|&&id| id >= space.len()) {
+                        return Err(crate::Error::invalid(format!(
+                            "--designs: design_id {bad} is not in {} (designs 0..{})",
+                            path.display(),
+                            space.len()
+                        )));
+                    }
+                    list.to_vec()
+                }
+            };
+            let lone = paths.len() == 1;
+            for id in ids {
                 let p = space.params(id);
                 out.push(Candidate {
-                    design_id: out.len(),
+                    design_id: if lone { id } else { out.len() },
                     name: format!("{}#{id}", space.name),
                     design: space.design(&p),
                 });
@@ -371,4 +433,10 @@ pub fn load_candidates(paths: &[std::path::PathBuf]) -> crate::Result<Vec<Candid
         }
     }
     Ok(out)
+}
+
+/// Candidates from design files and space files (every design of a space), numbered 0, 1, … in
+/// argument order.
+pub fn load_candidates(paths: &[std::path::PathBuf]) -> crate::Result<Vec<Candidate>> {
+    load_candidates_with(paths, None)
 }
