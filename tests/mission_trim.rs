@@ -234,6 +234,22 @@ fn infeasible_points_are_reported_with_their_reason() {
         assert_eq!(d.static_thrust.limit, Infeasible::PowerLimit);
         assert!((d.static_thrust.point.power - 40.0).abs() < 1e-6);
     }
+    // A wing lift limit: CL 2.07 at 22 m/s is over cl_max 1.2; the other speeds and the mission stay
+    // feasible, and the rotor point is still solved.
+    let path = Path::new(ROOT).join("designs/serrano-dep-uav.aircraft.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("n_props = 13", "n_props = 13\ncl_max = 1.2");
+    let a = parse_aircraft(&path, &text).unwrap();
+    let run = run_mission(&a, &c);
+    for hold in [Hold::Free, Hold::Fixed] {
+        let r = reasons(&run, hold);
+        assert_eq!(r[0], Some(Infeasible::ClMax), "{r:?}");
+        assert!(r[1..].iter().all(|x| x.is_none()), "{r:?}");
+        let d = run.designs.iter().find(|d| d.hold == hold).unwrap();
+        assert!(d.mission_energy_j.is_some());
+        assert!(d.points[0].trim.point.rpm > 0.0);
+    }
     // A steep descent needs negative thrust beyond what the slowest rotor gives: min_rpm.
     let path = Path::new(ROOT).join("designs/serrano-dep-uav.aircraft.toml");
     let text = std::fs::read_to_string(&path)

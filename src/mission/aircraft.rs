@@ -42,6 +42,7 @@ struct BodySection {
     cd0_wing: f64,
     cd0_extra: f64,
     n_props: u32,
+    cl_max: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -156,6 +157,8 @@ pub struct Aircraft {
     pub cd0_extra: f64,
     /// Number of propellers sharing the thrust.
     pub n_props: u32,
+    /// Highest wing lift coefficient of level or climbing flight, if checked.
+    pub cl_max: Option<f64>,
     /// Air (density, viscosity, speed of sound); replaces the designs' own.
     pub fluid: Fluid,
     /// Altitude of the ISA atmosphere, when the file gave one [m].
@@ -290,6 +293,9 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
             "aircraft.n_props",
             "must be at least 1 propeller".into(),
         ));
+    }
+    if let Some(c) = b.cl_max {
+        positive("aircraft.cl_max", c)?;
     }
     let atm = f.atmosphere.unwrap_or_default();
     let (mut fluid, altitude_m) = match (atm.rho, atm.altitude_m) {
@@ -451,6 +457,7 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
         cd0_wing: b.cd0_wing,
         cd0_extra: b.cd0_extra,
         n_props: b.n_props,
+        cl_max: b.cl_max,
         fluid,
         altitude_m,
         speeds,

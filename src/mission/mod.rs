@@ -138,9 +138,12 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
     let solve = |case: Case, v: f64, climb: f64, dbeta: &mut f64| {
         let drag = aircraft.drag(v, climb);
         let t = drag.thrust_required_n / n;
-        let trim = trim_rpm(blade, &fluid, mode, aircraft, v, t, *dbeta);
+        let mut trim = trim_rpm(blade, &fluid, mode, aircraft, v, t, *dbeta);
         if trim.point.status != crate::physics::PointStatus::NotConverged {
             *dbeta = trim.point.dbeta;
+        }
+        if aircraft.cl_max.is_some_and(|c| drag.cl > c) {
+            trim.infeasible = Some(Infeasible::ClMax);
         }
         MissionPoint {
             case,

@@ -24,6 +24,9 @@ pub enum Infeasible {
     NoTrim,
     /// Even the lowest rpm searched gives more thrust than needed (e.g. a steep descent).
     MinRpm,
+    /// The wing's lift coefficient mg/(qS) is above the aircraft's `cl_max` (the propeller point is
+    /// still solved and written).
+    ClMax,
 }
 
 impl Infeasible {
@@ -35,6 +38,7 @@ impl Infeasible {
             Infeasible::PowerLimit => "power_limit",
             Infeasible::NoTrim => "no_trim",
             Infeasible::MinRpm => "min_rpm",
+            Infeasible::ClMax => "cl_max",
         }
     }
 }
