@@ -131,6 +131,18 @@ fn trim_residual_over_a_small_space() {
     let run = run_mission(&a, &c);
     assert_eq!(run.designs.len(), 8);
     assert!(check_residuals(&a, &run) >= 24);
+    // The four share a geometry, hence one fixed twin (solved once, listed per design).
+    let fixed: Vec<_> = run
+        .designs
+        .iter()
+        .filter(|d| d.hold == Hold::Fixed)
+        .collect();
+    assert_eq!(fixed.len(), 4);
+    assert!(fixed.iter().all(|d| d.points == fixed[0].points));
+    assert_eq!(
+        fixed.iter().map(|d| d.design_id).collect::<Vec<_>>(),
+        vec![0, 1, 2, 3]
+    );
     assert!(run.designs.iter().any(|d| d.pareto_rank == 1));
 }
 

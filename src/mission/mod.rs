@@ -310,18 +310,63 @@ pub fn quantize(objs: &[Vec<f64>], resolution: f64) -> Vec<Vec<f64>> {
 /// Flies every candidate free (when it has pitching data) and fixed, in parallel, and ranks them
 /// all together.
 pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun {
+    // A locked blade's loads depend on its geometry and panels only: candidates that share them
+    // (a space's pitching axes) share one fixed-twin solve.
+    let mut twin_of = Vec::with_capacity(candidates.len());
+    let mut unique: Vec<usize> = Vec::new();
+    for (i, c) in candidates.iter().enumerate() {
+        let same = unique.iter().copied().find(|&j| {
+            let d = &candidates[j].design;
+            d.panels == c.design.panels && d.geometry == c.design.geometry
+        });
+        twin_of.push(same.unwrap_or_else(|| {
+            unique.push(i);
+            i
+        }));
+    }
     let jobs: Vec<(usize, Hold)> = candidates
         .iter()
         .enumerate()
         .flat_map(|(i, c)| {
             let free = c.design.has_pitching_data().then_some((i, Hold::Free));
-            free.into_iter().chain([(i, Hold::Fixed)])
+            let fixed = (twin_of[i] == i).then_some((i, Hold::Fixed));
+            free.into_iter().chain(fixed)
         })
         .collect();
-    let mut designs: Vec<DesignOutcome> = jobs
+    let flown: Vec<(usize, DesignOutcome)> = jobs
         .par_iter()
-        .map(|&(i, hold)| fly(aircraft, &candidates[i], hold))
+        .map(|&(i, hold)| (i, fly(aircraft, &candidates[i], hold)))
         .collect();
+    let evaluations = flown
+        .iter()
+        .map(|(_, d)| {
+            d.points
+                .iter()
+                .map(|p| p.trim.evaluations as u64)
+                .sum::<u64>()
+                + d.static_thrust.evaluations as u64
+                + d.max_speed_evaluations as u64
+        })
+        .sum();
+    let mut fixed_of = vec![None; candidates.len()];
+    for (i, d) in &flown {
+        if d.hold == Hold::Fixed {
+            fixed_of[*i] = Some(d.clone());
+        }
+    }
+    let mut designs: Vec<DesignOutcome> = flown
+        .iter()
+        .filter(|(_, d)| d.hold == Hold::Free)
+        .map(|(_, d)| d.clone())
+        .collect();
+    for (i, c) in candidates.iter().enumerate() {
+        let mut twin = fixed_of[twin_of[i]]
+            .clone()
+            .expect("every geometry flown fixed");
+        twin.design_id = c.design_id;
+        twin.name = c.name.clone();
+        designs.push(twin);
+    }
     designs.sort_by_key(|a| (a.design_id, a.hold));
     let objs: Vec<Vec<f64>> = designs
         .iter()
@@ -332,17 +377,6 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         d.pareto_rank = r;
         d.crowding = c;
     }
-    let evaluations = designs
-        .iter()
-        .map(|d| {
-            d.points
-                .iter()
-                .map(|p| p.trim.evaluations as u64)
-                .sum::<u64>()
-                + d.static_thrust.evaluations as u64
-                + d.max_speed_evaluations as u64
-        })
-        .sum();
     MissionRun {
         designs,
         evaluations,
