@@ -44,6 +44,30 @@ enum Command {
     Simulate(SimulateArgs),
     /// Proper orthogonal decomposition of distributions over a configuration space, and a surrogate.
     Pod(PodArgs),
+    /// Thrust-equals-drag trim of a distributed-propulsion aircraft; designs ranked by mission energy.
+    Mission(MissionArgs),
+}
+
+#[derive(Args)]
+struct MissionArgs {
+    /// Aircraft file (*.aircraft.toml; format in docs/mission.md).
+    aircraft: PathBuf,
+    /// Propeller designs: design files (any format `analyze` reads) or space files (*.space.toml,
+    /// every design of the space).
+    #[arg(required = true)]
+    designs: Vec<PathBuf>,
+    /// With a space file: fly only the best designs of its sweep's designs.csv (see --top).
+    #[arg(long, requires = "top")]
+    designs_csv: Option<PathBuf>,
+    /// With --designs-csv: how many (by pareto_rank, then crowding).
+    #[arg(long, requires = "designs_csv")]
+    top: Option<usize>,
+    /// Output directory [default: results/mission-<aircraft name>/].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No summary on stdout.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -714,6 +738,46 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
+    use freepitch::mission;
+    let started = std::time::Instant::now();
+    let aircraft = mission::load_aircraft(&a.aircraft)?;
+    let only = match (&a.designs_csv, a.top) {
+        (Some(csv), Some(top)) => {
+            let spaces = a.designs.iter().filter(|p| is_space(p)).count();
+            if spaces != 1 || a.designs.len() != 1 {
+                return Err(Error::invalid(
+                    "--designs-csv: give exactly one space file (the one its sweep ran)",
+                )
+                .into());
+            }
+            if top == 0 {
+                return Err(Error::invalid("--top 0: give at least 1").into());
+            }
+            Some(mission::top_designs(csv, top)?)
+        }
+        _ => None,
+    };
+    let candidates = mission::load_candidates_with(&a.designs, only.as_deref())?;
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));
+    prepare_out_dir(&out, "--out")?;
+    let run = mission::run_mission(&aircraft, &candidates);
+    mission::write::write_mission(&out, &aircraft, &candidates, &run)
+        .with_context(|| format!("writing into {}", out.display()))?;
+    if !a.quiet {
+        print!("{}", mission::write::summary(&aircraft, &run));
+        println!(
+            "  wrote {}/mission_{{points,designs}}.csv and mission.json ({:.2} s, {} blade evaluations)",
+            out.display(),
+            started.elapsed().as_secs_f64(),
+            run.evaluations
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`| head`) would panic; a command-line
     // tool should just stop.
@@ -740,6 +804,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => run_bench(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
+        Command::Mission(a) => run_mission_cmd(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
