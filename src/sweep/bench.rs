@@ -3,7 +3,6 @@
 
 use super::backend::{Backend, Job};
 use super::space::Space;
-use crate::batch::{rotor_speeds, BladeMode};
 use std::time::Instant;
 
 /// The space's jobs: every design free (trimmed), or every design's blade fixed at δβ = 0.
@@ -44,24 +43,5 @@ fn jobs_range(space: &Space, fixed: bool, ids: std::ops::Range<usize>) -> Vec<Jo
 }
 
 fn job(space: &Space, id: usize, fixed: bool) -> Job {
-    let p = space.params(id);
-    let d = space.design(&p);
-    let blade = d.prepare().blade;
-    let rpm = space.rpm_of(&p);
-    let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-    let mode = if fixed {
-        BladeMode::Fixed { dbeta: 0.0 }
-    } else {
-        BladeMode::Free {
-            stop_min: d.stops_deg.0.to_radians(),
-            stop_max: d.stops_deg.1.to_radians(),
-        }
-    };
-    Job {
-        blade,
-        fluid: space.base.fluid,
-        rpm,
-        speeds: space.j.iter().map(|j| j * nd).collect(),
-        mode,
-    }
+    super::design_job(space, &space.params(id), fixed).0
 }

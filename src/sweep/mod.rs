@@ -365,38 +365,40 @@ pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Re
 
 /// Solves one design of the space along its J grid (the rows `analyze SPACE --design-id` writes).
 pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<PointResult>) {
-    let d = space.design(p);
-    let prepared = d.prepare();
-    let rpm = space.rpm_of(p);
-    let job = free_job(space, &d, prepared.blade, rpm);
+    let (job, pivot) = design_job(space, p, false);
     let mut pts = backend::CpuBackend
         .solve(std::slice::from_ref(&job))
         .expect("the CPU path does not fail")
         .remove(0);
     fix_j(&mut pts, &space.j);
-    (
-        prepared.pivot.expect("space designs always have a pivot"),
-        pts,
-    )
+    (pivot, pts)
 }
 
-fn free_job(
-    space: &Space,
-    d: &crate::design::Design,
-    blade: crate::physics::Blade<crate::physics::LinearAirfoil>,
-    rpm: f64,
-) -> Job {
-    let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-    Job {
-        blade,
+/// The job of design `p` along the space's J grid, free or locked at δβ = 0, with its pivot.
+pub fn design_job(space: &Space, p: &DesignParams, fixed: bool) -> (Job, PivotGeometry) {
+    let d = space.design(p);
+    let prepared = d.prepare();
+    let rpm = space.rpm_of(p);
+    let (_, nd) = rotor_speeds(rpm, prepared.blade.tip_radius);
+    let mode = if fixed {
+        BladeMode::Fixed { dbeta: 0.0 }
+    } else {
+        BladeMode::Free {
+            stop_min: d.stops_deg.0.to_radians(),
+            stop_max: d.stops_deg.1.to_radians(),
+        }
+    };
+    let job = Job {
+        blade: prepared.blade,
         fluid: space.base.fluid,
         rpm,
         speeds: space.j.iter().map(|j| j * nd).collect(),
-        mode: BladeMode::Free {
-            stop_min: d.stops_deg.0.to_radians(),
-            stop_max: d.stops_deg.1.to_radians(),
-        },
-    }
+        mode,
+    };
+    (
+        job,
+        prepared.pivot.expect("space designs always have a pivot"),
+    )
 }
 
 /// Report the J the space lists (V/(nD) can differ in the last bit).
@@ -591,12 +593,10 @@ pub fn run_sweep(
         let mut pivots = Vec::with_capacity(params.len());
         let mut rpms = Vec::with_capacity(params.len());
         for p in &params {
-            let d = space.design(p);
-            let prepared = d.prepare();
-            pivots.push(prepared.pivot.expect("space designs always have a pivot"));
-            let rpm = space.rpm_of(p);
-            rpms.push(rpm);
-            jobs.push(free_job(space, &d, prepared.blade, rpm));
+            let (job, pivot) = design_job(space, p, false);
+            pivots.push(pivot);
+            rpms.push(job.rpm);
+            jobs.push(job);
         }
         // Fixed-pitch twins: one per geometry not yet known. Its rows are written by the chunk that
         // holds the geometry's first design, so every geometry appears once in fixed_points.csv.
@@ -609,17 +609,7 @@ pub fn run_sweep(
             }
         }
         for p in &twins {
-            let d = space.design(p);
-            let blade = d.prepare().blade;
-            let rpm = space.rpm_of(p);
-            let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-            jobs.push(Job {
-                blade,
-                fluid: space.base.fluid,
-                rpm,
-                speeds: space.j.iter().map(|j| j * nd).collect(),
-                mode: BladeMode::Fixed { dbeta: 0.0 },
-            });
+            jobs.push(design_job(space, p, true).0);
         }
         let mut results = match active.solve(&jobs) {
             Ok(r) => r,
