@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod mission;
 pub mod output;
 pub mod physics;
+pub mod plot;
 pub mod pod;
 pub mod simulate;
 pub mod sweep;

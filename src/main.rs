@@ -707,6 +707,33 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     prepare_out_dir(&a.out, "--out")?;
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
+    // The figure: a free run is drawn beside its fixed-pitch twin (δβ = 0) on the same points.
+    let fixed_twin = match req.fixed_dbeta {
+        Some(_) => None,
+        None => Some(analyze(
+            &design,
+            &AnalyzeRequest {
+                fixed_dbeta: Some(0.0),
+                sections: false,
+                ..req.clone()
+            },
+        )?),
+    };
+    let (free_pts, fixed_pts, stops) = match &fixed_twin {
+        Some(t) => (
+            result.points.as_slice(),
+            t.points.as_slice(),
+            Some(design.stops_deg),
+        ),
+        None => (&[][..], result.points.as_slice(), None),
+    };
+    let title = if design.geometry.name.is_empty() {
+        "design"
+    } else {
+        &design.geometry.name
+    };
+    let svg = freepitch::plot::analyze_svg(title, free_pts, fixed_pts, stops)?;
+    write_atomic(&a.out.join("analyze.svg"), &svg)?;
     if !a.quiet {
         print!("{}", summary(&design, &req, &result));
         println!("  wrote {}", a.out.join("points.csv").display());

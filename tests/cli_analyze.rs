@@ -84,12 +84,16 @@ fn writes_points_and_sections_with_the_required_columns() {
     assert!(pts.lines().skip(1).all(|l| l.contains(",ok,")));
     let sec = std::fs::read_to_string(out.join("sections.csv")).unwrap();
     assert_eq!(sec.lines().count(), 1 + 5 * 25);
-    // No temporary files left behind.
+    // The figure (free blade beside its fixed twin, δβ with the stops) and nothing temporary.
+    let svg = std::fs::read_to_string(out.join("analyze.svg")).unwrap();
+    for needle in ["<svg", "advance ratio J", "fixed δβ = 0", "upper stop 40°"] {
+        assert!(svg.contains(needle), "analyze.svg lacks {needle}");
+    }
     let names: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names.len(), 2, "{names:?}");
+    assert_eq!(names.len(), 3, "{names:?}");
 }
 
 #[test]
@@ -103,10 +107,13 @@ fn same_input_same_bytes() {
                 .success()
         );
     }
-    assert_eq!(
-        std::fs::read(a.join("points.csv")).unwrap(),
-        std::fs::read(b.join("points.csv")).unwrap()
-    );
+    for f in ["points.csv", "analyze.svg"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
 }
 
 #[test]
