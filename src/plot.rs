@@ -173,3 +173,107 @@ pub fn analyze_svg(
     }
     Ok(svg)
 }
+
+/// The sweep's Pareto view from its `designs.csv`: every design (envelope width against peak η), the
+/// rank-1 designs highlighted, and the fixed-pitch twins beside them. Large sweeps are thinned to at
+/// most 20,000 drawn designs (every k-th, the whole front always).
+pub fn sweep_svg(designs_csv: &std::path::Path, title: &str) -> Result<String> {
+    let mut rdr =
+        csv::Reader::from_path(designs_csv).map_err(|e| Error::file(designs_csv, e.to_string()))?;
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::file(designs_csv, e.to_string()))?
+        .clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::file(designs_csv, format!("no column {name}")))
+    };
+    let (ew, ep, few, fep, rank) = (
+        col("envelope_width_j")?,
+        col("eta_peak")?,
+        col("fixed_envelope_width_j")?,
+        col("fixed_eta_peak")?,
+        col("pareto_rank")?,
+    );
+    let mut rows: Vec<[f64; 5]> = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::parse(designs_csv, i + 2, e.to_string()))?;
+        let num = |k: usize| {
+            rec.get(k)
+                .and_then(|s| s.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        rows.push([num(ew), num(ep), num(few), num(fep), num(rank)]);
+    }
+    let stride = rows.len().div_ceil(20_000).max(1);
+    let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+    let x_max = rows
+        .iter()
+        .map(|r| finite(r[0]).max(finite(r[2])))
+        .fold(0.1f64, f64::max)
+        * 1.05;
+    let y_max = rows
+        .iter()
+        .map(|r| finite(r[1]).max(finite(r[3])))
+        .fold(0.1f64, f64::max)
+        .min(1.0)
+        * 1.05;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 650)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title}: efficient envelope against peak efficiency"),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("efficient envelope width in J (η ≥ 90 % of peak)")
+            .y_desc("peak efficiency η")
+            .draw()
+            .map_err(plot_err)?;
+        let thin = |r: &(usize, &[f64; 5])| r.0.is_multiple_of(stride);
+        chart
+            .draw_series(
+                rows.iter().enumerate().filter(thin).map(|(_, r)| {
+                    Circle::new((finite(r[2]), finite(r[3])), 3, GREY.mix(0.5).filled())
+                }),
+            )
+            .map_err(plot_err)?
+            .label("fixed-pitch twins")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, GREY.mix(0.5).filled()));
+        chart
+            .draw_series(rows.iter().enumerate().filter(thin).map(|(_, r)| {
+                Circle::new((finite(r[0]), finite(r[1])), 3, BLUE.mix(0.35).filled())
+            }))
+            .map_err(plot_err)?
+            .label("free designs")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.mix(0.35).filled()));
+        chart
+            .draw_series(
+                rows.iter()
+                    .filter(|r| r[4] == 1.0)
+                    .map(|r| Circle::new((finite(r[0]), finite(r[1])), 5, RED.filled())),
+            )
+            .map_err(plot_err)?
+            .label("Pareto rank 1 (all objectives)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}

@@ -124,6 +124,10 @@ fn outputs_have_the_documented_shape() {
     ] {
         assert!(!run_json[k].is_null(), "run.json lacks {k}");
     }
+    let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("Pareto rank 1") && svg.contains("fixed-pitch twins")
+    );
     // Nothing temporary left behind.
     for e in std::fs::read_dir(&out).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
