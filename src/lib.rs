@@ -15,6 +15,7 @@ pub mod output;
 pub mod physics;
 pub mod plot;
 pub mod pod;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
 

@@ -44,6 +44,8 @@ enum Command {
     Simulate(SimulateArgs),
     /// Proper orthogonal decomposition of distributions over a configuration space, and a surrogate.
     Pod(PodArgs),
+    /// Rebuild a run folder's figures and write DIR/report.html (self-contained, no network).
+    Report(ReportArgs),
     /// Thrust-equals-drag trim of a distributed-propulsion aircraft; designs ranked by mission energy.
     Mission(MissionArgs),
 }
@@ -134,6 +136,12 @@ struct SweepArgs {
     /// DIR/distributions/, wide CSVs ready for `freepitch pod`.
     #[arg(long)]
     distributions: bool,
+}
+
+#[derive(Args)]
+struct ReportArgs {
+    /// A run's output folder.
+    dir: PathBuf,
 }
 
 #[derive(Args)]
@@ -831,6 +839,9 @@ fn main() -> ExitCode {
         Command::Bench(a) => run_bench(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
+        Command::Report(a) => freepitch::report::write_report(&a.dir)
+            .map(|p| println!("wrote {}", p.display()))
+            .map_err(Into::into),
         Command::Mission(a) => run_mission_cmd(a),
     };
     match result {

@@ -1,0 +1,154 @@
+//! `freepitch report DIR`: one self-contained HTML page for a run folder — what ran (from `run.json`,
+//! `summary.json` or `mission.json`), headline numbers read from the CSVs, and every SVG figure inlined,
+//! with no network. The sweep's Pareto figure is rebuilt from `designs.csv`.
+
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+use std::path::Path;
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Column `name` of a CSV as text, row by row.
+fn column(path: &Path, name: &str) -> Option<Vec<String>> {
+    let mut r = csv::Reader::from_path(path).ok()?;
+    let i = r.headers().ok()?.iter().position(|h| h == name)?;
+    Some(
+        r.records()
+            .filter_map(|rec| rec.ok().and_then(|rec| rec.get(i).map(str::to_string)))
+            .collect(),
+    )
+}
+
+fn headline_sweep(dir: &Path) -> Option<String> {
+    let designs = dir.join("designs.csv");
+    let ids = column(&designs, "design_id")?;
+    let rank = column(&designs, "pareto_rank")?;
+    let width = column(&designs, "envelope_width_j")?;
+    let eta = column(&designs, "eta_peak")?;
+    let fixed_width = column(&designs, "fixed_envelope_width_j")?;
+    let front: Vec<usize> = (0..ids.len()).filter(|&i| rank[i] == "1").collect();
+    let mut best: Vec<usize> = front.clone();
+    best.sort_by(|&a, &b| {
+        width[b]
+            .parse::<f64>()
+            .unwrap_or(0.0)
+            .total_cmp(&width[a].parse::<f64>().unwrap_or(0.0))
+    });
+    let mut rows = String::new();
+    for &i in best.iter().take(10) {
+        rows += &format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            ids[i], width[i], fixed_width[i], eta[i]
+        );
+    }
+    Some(format!(
+        "<p>{} designs, {} on the Pareto front.</p><table><tr><th>design_id</th><th>envelope width (J)</th><th>fixed twin</th><th>peak η</th></tr>{rows}</table>",
+        ids.len(),
+        front.len()
+    ))
+}
+
+fn headline_analyze(dir: &Path) -> Option<String> {
+    let p = dir.join("points.csv");
+    let j = column(&p, "J")?;
+    let eta = column(&p, "eta")?;
+    let db = column(&p, "dbeta_deg")?;
+    let status = column(&p, "status")?;
+    let f = |v: &Vec<String>| {
+        v.iter()
+            .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))
+            .collect::<Vec<f64>>()
+    };
+    let (jv, ev, dv) = (f(&j), f(&eta), f(&db));
+    let k = (0..ev.len())
+        .filter(|&i| ev[i].is_finite())
+        .max_by(|&a, &b| ev[a].total_cmp(&ev[b]))?;
+    let ok = status.iter().filter(|s| *s == "ok").count();
+    let (lo, hi) = dv
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    Some(format!(
+        "<p>{} points ({} ok). Peak η {:.4} at J {}; δβ from {:.2}° to {:.2}°.</p>",
+        jv.len(),
+        ok,
+        ev[k],
+        j[k],
+        lo,
+        hi
+    ))
+}
+
+/// Writes `DIR/report.html`; returns its path.
+pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
+    if !dir.is_dir() {
+        return Err(Error::invalid(format!(
+            "{}: not a run folder (no such directory)",
+            dir.display()
+        )));
+    }
+    let title = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    if dir.join("designs.csv").exists() {
+        // Rebuild the sweep's figure from its table (the figure always matches the CSV).
+        let svg = crate::plot::sweep_svg(&dir.join("designs.csv"), &title)?;
+        write_atomic(&dir.join("pareto.svg"), &svg)?;
+    }
+    let mut html = format!(
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>freepitch report: {t}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 8px}}pre{{background:#f4f4f4;padding:8px;overflow:auto}}</style></head><body><h1>freepitch report: {t}</h1>",
+        t = escape(&title)
+    );
+    let kind = if dir.join("designs.csv").exists() {
+        "sweep"
+    } else if dir.join("mission_designs.csv").exists() {
+        "mission"
+    } else if dir.join("timeseries_free.csv").exists() {
+        "simulate"
+    } else if dir.join("energy.csv").exists() {
+        "pod"
+    } else if dir.join("points.csv").exists() {
+        "analyze"
+    } else {
+        return Err(Error::invalid(format!("{}: no freepitch outputs found (points.csv, designs.csv, timeseries_free.csv, energy.csv, mission_designs.csv)", dir.display())));
+    };
+    html += &format!(
+        "<p>Run type: <b>{kind}</b>; folder <code>{}</code>.</p>",
+        escape(&dir.display().to_string())
+    );
+    html += &match kind {
+        "sweep" => headline_sweep(dir),
+        "analyze" => headline_analyze(dir),
+        _ => None,
+    }
+    .unwrap_or_default();
+    for prov in ["run.json", "summary.json", "mission.json", "surrogate.json"] {
+        if let Ok(text) = std::fs::read_to_string(dir.join(prov)) {
+            html += &format!("<h2>{prov}</h2><pre>{}</pre>", escape(&text));
+        }
+    }
+    let mut svgs: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    svgs.sort();
+    for p in svgs {
+        let svg = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        html += &format!(
+            "<h2>{}</h2>{}",
+            escape(&p.file_name().unwrap_or_default().to_string_lossy()),
+            svg
+        );
+    }
+    html += "</body></html>\n";
+    let out = dir.join("report.html");
+    write_atomic(&out, &html)?;
+    Ok(out)
+}
