@@ -742,6 +742,11 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     };
     let svg = freepitch::plot::analyze_svg(title, free_pts, fixed_pts, stops)?;
     write_atomic(&a.out.join("analyze.svg"), &svg)?;
+    if req.sections {
+        let tip = result.prepared.blade.tip_radius;
+        let svg = freepitch::plot::sections_svg(title, &result.points, &result.sections, tip)?;
+        write_atomic(&a.out.join("sections.svg"), &svg)?;
+    }
     if !a.quiet {
         print!("{}", summary(&design, &req, &result));
         println!("  wrote {}", a.out.join("points.csv").display());

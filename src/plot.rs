@@ -277,3 +277,431 @@ pub fn sweep_svg(designs_csv: &std::path::Path, title: &str) -> Result<String> {
     }
     Ok(svg)
 }
+
+/// Rows of a CSV as maps from column name to text, keeping only rows that `keep` accepts.
+fn read_rows(
+    path: &std::path::Path,
+    keep: &dyn Fn(&csv::StringRecord, &csv::StringRecord) -> bool,
+) -> Result<(csv::StringRecord, Vec<csv::StringRecord>)> {
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::file(path, e.to_string()))?;
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::file(path, e.to_string()))?
+        .clone();
+    let mut rows = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::parse(path, i + 2, e.to_string()))?;
+        if keep(&headers, &rec) {
+            rows.push(rec);
+        }
+    }
+    Ok((headers, rows))
+}
+
+fn field(headers: &csv::StringRecord, rec: &csv::StringRecord, name: &str) -> f64 {
+    headers
+        .iter()
+        .position(|h| h == name)
+        .and_then(|i| rec.get(i))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+fn text<'a>(headers: &csv::StringRecord, rec: &'a csv::StringRecord, name: &str) -> &'a str {
+    headers
+        .iter()
+        .position(|h| h == name)
+        .and_then(|i| rec.get(i))
+        .unwrap_or("")
+}
+
+const PALETTE: [RGBColor; 5] = [
+    BLUE,
+    RED,
+    GREEN,
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+];
+
+/// η against J of the best rank-1 designs (by envelope width, at most 5) against the envelope of all
+/// fixed-pitch twins (the best fixed η at each J). Reads the sweep's CSVs.
+pub fn sweep_eta_svg(dir: &std::path::Path, title: &str) -> Result<String> {
+    let (dh, designs) = read_rows(&dir.join("designs.csv"), &|h, r| {
+        text(h, r, "pareto_rank") == "1"
+    })?;
+    let mut front: Vec<(f64, String)> = designs
+        .iter()
+        .map(|r| {
+            (
+                field(&dh, r, "envelope_width_j"),
+                text(&dh, r, "design_id").to_string(),
+            )
+        })
+        .collect();
+    front.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let top: Vec<String> = front.iter().take(5).map(|f| f.1.clone()).collect();
+    let (ph, pts) = read_rows(&dir.join("points.csv"), &|h, r| {
+        top.iter().any(|t| t == text(h, r, "design_id"))
+    })?;
+    let (fh, fixed) = read_rows(&dir.join("fixed_points.csv"), &|_, _| true)?;
+    let thrusting = |h: &csv::StringRecord, r: &csv::StringRecord| {
+        field(h, r, "thrust_N") > 0.0
+            && field(h, r, "power_W") > 0.0
+            && text(h, r, "status") != "not_converged"
+    };
+    let mut envelope: std::collections::BTreeMap<String, (f64, f64)> =
+        std::collections::BTreeMap::new();
+    for r in &fixed {
+        if thrusting(&fh, r) {
+            let e = envelope
+                .entry(text(&fh, r, "J").to_string())
+                .or_insert((field(&fh, r, "J"), 0.0));
+            e.1 = e.1.max(field(&fh, r, "eta"));
+        }
+    }
+    let mut env: Vec<(f64, f64)> = envelope.into_values().collect();
+    env.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let j_max = pts
+        .iter()
+        .map(|r| field(&ph, r, "J"))
+        .chain(env.iter().map(|e| e.0))
+        .fold(0.1f64, f64::max);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title}: η of the widest-envelope rank-1 designs"),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..j_max, 0.0..1.0)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("advance ratio J = V/(nD)")
+            .y_desc("propulsive efficiency η")
+            .draw()
+            .map_err(plot_err)?;
+        chart
+            .draw_series(LineSeries::new(env, GREY.stroke_width(3)))
+            .map_err(plot_err)?
+            .label("best fixed-pitch twin at each J")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(3)));
+        for (k, id) in top.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            let line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|r| text(&ph, r, "design_id") == id && thrusting(&ph, r))
+                .map(|r| (field(&ph, r, "J"), field(&ph, r, "eta")))
+                .collect();
+            let first = pts.iter().find(|r| text(&ph, r, "design_id") == id);
+            let label = first.map_or(format!("design {id}"), |r| {
+                format!(
+                    "design {id}: cm0 {}, SM {}, s {}, Δβ {}°, chord ×{}",
+                    text(&ph, r, "cm0"),
+                    text(&ph, r, "static_margin"),
+                    text(&ph, r, "straight_line"),
+                    text(&ph, r, "pitch_offset_deg"),
+                    text(&ph, r, "chord_scale")
+                )
+            });
+            chart
+                .draw_series(LineSeries::new(line, c.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// Envelope width against each design parameter that varies in the sweep (small multiples).
+pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
+    let (h, rows) = read_rows(&dir.join("designs.csv"), &|_, _| true)?;
+    let params = [
+        "cm0",
+        "static_margin",
+        "straight_line",
+        "pitch_offset_deg",
+        "chord_scale",
+        "diameter_m",
+        "blades",
+        "j_ref",
+        "stop_min_deg",
+        "stop_max_deg",
+    ];
+    let varying: Vec<&str> = params
+        .iter()
+        .copied()
+        .filter(|p| {
+            let v: Vec<f64> = rows.iter().map(|r| field(&h, r, p)).collect();
+            v.iter().any(|x| *x != v[0])
+        })
+        .collect();
+    let n = varying.len().max(1);
+    let cols = n.min(3);
+    let nrows = n.div_ceil(cols);
+    let w_max = rows
+        .iter()
+        .map(|r| field(&h, r, "envelope_width_j"))
+        .filter(|x| x.is_finite())
+        .fold(0.1f64, f64::max)
+        * 1.05;
+    let mut svg = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut svg, (900, 320 * nrows as u32 + 40)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let root = root
+            .titled(
+                &format!("{title}: envelope width against each parameter"),
+                ("sans-serif", 20),
+            )
+            .map_err(plot_err)?;
+        let areas = root.split_evenly((nrows, cols));
+        for (p, area) in varying.iter().zip(areas.iter()) {
+            let xs: Vec<f64> = rows.iter().map(|r| field(&h, r, p)).collect();
+            let (lo, hi) = xs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let pad = 0.08 * (hi - lo).max(1e-9);
+            let mut chart = ChartBuilder::on(area)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(50)
+                .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..w_max)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc(*p)
+                .y_desc("envelope width (J)")
+                .draw()
+                .map_err(plot_err)?;
+            chart
+                .draw_series(rows.iter().map(|r| {
+                    Circle::new(
+                        (field(&h, r, p), field(&h, r, "envelope_width_j")),
+                        2,
+                        BLUE.mix(0.4).filled(),
+                    )
+                }))
+                .map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// Total shaft power against flight speed for the best designs of a mission run (at most 5 by
+/// pareto_rank, then energy), each free and fixed. Reads `mission_points.csv` and `mission_designs.csv`.
+pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
+    let (dh, designs) = read_rows(&dir.join("mission_designs.csv"), &|h, r| {
+        text(h, r, "blade") == "free"
+    })?;
+    let mut order: Vec<(f64, f64, String, String)> = designs
+        .iter()
+        .map(|r| {
+            (
+                field(&dh, r, "pareto_rank"),
+                field(&dh, r, "mission_energy_wh"),
+                text(&dh, r, "design_id").to_string(),
+                text(&dh, r, "design").to_string(),
+            )
+        })
+        .collect();
+    order.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.cmp(&b.2))
+    });
+    let top: Vec<(String, String)> = order.into_iter().take(5).map(|o| (o.2, o.3)).collect();
+    let (ph, pts) = read_rows(&dir.join("mission_points.csv"), &|h, r| {
+        text(h, r, "case") == "speed" && text(h, r, "feasible") == "true"
+    })?;
+    let v_max = pts
+        .iter()
+        .map(|r| field(&ph, r, "v_mps"))
+        .fold(1.0f64, f64::max)
+        * 1.05;
+    let p_max = pts
+        .iter()
+        .map(|r| field(&ph, r, "power_total_w"))
+        .filter(|x| x.is_finite())
+        .fold(1.0f64, f64::max)
+        * 1.1;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title}: shaft power to fly level"),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..v_max, 0.0..p_max)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("flight speed U [m/s]")
+            .y_desc("total shaft power [W]")
+            .draw()
+            .map_err(plot_err)?;
+        for (k, (id, name)) in top.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            for (blade, style) in [
+                ("free", c.stroke_width(3)),
+                ("fixed", c.mix(0.45).stroke_width(2)),
+            ] {
+                let mut line: Vec<(f64, f64)> = pts
+                    .iter()
+                    .filter(|r| text(&ph, r, "design_id") == id && text(&ph, r, "blade") == blade)
+                    .map(|r| (field(&ph, r, "v_mps"), field(&ph, r, "power_total_w")))
+                    .collect();
+                line.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(line.clone(), style))
+                    .map_err(plot_err)?
+                    .label(format!("{name}, {blade}"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                chart
+                    .draw_series(line.into_iter().map(|p| Circle::new(p, 4, style.filled())))
+                    .map_err(plot_err)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// Spanwise α and cl at up to four J of an analyze run with `--sections` (the seed's figure 5).
+pub fn sections_svg(
+    title: &str,
+    points: &[PointResult],
+    sections: &[Vec<crate::physics::SectionRecord>],
+    tip_radius: f64,
+) -> Result<String> {
+    let n = points.len();
+    let picks: Vec<usize> = if n <= 4 {
+        (0..n).collect()
+    } else {
+        (0..4).map(|k| k * (n - 1) / 3).collect()
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let (top, bottom) = root.split_vertically(350);
+        for (area, name, get) in [
+            (
+                &top,
+                "angle of attack α [deg]",
+                (|r: &crate::physics::SectionRecord| r.alpha.to_degrees())
+                    as fn(&crate::physics::SectionRecord) -> f64,
+            ),
+            (&bottom, "lift coefficient cl", |r| r.cl),
+        ] {
+            let vals: Vec<f64> = picks
+                .iter()
+                .flat_map(|&i| sections[i].iter().map(get))
+                .collect();
+            let (lo, hi) = vals
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let (lo, hi) = if hi > lo {
+                (lo, hi)
+            } else {
+                (lo - 1.0, lo + 1.0)
+            };
+            let pad = 0.05 * (hi - lo);
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{title}: {name} along the blade"),
+                    ("sans-serif", 18),
+                )
+                .margin(12)
+                .x_label_area_size(35)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0.0..1.0, (lo - pad)..(hi + pad))
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("r/R")
+                .y_desc(name)
+                .draw()
+                .map_err(plot_err)?;
+            for (k, &i) in picks.iter().enumerate() {
+                let c = PALETTE[k % PALETTE.len()];
+                let line: Vec<(f64, f64)> = sections[i]
+                    .iter()
+                    .map(|r| (r.r / tip_radius, get(r)))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(line, c.stroke_width(2)))
+                    .map_err(plot_err)?
+                    .label(format!(
+                        "J {:.3}, δβ {:.2}°",
+                        points[i].j,
+                        points[i].dbeta.to_degrees()
+                    ))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// Writes the sweep figures of a sweep folder: `pareto.svg`, `eta_j.svg` (skipped, with `Ok(false)`,
+/// when points.csv is over 1 GB: it would be read whole), `sensitivity.svg`.
+pub fn write_sweep_figures(dir: &std::path::Path, title: &str) -> Result<bool> {
+    use crate::output::write_atomic;
+    write_atomic(
+        &dir.join("pareto.svg"),
+        &sweep_svg(&dir.join("designs.csv"), title)?,
+    )?;
+    write_atomic(&dir.join("sensitivity.svg"), &sensitivity_svg(dir, title)?)?;
+    let big = std::fs::metadata(dir.join("points.csv"))
+        .map(|m| m.len() > 1 << 30)
+        .unwrap_or(true);
+    if !big {
+        write_atomic(&dir.join("eta_j.svg"), &sweep_eta_svg(dir, title)?)?;
+    }
+    Ok(!big)
+}

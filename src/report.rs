@@ -1,6 +1,6 @@
 //! `freepitch report DIR`: one self-contained HTML page for a run folder — what ran (from `run.json`,
 //! `summary.json` or `mission.json`), headline numbers read from the CSVs, and every SVG figure inlined,
-//! with no network. The sweep's Pareto figure is rebuilt from `designs.csv`.
+//! with no network. The sweep's and the mission's figures are rebuilt from their CSVs.
 
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
@@ -98,8 +98,13 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
         .unwrap_or_else(|| "run".into());
     if dir.join("designs.csv").exists() {
         // Rebuild the sweep's figure from its table (the figure always matches the CSV).
-        let svg = crate::plot::sweep_svg(&dir.join("designs.csv"), &title)?;
-        write_atomic(&dir.join("pareto.svg"), &svg)?;
+        crate::plot::write_sweep_figures(dir, &title)?;
+    }
+    if dir.join("mission_designs.csv").exists() {
+        write_atomic(
+            &dir.join("power_speed.svg"),
+            &crate::plot::mission_svg(dir, &title)?,
+        )?;
     }
     let mut html = format!(
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>freepitch report: {t}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 8px}}pre{{background:#f4f4f4;padding:8px;overflow:auto}}</style></head><body><h1>freepitch report: {t}</h1>",

@@ -202,6 +202,14 @@ pub fn write_mission(
     write_atomic(
         &dir.join("mission.json"),
         &provenance_json(aircraft, candidates, run),
+    )?;
+    let title = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(
+        &dir.join("power_speed.svg"),
+        &crate::plot::mission_svg(dir, &title)?,
     )
 }
 

@@ -199,8 +199,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let svg = crate::plot::sweep_svg(&out.join("designs.csv"), &name)?;
-    write_atomic(&out.join("pareto.svg"), &svg)?;
+    crate::plot::write_sweep_figures(out, &name)?;
     let run = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),

@@ -711,8 +711,7 @@ pub fn run_sweep(
         f.commit()?;
     }
     let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution)?;
-    let svg = crate::plot::sweep_svg(&opts.out.join("designs.csv"), &space.name)?;
-    write_atomic(&opts.out.join("pareto.svg"), &svg)?;
+    crate::plot::write_sweep_figures(&opts.out, &space.name)?;
     drop(designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
     let _ = std::fs::remove_file(&progress_path);
