@@ -142,6 +142,9 @@ struct SweepArgs {
 struct ReportArgs {
     /// A run's output folder.
     dir: PathBuf,
+    /// Also write NAME.png beside every NAME.svg.
+    #[arg(long)]
+    png: bool,
 }
 
 #[derive(Args)]
@@ -659,6 +662,16 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_report(a: ReportArgs) -> anyhow::Result<()> {
+    let page = freepitch::report::write_report(&a.dir)?;
+    if a.png {
+        let n = freepitch::report::write_pngs(&a.dir)?;
+        println!("wrote {n} PNG figures");
+    }
+    println!("wrote {}", page.display());
+    Ok(())
+}
+
 fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     let n = merge(&a.dirs, &a.out)?;
     println!(
@@ -844,9 +857,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => run_bench(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
-        Command::Report(a) => freepitch::report::write_report(&a.dir)
-            .map(|p| println!("wrote {}", p.display()))
-            .map_err(Into::into),
+        Command::Report(a) => run_report(a),
         Command::Mission(a) => run_mission_cmd(a),
     };
     match result {

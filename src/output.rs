@@ -71,6 +71,12 @@ impl AtomicFile {
             .map_err(|e| Error::io(&self.tmp, e))
     }
 
+    /// Writes raw bytes.
+    pub fn bytes(&mut self, b: &[u8]) -> Result<()> {
+        let out = self.out.as_mut().expect("open until commit");
+        out.write_all(b).map_err(|e| Error::io(&self.tmp, e))
+    }
+
     /// Flushes, syncs and renames into place.
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("open until commit");

@@ -157,3 +157,55 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
     write_atomic(&out, &html)?;
     Ok(out)
 }
+
+/// DejaVu Sans (Bitstream Vera licence, assets/fonts/DejaVu-LICENSE.txt): the figures' text in PNGs
+/// without relying on the machine's fonts.
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// Renders an SVG to PNG bytes (resvg; text in the bundled DejaVu Sans).
+pub fn svg_to_png(svg: &str) -> Result<Vec<u8>> {
+    let mut opt = resvg::usvg::Options::default();
+    {
+        let db = opt.fontdb_mut();
+        db.load_font_data(FONT.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        db.set_serif_family("DejaVu Sans");
+        db.set_monospace_family("DejaVu Sans");
+    }
+    opt.font_family = "DejaVu Sans".to_string();
+    let tree =
+        resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| Error::invalid(format!("svg: {e}")))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| Error::invalid("svg: empty picture"))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap
+        .encode_png()
+        .map_err(|e| Error::invalid(format!("png: {e}")))
+}
+
+/// Writes NAME.png beside every NAME.svg of `dir`; returns how many.
+pub fn write_pngs(dir: &Path) -> Result<usize> {
+    let mut n = 0;
+    let mut svgs: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    svgs.sort();
+    for p in svgs {
+        let svg = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        let png = svg_to_png(&svg).map_err(|e| Error::file(&p, e.to_string()))?;
+        let out = p.with_extension("png");
+        let mut f = crate::output::AtomicFile::create(&out)?;
+        f.bytes(&png)?;
+        f.commit()?;
+        n += 1;
+    }
+    Ok(n)
+}

@@ -147,6 +147,15 @@ fn every_figure_type_renders() {
     svg(&po.join("modes.svg"), &[]);
     report_names_every_figure(&po);
 
+    // PNG on request: every SVG of the folder rasterised (bundled font), valid PNG of the SVG's size.
+    ok(&["report", an.to_str().unwrap(), "--png"]);
+    for name in ["analyze", "sections"] {
+        let png = std::fs::read(an.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png is not a PNG");
+        let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+        assert_eq!(width, 900, "{name}.png width");
+        assert!(png.len() > 20_000, "{name}.png is nearly empty");
+    }
     ok(&[
         "simulate",
         &format!("{ROOT}/designs/heinzen-dynamic-electric.sim.toml"),
