@@ -201,9 +201,12 @@ struct AnalyzeArgs {
     /// Integration panels (QPROP: 25).
     #[arg(long, allow_hyphen_values = true)]
     panels: Option<usize>,
-    /// Also write sections.csv (radial dump at every point).
+    /// Also write sections.csv (radial dump at every point) and sections.svg.
     #[arg(long)]
     sections: bool,
+    /// J values drawn in sections.svg (the nearest computed points; default: four spread over the run).
+    #[arg(long, requires = "sections")]
+    figure_j: Option<String>,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
@@ -757,7 +760,19 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     write_atomic(&a.out.join("analyze.svg"), &svg)?;
     if req.sections {
         let tip = result.prepared.blade.tip_radius;
-        let svg = freepitch::plot::sections_svg(title, &result.points, &result.sections, tip)?;
+        let at = match &a.figure_j {
+            Some(t) => {
+                Some(parse_list(t).map_err(|m| Error::invalid(format!("--figure-j {t}: {m}")))?)
+            }
+            None => None,
+        };
+        let svg = freepitch::plot::sections_svg(
+            title,
+            &result.points,
+            &result.sections,
+            tip,
+            at.as_deref(),
+        )?;
         write_atomic(&a.out.join("sections.svg"), &svg)?;
     }
     if !a.quiet {

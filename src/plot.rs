@@ -599,18 +599,26 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     Ok(svg)
 }
 
-/// Spanwise α and cl at up to four J of an analyze run with `--sections` (the seed's figure 5).
+/// Spanwise α and cl of an analyze run with `--sections` (the seed's figure 5): at the points nearest
+/// to `at_j`, or at four J spread over the run.
 pub fn sections_svg(
     title: &str,
     points: &[PointResult],
     sections: &[Vec<crate::physics::SectionRecord>],
     tip_radius: f64,
+    at_j: Option<&[f64]>,
 ) -> Result<String> {
     let n = points.len();
-    let picks: Vec<usize> = if n <= 4 {
-        (0..n).collect()
-    } else {
-        (0..4).map(|k| k * (n - 1) / 3).collect()
+    let picks: Vec<usize> = match at_j {
+        // The points nearest to each asked-for J.
+        Some(js) => js
+            .iter()
+            .filter_map(|&j| {
+                (0..n).min_by(|&a, &b| (points[a].j - j).abs().total_cmp(&(points[b].j - j).abs()))
+            })
+            .collect(),
+        None if n <= 4 => (0..n).collect(),
+        None => (0..4).map(|k| k * (n - 1) / 3).collect(),
     };
     let mut svg = String::new();
     {

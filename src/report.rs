@@ -133,6 +133,20 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
         _ => None,
     }
     .unwrap_or_default();
+    // The inputs: the space file a sweep names in its run.json, when it is still there.
+    if let Some(space) = std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["space_file"].as_str().map(str::to_string))
+    {
+        if let Ok(text) = std::fs::read_to_string(&space) {
+            html += &format!(
+                "<h2>input: {}</h2><pre>{}</pre>",
+                escape(&space),
+                escape(&text)
+            );
+        }
+    }
     for prov in ["run.json", "summary.json", "mission.json", "surrogate.json"] {
         if let Ok(text) = std::fs::read_to_string(dir.join(prov)) {
             html += &format!("<h2>{prov}</h2><pre>{}</pre>", escape(&text));
