@@ -93,7 +93,8 @@ fn writes_points_and_sections_with_the_required_columns() {
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names.len(), 3, "{names:?}");
+    assert!(out.join("sections.svg").exists());
+    assert_eq!(names.len(), 4, "{names:?}");
 }
 
 #[test]
