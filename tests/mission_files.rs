@@ -199,7 +199,11 @@ fn top_designs_of_a_sweep_table() {
         c.iter().map(|c| c.design_id).collect::<Vec<_>>(),
         vec![2, 4]
     );
-    assert_eq!(c[1].name, "da4052-40mm#4");
+    assert!(
+        c[1].name.starts_with("da4052-40mm#4 (cm0 "),
+        "{}",
+        c[1].name
+    );
     // Refusals name the file and line.
     std::fs::write(&csv, "design_id,pareto_rank,crowding\n0,x,1\n").unwrap();
     let e = top_designs(&csv, 1).unwrap_err().to_string();

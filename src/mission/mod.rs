@@ -456,7 +456,7 @@ pub fn load_candidates_with(
                 let p = space.params(id);
                 out.push(Candidate {
                     design_id: if lone { id } else { out.len() },
-                    name: format!("{}#{id}", space.name),
+                    name: space_design_name(&space, &p),
                     design: space.design(&p),
                 });
             }
@@ -476,4 +476,27 @@ pub fn load_candidates_with(
 /// argument order.
 pub fn load_candidates(paths: &[std::path::PathBuf]) -> crate::Result<Vec<Candidate>> {
     load_candidates_with(paths, None)
+}
+
+/// `SPACE#id (cm0 …, SM …, s …, pitch …°, chord ×…)`: the id joins the sweep's designs.csv, the
+/// parameters make legends and tables readable on their own.
+fn space_design_name(
+    space: &crate::sweep::space::Space,
+    p: &crate::sweep::space::DesignParams,
+) -> String {
+    use crate::output::fmt_f64;
+    let v = &p.values;
+    let pivot = match space.axes.pivot {
+        crate::sweep::space::PivotAxis::StaticMargin => format!("SM {}", fmt_f64(v[4])),
+        crate::sweep::space::PivotAxis::ChordFraction => format!("pivot x/c {}", fmt_f64(v[4])),
+    };
+    format!(
+        "{}#{} (cm0 {}, {pivot}, s {}, pitch {}°, chord ×{})",
+        space.name,
+        p.design_id,
+        fmt_f64(v[6]),
+        fmt_f64(v[7]),
+        fmt_f64(v[3]),
+        fmt_f64(v[2])
+    )
 }
