@@ -70,14 +70,6 @@ impl Metrics {
             self.points_not_converged as f64,
         ]
     }
-
-    /// A metric by its column name.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        METRIC_NAMES
-            .iter()
-            .position(|n| *n == name)
-            .map(|i| self.values()[i])
-    }
 }
 
 fn valid(p: &PointResult) -> bool {

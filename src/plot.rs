@@ -16,6 +16,20 @@ fn plot_err<E: std::fmt::Display>(e: E) -> Error {
     Error::invalid(format!("plot: {e}"))
 }
 
+/// The legend box every figure uses.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)
+}
+
 fn usable(p: &PointResult) -> bool {
     p.status.as_str() != "not_converged"
 }
@@ -105,13 +119,7 @@ pub fn analyze_svg(
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
         let d: Vec<(f64, f64)> = free
             .iter()
@@ -162,13 +170,7 @@ pub fn analyze_svg(
                     });
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
@@ -178,35 +180,23 @@ pub fn analyze_svg(
 /// rank-1 designs highlighted, and the fixed-pitch twins beside them. Large sweeps are thinned to at
 /// most 20,000 drawn designs (every k-th, the whole front always).
 pub fn sweep_svg(designs_csv: &std::path::Path, title: &str) -> Result<String> {
-    let mut rdr =
-        csv::Reader::from_path(designs_csv).map_err(|e| Error::file(designs_csv, e.to_string()))?;
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::file(designs_csv, e.to_string()))?
-        .clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| Error::file(designs_csv, format!("no column {name}")))
-    };
-    let (ew, ep, few, fep, rank) = (
-        col("envelope_width_j")?,
-        col("eta_peak")?,
-        col("fixed_envelope_width_j")?,
-        col("fixed_eta_peak")?,
-        col("pareto_rank")?,
-    );
-    let mut rows: Vec<[f64; 5]> = Vec::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| Error::parse(designs_csv, i + 2, e.to_string()))?;
-        let num = |k: usize| {
-            rec.get(k)
-                .and_then(|s| s.parse::<f64>().ok())
-                .unwrap_or(f64::NAN)
-        };
-        rows.push([num(ew), num(ep), num(few), num(fep), num(rank)]);
+    let (h, recs) = read_rows(designs_csv, &|_, _| true)?;
+    let columns = [
+        "envelope_width_j",
+        "eta_peak",
+        "fixed_envelope_width_j",
+        "fixed_eta_peak",
+        "pareto_rank",
+    ];
+    for c in columns {
+        if !h.iter().any(|x| x == c) {
+            return Err(Error::file(designs_csv, format!("no column {c}")));
+        }
     }
+    let rows: Vec<[f64; 5]> = recs
+        .iter()
+        .map(|r| columns.map(|c| field(&h, r, c)))
+        .collect();
     let stride = rows.len().div_ceil(20_000).max(1);
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
     let x_max = rows
@@ -266,13 +256,7 @@ pub fn sweep_svg(designs_csv: &std::path::Path, title: &str) -> Result<String> {
             .map_err(plot_err)?
             .label("Pareto rank 1 (all objectives)")
             .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
@@ -417,13 +401,7 @@ pub fn sweep_eta_svg(dir: &std::path::Path, title: &str) -> Result<String> {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
@@ -587,13 +565,7 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
                     .map_err(plot_err)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
@@ -683,13 +655,7 @@ pub fn sections_svg(
                         PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                     });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(plot_err)?;
+            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         root.present().map_err(plot_err)?;
     }

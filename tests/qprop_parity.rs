@@ -1,6 +1,7 @@
 //! Parity with QPROP 1.22 on Drela's Graupner CAM 6x3 example (shared/data/qprop/cam6x3: QPROP's own
 //! output at 12000 rpm printed to 9 digits). Acceptance: thrust and torque within 0.5 % at every
-//! thrusting point (issue 2); the solve is the same, so we also hold it to a much tighter 1e-4.
+//! thrusting point (issue 2). The solve is the same, so we hold it to about 3x the differences measured
+//! (thrust 6.3e-6, torque 3.3e-5, δβ sweep 2.6e-6): what is left is QPROP's own 1e-6 ψ tolerance.
 
 use freepitch::batch::{solve_speeds, BladeMode};
 use freepitch::design::{load_design, Design};
@@ -56,7 +57,7 @@ fn fixed_pitch_speed_sweep_matches_qprop() {
         }
         // Near T = 0 compare against the static thrust scale instead.
         assert!(
-            (p.thrust - r[3]).abs() < 1e-4 * rows[0][3],
+            (p.thrust - r[3]).abs() < 2e-5 * rows[0][3],
             "V {}: T {} vs QPROP {}",
             r[0],
             p.thrust,
@@ -67,7 +68,7 @@ fn fixed_pitch_speed_sweep_matches_qprop() {
         "worst relative error: thrust {:.2e}, torque {:.2e}",
         worst.0, worst.1
     );
-    assert!(worst.0 < 1e-4 && worst.1 < 1e-4, "worst {worst:?}");
+    assert!(worst.0 < 2e-5 && worst.1 < 1e-4, "worst {worst:?}");
 }
 
 #[test]
@@ -87,14 +88,14 @@ fn blade_rotation_sweep_matches_qprop() {
             },
         )[0];
         assert!(
-            rel(p.thrust, r[3]) < 1e-4,
+            rel(p.thrust, r[3]) < 1e-5,
             "dbeta {}: T {} vs {}",
             r[2],
             p.thrust,
             r[3]
         );
         assert!(
-            rel(p.torque, r[4]) < 1e-4,
+            rel(p.torque, r[4]) < 1e-5,
             "dbeta {}: Q {} vs {}",
             r[2],
             p.torque,

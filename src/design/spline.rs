@@ -1,6 +1,6 @@
 //! Cubic splines through stations in Drela's formulation (SPLINE/SPLIND/SEVAL). QPROP 1.22 splines
 //! chord and β with zero third derivative at both ends: that reproduces its radial dumps to 9 digits
-//! (tests/qprop_parity.rs), where the natural spline is off by 0.3 % at the root panel.
+//! (tests/qprop_parity.rs); the natural spline (zero second derivative) is off by 0.3 % at the root panel.
 
 /// An interpolating cubic spline y(x).
 #[derive(Clone, Debug)]
@@ -12,17 +12,9 @@ pub struct Spline {
 }
 
 impl Spline {
-    /// Builds the spline; `x` strictly increasing, at least two knots (two give a straight line).
-    pub fn natural(x: &[f64], y: &[f64]) -> Spline {
-        Self::build(x, y, false)
-    }
-
-    /// Builds the spline with zero third derivative at both ends (Drela's SPLIND with ∓999).
+    /// Builds the spline with zero third derivative at both ends (Drela's SPLIND with ∓999, what QPROP
+    /// uses); `x` strictly increasing, at least two knots (two give a straight line).
     pub fn zero_third(x: &[f64], y: &[f64]) -> Spline {
-        Self::build(x, y, true)
-    }
-
-    fn build(x: &[f64], y: &[f64], zero_third: bool) -> Spline {
         let n = x.len();
         assert!(
             n >= 2 && y.len() == n,
@@ -41,14 +33,14 @@ impl Spline {
             c[i] = dxm;
             d[i] = 3.0 * ((y[i + 1] - y[i]) * dxm / dxp + (y[i] - y[i - 1]) * dxp / dxm);
         }
-        // Zero second derivative: 2 s_0 + s_1 = 3 (y1 − y0)/dx.
-        let (diag, k) = if zero_third { (1.0, 2.0) } else { (2.0, 3.0) };
-        a[0] = diag;
+        // Zero third derivative (the end interval is a parabola): s_0 + s_1 = 2 (y1 − y0)/dx, and
+        // likewise at the tip.
+        a[0] = 1.0;
         c[0] = 1.0;
-        d[0] = k * (y[1] - y[0]) / (x[1] - x[0]);
+        d[0] = 2.0 * (y[1] - y[0]) / (x[1] - x[0]);
         b[n - 1] = 1.0;
-        a[n - 1] = diag;
-        d[n - 1] = k * (y[n - 1] - y[n - 2]) / (x[n - 1] - x[n - 2]);
+        a[n - 1] = 1.0;
+        d[n - 1] = 2.0 * (y[n - 1] - y[n - 2]) / (x[n - 1] - x[n - 2]);
         // Thomas algorithm: row i is b_i s_{i-1} + a_i s_i + c_i s_{i+1} = d_i.
         for i in 1..n {
             let m = b[i] / a[i - 1];
@@ -93,21 +85,27 @@ mod tests {
     fn reproduces_knots_and_lines() {
         let x = [0.0, 0.5, 1.3, 2.0];
         let y = [1.0, 2.0, 0.5, -1.0];
-        let s = Spline::natural(&x, &y);
+        let s = Spline::zero_third(&x, &y);
         for (xi, yi) in x.iter().zip(y) {
             assert!((s.eval(*xi) - yi).abs() < 1e-14);
         }
-        let line = Spline::natural(&x, &[0.0, 1.0, 2.6, 4.0]);
+        let line = Spline::zero_third(&x, &[0.0, 1.0, 2.6, 4.0]);
         assert!((line.eval(0.9) - 1.8).abs() < 1e-12);
     }
 
     #[test]
-    fn natural_end_has_zero_curvature() {
+    fn end_intervals_are_parabolas() {
+        // Zero third derivative: the second difference is the same anywhere in the first interval.
         let x = [0.0, 1.0, 2.0, 3.0];
-        let s = Spline::natural(&x, &[0.0, 1.0, 0.0, 1.0]);
-        let h = 1e-4;
+        let s = Spline::zero_third(&x, &[0.0, 1.0, 0.0, 1.0]);
+        let h = 1e-3;
         let curv = |x0: f64| (s.eval(x0 + h) - 2.0 * s.eval(x0) + s.eval(x0 - h)) / (h * h);
-        assert!(curv(h).abs() < 1e-2, "{}", curv(h));
-        assert!(curv(3.0 - h).abs() < 1e-2);
+        assert!(
+            (curv(0.1) - curv(0.9)).abs() < 1e-6,
+            "{} vs {}",
+            curv(0.1),
+            curv(0.9)
+        );
+        assert!((curv(2.1) - curv(2.9)).abs() < 1e-6);
     }
 }

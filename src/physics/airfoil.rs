@@ -4,19 +4,6 @@
 use super::real::Real;
 use serde::{Deserialize, Serialize};
 
-/// Section coefficients at one (α, Re, M).
-#[derive(Clone, Copy, Debug)]
-pub struct Coefficients<T> {
-    /// Lift coefficient.
-    pub cl: T,
-    /// Drag coefficient.
-    pub cd: T,
-    /// Pitching-moment coefficient about the aerodynamic centre (nose-up positive).
-    pub cm: T,
-    /// True when the section is past CLmax or CLmin.
-    pub stalled: bool,
-}
-
 /// A section model: coefficients from angle of attack [rad], Reynolds number and Mach number.
 /// Tabulated polars slot in behind this trait.
 pub trait SectionModel: Sync + Send {
@@ -25,17 +12,6 @@ pub trait SectionModel: Sync + Send {
     fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool);
     /// Drag and moment coefficients, given the lift `cl` and stall flag from [`SectionModel::lift`].
     fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T);
-    /// All coefficients at `alpha` [rad], Reynolds number `re` and Mach number `mach` (capped).
-    fn coefficients<T: Real>(&self, alpha: T, re: T, mach: T) -> Coefficients<T> {
-        let (cl, stalled) = self.lift(alpha, re, mach);
-        let (cd, cm) = self.drag_moment(alpha, cl, stalled, re, mach);
-        Coefficients {
-            cl,
-            cd,
-            cm,
-            stalled,
-        }
-    }
     /// Zero-lift angle of attack [rad]; QPROP starts its ψ iteration from β − α₀.
     fn alpha_zero_lift(&self) -> f64;
     /// Chord fraction of the aerodynamic centre (0.25 by default).

@@ -480,19 +480,6 @@ fn bisect<A: SectionModel>(
     )
 }
 
-/// The ψ root alone (for radial dumps and tests).
-pub fn solve_psi<A: SectionModel>(
-    dbeta: f64,
-    p: &Panel,
-    c: &Condition,
-    af: &A,
-    start: Option<f64>,
-) -> (f64, bool) {
-    let start = start.map_or(PsiStart::Qprop, PsiStart::Warm);
-    let s = solve_section::<1, A>(dbeta, p, c, af, start);
-    (s.psi, s.converged)
-}
-
 fn residual_f64<A: SectionModel>(psi: f64, dbeta: f64, p: &Panel, c: &Condition, af: &A) -> f64 {
     section_residual(psi, dbeta, p, c, af).residual
 }

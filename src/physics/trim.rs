@@ -38,17 +38,6 @@ impl PointStatus {
             PointStatus::NotConverged => "not_converged",
         }
     }
-    /// Parses the CSV spelling.
-    pub fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "ok" => PointStatus::Ok,
-            "stop_min" => PointStatus::StopMin,
-            "stop_max" => PointStatus::StopMax,
-            "reversed_flow" => PointStatus::ReversedFlow,
-            "not_converged" => PointStatus::NotConverged,
-            _ => return None,
-        })
-    }
     /// On either stop.
     pub fn on_stop(self) -> bool {
         matches!(self, PointStatus::StopMin | PointStatus::StopMax)
