@@ -48,6 +48,24 @@ enum Command {
     Report(ReportArgs),
     /// Thrust-equals-drag trim of a distributed-propulsion aircraft; designs ranked by mission energy.
     Mission(MissionArgs),
+    /// Fit QPROP's linear airfoil constants to tabulated polars at one Reynolds number.
+    FitPolar(FitPolarArgs),
+}
+
+#[derive(Args)]
+struct FitPolarArgs {
+    /// Polar files of one airfoil: XFOIL polars (one Re each) or CSV (re,alpha_deg,cl,cd,cm).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Reynolds number of the fit (tables are interpolated to it as the solver does).
+    #[arg(long)]
+    re: f64,
+    /// Chord fraction the tables' cm is taken about.
+    #[arg(long, default_value_t = 0.25)]
+    x_ref: f64,
+    /// Write the [airfoil] block to this file too (atomically).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -806,6 +824,22 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_fit_polar(a: FitPolarArgs) -> anyhow::Result<()> {
+    use freepitch::design::polars::{fit_linear, fit_to_toml, load_polar};
+    let polar = load_polar(&a.files, a.x_ref, freepitch::physics::polar::DEFAULT_CD_MAX)?;
+    let fit = fit_linear(&polar, a.re).map_err(|m| Error::invalid(format!("fit-polar: {m}")))?;
+    let names: Vec<String> = a.files.iter().map(|f| f.display().to_string()).collect();
+    let text = fit_to_toml(&fit, &names.join(" "));
+    if let Some(out) = &a.out {
+        if out.is_dir() {
+            return Err(Error::invalid(format!("--out {} is a directory", out.display())).into());
+        }
+        write_atomic(out, &text)?;
+    }
+    print!("{text}");
+    Ok(())
+}
+
 fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
     use freepitch::mission;
     let started = std::time::Instant::now();
@@ -874,6 +908,7 @@ fn main() -> ExitCode {
         Command::Pod(a) => run_pod(a),
         Command::Report(a) => run_report(a),
         Command::Mission(a) => run_mission_cmd(a),
+        Command::FitPolar(a) => run_fit_polar(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

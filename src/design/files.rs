@@ -170,6 +170,7 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         chord,
         beta,
         airfoils,
+        polars: Vec::new(),
     })
 }
 
@@ -240,6 +241,7 @@ pub fn parse_uiuc(
         chord,
         beta: beta.clone(),
         airfoils: vec![airfoil; beta.len()],
+        polars: Vec::new(),
     })
 }
 

@@ -1,7 +1,8 @@
 //! Blade geometry at its stations, and its discretisation into integration panels (PHYSICS.md §3).
 
 use super::spline::Spline;
-use crate::physics::{Blade, LinearAirfoil, Panel};
+use crate::physics::{Airfoil, Blade, LinearAirfoil, Panel, Polar, TableSection};
+use std::sync::Arc;
 
 /// A blade given at stations (SI units), with the airfoil constants of each station.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,8 +19,49 @@ pub struct Geometry {
     pub chord: Vec<f64>,
     /// Blade angle at each station [rad].
     pub beta: Vec<f64>,
-    /// Airfoil constants at each station.
+    /// Airfoil constants at each station (the linear model; unused when `polars` is given).
     pub airfoils: Vec<LinearAirfoil>,
+    /// Tabulated polars at stations of their own, root to tip (empty: the linear model).
+    pub polars: Vec<PolarStation>,
+}
+
+/// A polar placed at a radial station; panels between two stations blend them linearly in r.
+#[derive(Clone, Debug)]
+pub struct PolarStation {
+    /// Station radius over tip radius.
+    pub r_over_r: f64,
+    /// The station's polar.
+    pub polar: Arc<Polar>,
+}
+
+impl PartialEq for PolarStation {
+    fn eq(&self, o: &Self) -> bool {
+        self.r_over_r == o.r_over_r && (Arc::ptr_eq(&self.polar, &o.polar) || self.polar == o.polar)
+    }
+}
+
+/// The tabulated section of a panel at r/R `x`: the stations' polars either side, blended in r.
+fn table_section(stations: &[PolarStation], x: f64) -> TableSection {
+    let first = &stations[0];
+    let last = &stations[stations.len() - 1];
+    if x <= first.r_over_r {
+        return TableSection::single(first.polar.clone());
+    }
+    if x >= last.r_over_r {
+        return TableSection::single(last.polar.clone());
+    }
+    let k = stations
+        .windows(2)
+        .position(|w| x < w[1].r_over_r)
+        .expect("x is inside the stations' span");
+    let (a, b) = (&stations[k], &stations[k + 1]);
+    let w = (x - a.r_over_r) / (b.r_over_r - a.r_over_r);
+    TableSection {
+        inner: a.polar.clone(),
+        outer: b.polar.clone(),
+        outer_weight: w,
+        cm_offset: 0.0,
+    }
 }
 
 /// Validates that the stations can define a blade; the message names the problem.
@@ -67,15 +109,16 @@ impl Geometry {
             chord: self.chord.iter().map(|c| c * k * chord_scale).collect(),
             beta: self.beta.iter().map(|b| b + pitch_offset).collect(),
             airfoils: self.airfoils.clone(),
+            polars: self.polars.clone(),
         }
     }
 
     /// QPROP's discretisation: `n` equal panels between the first and last station, midpoint rule,
     /// chord, β and airfoil constants from cubic splines through the stations (zero third derivative at
-    /// the ends, as QPROP). The pivot arms are
+    /// the ends, as QPROP), or the stations' polars blended in r. The pivot arms are
     /// zero until [`crate::physics::pivot::place_pivot`] sets them. `cm0` (if given) replaces the
-    /// stations' CM0.
-    pub fn blade(&self, n: usize, cm0: Option<f64>) -> Blade<LinearAirfoil> {
+    /// stations' CM0 (linear model) or is added to the tables' cm.
+    pub fn blade(&self, n: usize, cm0: Option<f64>) -> Blade<Airfoil> {
         let r0 = self.r[0];
         let r1 = *self.r.last().expect("stations checked non-empty");
         let dr = (r1 - r0) / n as f64;
@@ -102,6 +145,12 @@ impl Geometry {
                 beta: beta.eval(r),
                 arm: 0.0,
             });
+            if !self.polars.is_empty() {
+                let mut t = table_section(&self.polars, r / self.tip_radius);
+                t.cm_offset = cm0.unwrap_or(0.0);
+                airfoils.push(Airfoil::Table(t));
+                continue;
+            }
             let mut af = if uniform_airfoil {
                 self.airfoils[0]
             } else {
@@ -125,7 +174,7 @@ impl Geometry {
             if let Some(cm0) = cm0 {
                 af.cm0 = cm0;
             }
-            airfoils.push(af);
+            airfoils.push(Airfoil::Linear(af));
         }
         Blade {
             panels,

@@ -3,11 +3,12 @@
 
 pub mod files;
 pub mod geometry;
+pub mod polars;
 pub mod spline;
 
 use crate::error::{Error, Result};
 use crate::list::parse_list;
-use crate::physics::{pivot, Blade, LinearAirfoil, PivotGeometry, PivotSpec};
+use crate::physics::{pivot, Airfoil, Blade, LinearAirfoil, PivotGeometry, PivotSpec};
 pub use geometry::Geometry;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -83,7 +84,7 @@ pub struct Design {
 #[derive(Clone, Debug)]
 pub struct Prepared {
     /// The blade on its panels, pivot arms set (zero arms when the design has no pivot).
-    pub blade: Blade<LinearAirfoil>,
+    pub blade: Blade<Airfoil>,
     /// The resolved pivot, when the design has pitching data.
     pub pivot: Option<PivotGeometry>,
 }
@@ -182,6 +183,7 @@ struct DesignFile {
     description: Option<String>,
     geometry: GeometrySection,
     airfoil: Option<LinearAirfoil>,
+    polar: Option<PolarSection>,
     pitch: Option<PitchSection>,
     operating: Option<OperatingSection>,
     fluid: Option<Fluid>,
@@ -201,6 +203,85 @@ struct GeometrySection {
     #[serde(rename = "c_over_R")]
     c_over_r: Option<Vec<f64>>,
     beta_deg: Option<Vec<f64>>,
+}
+
+/// `[polar]`: tabulated section polars, one airfoil for the whole blade (`files`) or several at
+/// radial stations (`[[polar.station]]`), blended linearly in r between stations.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolarSection {
+    files: Option<Vec<String>>,
+    station: Option<Vec<PolarStationSpec>>,
+    /// Chord fraction the tables' cm is taken about (XFOIL: 0.25).
+    x_ref: Option<f64>,
+    /// Broadside drag coefficient of the post-stall model.
+    cd_max: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolarStationSpec {
+    #[serde(rename = "r_over_R")]
+    r_over_r: f64,
+    files: Vec<String>,
+}
+
+/// Loads the `[polar]` section's files (relative to the design file) into radial stations.
+fn polar_stations(path: &Path, spec: &PolarSection) -> Result<Vec<geometry::PolarStation>> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let x_ref = spec.x_ref.unwrap_or(0.25);
+    let cd_max = spec.cd_max.unwrap_or(crate::physics::polar::DEFAULT_CD_MAX);
+    let load = |files: &[String]| -> Result<std::sync::Arc<crate::physics::Polar>> {
+        if files.is_empty() {
+            return Err(Error::file(path, "[polar] files: needs at least one file"));
+        }
+        let paths: Vec<PathBuf> = files.iter().map(|f| dir.join(f)).collect();
+        polars::load_polar(&paths, x_ref, cd_max).map(std::sync::Arc::new)
+    };
+    match (&spec.files, &spec.station) {
+        (Some(f), None) => Ok(vec![geometry::PolarStation {
+            r_over_r: 0.0,
+            polar: load(f)?,
+        }]),
+        (None, Some(st)) if !st.is_empty() => {
+            let mut out: Vec<geometry::PolarStation> = Vec::new();
+            for (k, s) in st.iter().enumerate() {
+                if !(s.r_over_r.is_finite() && (0.0..=1.0).contains(&s.r_over_r)) {
+                    return Err(Error::file(
+                        path,
+                        format!(
+                            "[[polar.station]] {}: r_over_R {} must be in [0, 1]",
+                            k + 1,
+                            s.r_over_r
+                        ),
+                    ));
+                }
+                if out.last().is_some_and(|p| s.r_over_r <= p.r_over_r) {
+                    return Err(Error::file(
+                        path,
+                        format!(
+                            "[[polar.station]] {}: r_over_R {} does not increase",
+                            k + 1,
+                            s.r_over_r
+                        ),
+                    ));
+                }
+                out.push(geometry::PolarStation {
+                    r_over_r: s.r_over_r,
+                    polar: load(&s.files)?,
+                });
+            }
+            Ok(out)
+        }
+        (Some(_), Some(_)) => Err(Error::file(
+            path,
+            "[polar]: give files or [[polar.station]] entries, not both",
+        )),
+        _ => Err(Error::file(
+            path,
+            "[polar]: missing files (or [[polar.station]] entries)",
+        )),
+    }
 }
 
 #[derive(Deserialize, Default)]
@@ -400,11 +481,21 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
                 chord: c.iter().map(|x| x * rt).collect(),
                 beta: b.iter().map(|x| x.to_radians()).collect(),
                 airfoils: vec![airfoil; r.len()],
+                polars: Vec::new(),
             }
         }
     };
     if geometry.blades == 0 {
         return Err(Error::file(path, "geometry: blades must be at least 1"));
+    }
+    if let Some(spec) = &f.polar {
+        if f.airfoil.is_some() {
+            return Err(Error::file(
+                path,
+                "give [airfoil] (linear constants) or [polar] (tables), not both",
+            ));
+        }
+        geometry.polars = polar_stations(path, spec)?;
     }
     geometry.name = f.name.or(f.description).unwrap_or_else(|| {
         path.file_stem()

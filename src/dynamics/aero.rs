@@ -18,34 +18,46 @@
 //! Dynamic inflow and the wake's memory (C(k) < 1) are left out: the pitch motions here are slow
 //! against the time air takes to cross a chord.
 
-use crate::physics::{Blade, LinearAirfoil, SectionRecord};
+use crate::physics::{Airfoil, Blade, SectionModel, SectionRecord};
 use std::f64::consts::PI;
 
 /// Quasi-steady pitch damping of one blade [N·m·s/rad] from the panels' solved states `records`.
-pub fn pitch_damping(blade: &Blade<LinearAirfoil>, records: &[SectionRecord], rho: f64) -> f64 {
+pub fn pitch_damping(blade: &Blade<Airfoil>, records: &[SectionRecord], rho: f64) -> f64 {
     blade
         .panels
         .iter()
         .zip(&blade.airfoils)
         .zip(records)
         .map(|((p, af), rec)| {
-            let mid = p.arm + (0.5 - af.x_ac) * p.chord;
-            let three_quarter = p.arm + (0.75 - af.x_ac) * p.chord;
-            let pg = (1.0 - rec.mach * rec.mach).sqrt();
-            0.5 * rho * rec.w * p.chord * (af.cla / pg) * mid * three_quarter * p.dr
+            let mid = p.arm + (0.5 - af.x_ac()) * p.chord;
+            let three_quarter = p.arm + (0.75 - af.x_ac()) * p.chord;
+            0.5 * rho * rec.w * p.chord * lift_slope(af, rec) * mid * three_quarter * p.dr
         })
         .sum()
 }
 
+/// Lift-curve slope dcl/dα [1/rad] of a panel at its solved state: the linear model's CLa (with
+/// Prandtl–Glauert), or the table's local slope.
+fn lift_slope(af: &Airfoil, rec: &SectionRecord) -> f64 {
+    match af {
+        Airfoil::Linear(a) => a.cla / (1.0 - rec.mach * rec.mach).sqrt(),
+        Airfoil::Table(_) => {
+            use crate::physics::real::{Dual, Real};
+            let alpha = Dual::<1>::var(rec.alpha, 0);
+            af.lift(alpha, Dual::cst(rec.re), Dual::cst(rec.mach)).0.d[0]
+        }
+    }
+}
+
 /// Apparent (added) inertia of one blade about its pivot [kg·m²].
-pub fn apparent_inertia(blade: &Blade<LinearAirfoil>, rho: f64) -> f64 {
+pub fn apparent_inertia(blade: &Blade<Airfoil>, rho: f64) -> f64 {
     blade
         .panels
         .iter()
         .zip(&blade.airfoils)
         .map(|(p, af)| {
             let b = 0.5 * p.chord;
-            let mid = p.arm + (0.5 - af.x_ac) * p.chord;
+            let mid = p.arm + (0.5 - af.x_ac()) * p.chord;
             PI * rho * b * b * (b * b / 8.0 + mid * mid) * p.dr
         })
         .sum()

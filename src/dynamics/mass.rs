@@ -12,7 +12,7 @@
 //! The blade is integrated over its aerodynamic panels (root station to tip); the shank inboard of the
 //! first station, the hub and the motor's rotor go into the run's extra disk inertia.
 
-use crate::physics::{Blade, LinearAirfoil, SectionModel};
+use crate::physics::{Airfoil, Blade, SectionModel};
 
 /// Dimensionless properties of one NACA 4-digit symmetric section.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,11 +74,7 @@ pub struct PlanformInertia {
 }
 
 /// Estimates the inertias of `blade` (pivot arms must be placed) from its planform (module docs).
-pub fn planform_inertia(
-    blade: &Blade<LinearAirfoil>,
-    density: f64,
-    t_over_c: f64,
-) -> PlanformInertia {
+pub fn planform_inertia(blade: &Blade<Airfoil>, density: f64, t_over_c: f64) -> PlanformInertia {
     let s = naca_section(t_over_c);
     let (mut m, mut ip, mut is) = (0.0, 0.0, 0.0);
     for (p, af) in blade.panels.iter().zip(&blade.airfoils) {

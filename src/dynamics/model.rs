@@ -5,9 +5,7 @@ use super::aero::pitch_damping;
 use super::motor::Motor;
 use super::schedule::Schedule;
 use crate::design::Fluid;
-use crate::physics::{
-    Blade, Condition, LinearAirfoil, Loads, PointStatus, PsiCache, SectionRecord,
-};
+use crate::physics::{Airfoil, Blade, Condition, Loads, PointStatus, PsiCache, SectionRecord};
 
 /// Length of the state vector: three dynamic states and seven energy integrals.
 pub const STATE_LEN: usize = 10;
@@ -134,7 +132,7 @@ impl Mode {
 #[derive(Clone, Debug)]
 pub struct DynamicModel {
     /// The blade on its panels, pivot arms placed.
-    pub blade: Blade<LinearAirfoil>,
+    pub blade: Blade<Airfoil>,
     /// Air.
     pub fluid: Fluid,
     /// Full-throttle motor curve.

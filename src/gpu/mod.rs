@@ -305,6 +305,9 @@ impl GpuContext {
                 n_panels: j.blade.panels.len() as u32,
             });
             for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
+                let Some(a) = a.linear() else {
+                    return Err("the GPU kernel has no tabulated polars yet".into());
+                };
                 panels.push(PanelGpu {
                     r: p.r as f32,
                     dr: p.dr as f32,

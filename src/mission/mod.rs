@@ -218,7 +218,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
 /// infeasible or the tip-Mach limit makes any rpm impossible).
 fn bisect_max_speed(
     aircraft: &Aircraft,
-    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+    blade: &crate::physics::Blade<crate::physics::Airfoil>,
     mode: BladeMode,
     feasible: f64,
     above: Option<f64>,

@@ -6,7 +6,7 @@ use super::aircraft::Aircraft;
 use crate::batch::{condition, point_result, BladeMode, PointResult};
 use crate::design::Fluid;
 use crate::physics::{
-    solve_fixed, solve_trim, Blade, LinearAirfoil, PointStatus, PsiCache, TrimSettings,
+    solve_fixed, solve_trim, Airfoil, Blade, PointStatus, PsiCache, TrimSettings,
 };
 use std::f64::consts::PI;
 
@@ -59,7 +59,7 @@ pub struct RpmTrim {
 
 /// Evaluates one rotor (free blade trimmed from `start`, or locked) at `rpm` and `v`.
 struct Rotor<'a> {
-    blade: &'a Blade<LinearAirfoil>,
+    blade: &'a Blade<Airfoil>,
     fluid: &'a Fluid,
     mode: BladeMode,
     cache: PsiCache,
@@ -183,7 +183,7 @@ pub const THRUST_ACCEPT: f64 = 1e-7;
 /// The rpm at which one rotor gives `thrust_n` [N] at `v` [m/s] within the aircraft's limits, the
 /// blade held as `mode`; `start_dbeta` [rad] seeds the first trim.
 pub fn trim_rpm(
-    blade: &Blade<LinearAirfoil>,
+    blade: &Blade<Airfoil>,
     fluid: &Fluid,
     mode: BladeMode,
     aircraft: &Aircraft,
@@ -284,7 +284,7 @@ pub struct StaticThrust {
 
 /// Static thrust of one rotor at the highest rpm within the rpm, tip-Mach and power limits.
 pub fn static_thrust(
-    blade: &Blade<LinearAirfoil>,
+    blade: &Blade<Airfoil>,
     fluid: &Fluid,
     mode: BladeMode,
     aircraft: &Aircraft,

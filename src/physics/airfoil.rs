@@ -1,8 +1,11 @@
 //! Section aerodynamic models behind one interface ([`SectionModel`]). The linear model is QPROP 1.22's
-//! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre.
+//! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre; the tabulated one
+//! reads polars ([`super::polar`]); [`Airfoil`] is either, per panel.
 
+use super::polar::Polar;
 use super::real::Real;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A section model: coefficients from angle of attack [rad], Reynolds number and Mach number.
 /// Tabulated polars slot in behind this trait.
@@ -168,5 +171,128 @@ impl SectionModel for LinearAirfoil {
 
     fn x_ac(&self) -> f64 {
         self.x_ac
+    }
+}
+
+/// A panel's tabulated section: the polars of the stations on either side, blended linearly in
+/// radius, plus the design's CM0 as an added offset to the tables' cm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableSection {
+    /// Polar of the station inboard of the panel.
+    pub inner: Arc<Polar>,
+    /// Polar of the station outboard of the panel.
+    pub outer: Arc<Polar>,
+    /// Weight of `outer` (0: `inner` alone).
+    pub outer_weight: f64,
+    /// Added to the tables' cm (a sweep's CM0 axis).
+    pub cm_offset: f64,
+}
+
+impl TableSection {
+    /// One polar, no blending.
+    pub fn single(polar: Arc<Polar>) -> TableSection {
+        TableSection {
+            inner: polar.clone(),
+            outer: polar,
+            outer_weight: 0.0,
+            cm_offset: 0.0,
+        }
+    }
+
+    fn blended<T: Real>(&self, alpha: T, re: T, c: usize) -> T {
+        let a = self.inner.coefficient(alpha, re, c);
+        if self.outer_weight == 0.0 {
+            return a;
+        }
+        let b = self.outer.coefficient(alpha, re, c);
+        a + (b - a).scale(self.outer_weight)
+    }
+}
+
+impl SectionModel for TableSection {
+    #[inline(always)]
+    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+        let pg = (T::cst(1.0) - mach * mach).sqrt();
+        let cl = self.blended(alpha, re, 0) / pg;
+        (cl, self.inner.outside_data(alpha.val(), re.val()))
+    }
+
+    #[inline(always)]
+    fn drag_moment<T: Real>(&self, alpha: T, _cl: T, _stalled: bool, re: T, mach: T) -> (T, T) {
+        let mut cd = self.blended(alpha, re, 1);
+        if mach.val() > MACH_CRIT {
+            let dm = mach - T::cst(MACH_CRIT);
+            cd = cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR);
+        }
+        let cm = self.blended(alpha, re, 2) + T::cst(self.cm_offset);
+        (cd, cm)
+    }
+
+    fn alpha_zero_lift(&self) -> f64 {
+        self.inner.alpha_zero_lift
+            + (self.outer.alpha_zero_lift - self.inner.alpha_zero_lift) * self.outer_weight
+    }
+
+    fn x_ac(&self) -> f64 {
+        self.inner.x_ref
+    }
+}
+
+/// A panel's section model: QPROP's linear constants or tabulated polars.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Airfoil {
+    /// QPROP's linear model.
+    Linear(LinearAirfoil),
+    /// Tabulated polars.
+    Table(TableSection),
+}
+
+impl Airfoil {
+    /// Sets the design's CM0: the linear model's constant, or the offset added to a table's cm.
+    pub fn set_cm0(&mut self, cm0: f64) {
+        match self {
+            Airfoil::Linear(a) => a.cm0 = cm0,
+            Airfoil::Table(t) => t.cm_offset = cm0,
+        }
+    }
+
+    /// The linear constants, if this is the linear model.
+    pub fn linear(&self) -> Option<&LinearAirfoil> {
+        match self {
+            Airfoil::Linear(a) => Some(a),
+            Airfoil::Table(_) => None,
+        }
+    }
+}
+
+impl SectionModel for Airfoil {
+    #[inline(always)]
+    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+        match self {
+            Airfoil::Linear(a) => a.lift(alpha, re, mach),
+            Airfoil::Table(t) => t.lift(alpha, re, mach),
+        }
+    }
+
+    #[inline(always)]
+    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
+        match self {
+            Airfoil::Linear(a) => a.drag_moment(alpha, cl, stalled, re, mach),
+            Airfoil::Table(t) => t.drag_moment(alpha, cl, stalled, re, mach),
+        }
+    }
+
+    fn alpha_zero_lift(&self) -> f64 {
+        match self {
+            Airfoil::Linear(a) => a.alpha_zero_lift(),
+            Airfoil::Table(t) => t.alpha_zero_lift(),
+        }
+    }
+
+    fn x_ac(&self) -> f64 {
+        match self {
+            Airfoil::Linear(a) => a.x_ac(),
+            Airfoil::Table(t) => t.x_ac(),
+        }
     }
 }

@@ -4,12 +4,14 @@
 pub mod airfoil;
 pub mod blade;
 pub mod pivot;
+pub mod polar;
 pub mod real;
 pub mod section;
 pub mod trim;
 
-pub use airfoil::{LinearAirfoil, SectionModel};
+pub use airfoil::{Airfoil, LinearAirfoil, SectionModel, TableSection};
 pub use blade::{Blade, Loads, PsiCache, SectionRecord};
 pub use pivot::{PivotGeometry, PivotSpec};
+pub use polar::{Polar, PolarData};
 pub use section::{Condition, Panel};
 pub use trim::{solve_fixed, solve_trim, PointStatus, Solved, TrimSettings};

@@ -27,6 +27,8 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     /// Natural exponential.
     fn exp(self) -> Self;
+    /// Natural logarithm (`self > 0`).
+    fn ln(self) -> Self;
     /// Arc cosine (argument in [-1, 1]).
     fn acos(self) -> Self;
     /// `atan2(self, x)`.
@@ -83,6 +85,10 @@ impl Real for f64 {
     #[inline(always)]
     fn exp(self) -> Self {
         f64::exp(self)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        f64::ln(self)
     }
     #[inline(always)]
     fn acos(self) -> Self {
@@ -219,6 +225,10 @@ impl<const N: usize> Real for Dual<N> {
         self.chain(e, e)
     }
     #[inline(always)]
+    fn ln(self) -> Self {
+        self.chain(self.v.ln(), 1.0 / self.v)
+    }
+    #[inline(always)]
     fn acos(self) -> Self {
         let den = (1.0 - self.v * self.v).max(1e-300).sqrt();
         self.chain(self.v.acos(), -1.0 / den)
@@ -258,11 +268,14 @@ mod tests {
         // A composite of every operation the section kernel uses.
         let g = |x: Dual<1>| {
             let y = (x.sin() * x.cos() + x.exp().sqrt()) / (Dual::cst(2.0) + x * x);
-            y.atan2(Dual::cst(0.3) + x) + (x.scale(0.1)).acos() + (x + Dual::cst(1.0)).powf(-0.7)
+            y.atan2(Dual::cst(0.3) + x)
+                + (x.scale(0.1)).acos()
+                + (x + Dual::cst(1.0)).powf(-0.7)
+                + (x + Dual::cst(1.5)).ln()
         };
         let gf = |x: f64| {
             let y = (x.sin() * x.cos() + x.exp().sqrt()) / (2.0 + x * x);
-            y.atan2(0.3 + x) + (0.1 * x).acos() + (x + 1.0).powf(-0.7)
+            y.atan2(0.3 + x) + (0.1 * x).acos() + (x + 1.0).powf(-0.7) + (x + 1.5).ln()
         };
         for &x in &[-0.7, 0.1, 0.9, 2.3] {
             let d = g(Dual::var(x, 0));

@@ -2,14 +2,14 @@
 
 use crate::batch::{solve_speeds, BladeMode, PointResult};
 use crate::design::Fluid;
-use crate::physics::{Blade, LinearAirfoil};
+use crate::physics::{Airfoil, Blade};
 use rayon::prelude::*;
 
 /// One design (or fixed-pitch twin) along the sweep's J list.
 #[derive(Clone, Debug)]
 pub struct Job {
     /// The discretised blade, pivot placed.
-    pub blade: Blade<LinearAirfoil>,
+    pub blade: Blade<Airfoil>,
     /// Air.
     pub fluid: Fluid,
     /// Rotation speed [rpm].

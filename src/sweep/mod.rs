@@ -101,7 +101,7 @@ pub const DISTRIBUTIONS: [(&str, SectionValue); 5] = [
 /// (the `--params` of `freepitch pod`), then one column per panel named by its r/R.
 fn distribution_header(
     space: &Space,
-    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+    blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> String {
     let mut h = vec!["case".to_string()];
     h.extend(
@@ -129,7 +129,7 @@ fn distribution_header(
 fn write_panel_widths(
     space: &Space,
     dir: &Path,
-    blade: &crate::physics::Blade<crate::physics::LinearAirfoil>,
+    blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> Result<()> {
     let path = dir.join("panel_widths.csv");
     if space.axes.values[0]
