@@ -83,8 +83,11 @@ fn re_from_name(path: &Path) -> Option<f64> {
         .find_map(|t| t.strip_prefix("Re").and_then(|d| d.parse::<f64>().ok()))
 }
 
+/// A table row as read: its line number and (α [deg], cl, cd, cm).
+type Row = (usize, [f64; 4]);
+
 /// Sorts rows by α and refuses a repeated angle, naming both lines.
-fn into_table(path: &Path, re: f64, mut rows: Vec<(usize, [f64; 4])>) -> Result<PolarData> {
+fn into_table(path: &Path, re: f64, mut rows: Vec<Row>) -> Result<PolarData> {
     rows.sort_by(|a, b| a.1[0].total_cmp(&b.1[0]));
     for w in rows.windows(2) {
         if w[0].1[0] == w[1].1[0] {
@@ -263,7 +266,7 @@ pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<PolarData>> {
         col("cd")?,
         col("cm")?,
     ];
-    let mut groups: Vec<(f64, Vec<(usize, [f64; 4])>)> = Vec::new();
+    let mut groups: Vec<(f64, Vec<Row>)> = Vec::new();
     for (i, line) in lines {
         let line_no = i + 1;
         let toks: Vec<&str> = line.split(',').collect();
@@ -336,7 +339,7 @@ fn rms(e: impl Iterator<Item = f64>) -> f64 {
 
 /// Fits QPROP's linear model to `polar` at Reynolds number `re` (interpolated between tables as the
 /// solver does): the lift line over α₀−2° … α₀+6°; clmin/clmax the extremes of lift within
-/// α₀−25° … α₀+30°; cd0 and clcd0 at the drag minimum between them, cd2u/cd2l least-squares
+/// α₀−25° … α₀+30°; cd0 and clcd0 at the drag minimum strictly between them, cd2u/cd2l least-squares
 /// parabolas above/below clcd0; reexp the slope of ln(min cd) against ln Re over the tables (−0.5,
 /// laminar, with one table); cm0 and x_ac from the line cm = cm0 + (x_ref − x_ac)·cl.
 pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, String> {
@@ -352,11 +355,12 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
         .expect("a polar has tables");
     let (lo, hi) = polar.data_range_deg[k];
     let step = crate::physics::polar::ALPHA_STEP_DEG;
+    // Samples on the grid's own nodes (where the table is exact), a0..a1 [deg].
     let sample = |a0: f64, a1: f64| -> Vec<(f64, f64, f64, f64)> {
-        let n = ((a1 - a0) / step).round().max(0.0) as usize;
-        (0..=n)
-            .map(|i| {
-                let a = (a0 + i as f64 * step).to_radians();
+        let (k0, k1) = ((a0 / step).ceil() as i64, (a1 / step).floor() as i64);
+        (k0..=k1)
+            .map(|k| {
+                let a = (k as f64 * step).to_radians();
                 (
                     a,
                     polar.coefficient(a, re, 0),
@@ -389,7 +393,14 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
         .min_by(|&a, &b| wide[a].1.total_cmp(&wide[b].1))
         .unwrap();
     let (clmax, clmin) = (wide[imax].1, wide[imin].1);
-    let attached = &wide[imin.min(imax)..=imin.max(imax)];
+    // Strictly between the lift extremes: the extremes themselves sit at stall, where drag jumps.
+    let (ia, ib) = (imin.min(imax), imin.max(imax));
+    if ib < ia + 3 {
+        return Err(format!(
+            "the data at Re {re} have no attached range between the lift extremes"
+        ));
+    }
+    let attached = &wide[ia + 1..ib];
     let id0 = (0..attached.len())
         .min_by(|&a, &b| attached[a].2.total_cmp(&attached[b].2))
         .unwrap();

@@ -609,6 +609,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             text.as_bytes(),
             base_text.as_bytes(),
             geometry_text.as_bytes(),
+            polar_text(&base).as_bytes(),
         ]),
         base,
         axes: Axes { values, pivot },
@@ -620,6 +621,19 @@ pub fn load_space(path: &Path) -> Result<Space> {
         rank_resolution,
         chunk_designs,
     })
+}
+
+/// The base design's tabulated polars (station, settings and data as read), for the input hash: a
+/// changed polar file must not let `--resume` mix old and new results.
+fn polar_text(base: &Design) -> String {
+    base.geometry
+        .polars
+        .iter()
+        .map(|s| {
+            let p = &s.polar;
+            format!("{} {} {} {:?}\n", s.r_over_r, p.x_ref, p.cd_max, p.data)
+        })
+        .collect()
 }
 
 /// The text of the geometry file a TOML design references (empty if none), for the input hash.
