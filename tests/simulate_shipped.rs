@@ -5,8 +5,10 @@
 mod sim_common;
 
 use freepitch::dynamics::{Sample, Trajectory};
-use freepitch::simulate::{load_simulation, run};
+use freepitch::physics::{solve_fixed, solve_trim, PointStatus, PsiCache, TrimSettings};
+use freepitch::simulate::{load_simulation, run, Simulation};
 use sim_common::*;
+use std::f64::consts::PI;
 use std::path::Path;
 
 fn shipped(name: &str) -> (Trajectory, Trajectory) {
@@ -89,4 +91,101 @@ fn shipped_ic_run() {
     assert!(near(f[0].dbeta, -0.232, 0.002) && near(f[2].dbeta, 0.146, 0.002));
     // On the stable side of the IC curve (above peak torque) throughout.
     assert!(free.samples.iter().skip(50).all(|s| s.rpm() > 6000.0));
+}
+
+/// The seed's 40 and 200 ft/s [m/s].
+const V40: f64 = 12.192;
+const V200: f64 = 60.96;
+
+/// The shipped design with its static margin replaced by `sm`, loaded through a minimal simulation
+/// file so that the blade is the one `simulate` runs.
+fn with_static_margin(dir: &Path, sm: f64) -> Simulation {
+    let shipped = std::fs::read_to_string(design_path()).unwrap();
+    let geom = design_path()
+        .with_file_name("geom")
+        .join("grcp_10x8_geom.txt");
+    let text = shipped
+        .replace("static_margin = 0.20", &format!("static_margin = {sm:.2}"))
+        .replace(
+            "\"geom/grcp_10x8_geom.txt\"",
+            &format!("{:?}", geom.display().to_string()),
+        );
+    assert!(
+        text.contains(&format!("static_margin = {sm:.2}"))
+            && text.contains(&*geom.to_string_lossy())
+    );
+    write(dir, "variant.toml", &text);
+    load(
+        dir,
+        "variant.sim.toml",
+        &format!(
+            "design = \"variant.toml\"\n{ELECTRIC}\n[profile]\nt_s = [0]\nv_mps = [{V40}]\n\n{MASS}\n[initial]\nrpm = 6500\n\n[solver]\nend_s = 1\noutput_step_s = 0.01\n"
+        ),
+    )
+}
+
+/// The free blade's static trim at a held rpm and speed: (θ [rad], load torque [N·m]).
+fn trim_at(sim: &Simulation, rpm: f64, v: f64) -> (f64, f64) {
+    let m = &sim.model;
+    let c = m.condition(rpm * PI / 30.0, v);
+    let s = solve_trim(
+        &m.blade,
+        &c,
+        0.0,
+        &TrimSettings::with_stops(m.stops.min, m.stops.max),
+        &mut PsiCache::new(),
+    );
+    assert_eq!(s.status, PointStatus::Ok, "rpm {rpm} V {v}");
+    (s.dbeta, s.loads.torque)
+}
+
+/// Why the seed's "load and RPM change very little" is not reproduced (docs/simulate.md, "Why the free
+/// blade's load is not held"): it is a property of the static trim, before any motor or dynamics.
+#[test]
+fn seed_load_claim_is_beyond_the_static_trim() {
+    let dir = tempfile::tempdir().unwrap();
+    for sm in [0.10, 0.20, 0.30] {
+        let sim = with_static_margin(dir.path(), sm);
+        // At any one rpm a motor of no-load speed 7.5-8 kRPM can hold, the trimmed free blade absorbs
+        // more than twice the torque at 200 ft/s than at 40 ft/s: equal loads at equal rpm (what the
+        // seed reports) cannot both hold, whatever the motor curve.
+        for rpm in [5000.0, 6000.0, 7000.0, 8000.0] {
+            let (_, q40) = trim_at(&sim, rpm, V40);
+            let (_, q200) = trim_at(&sim, rpm, V200);
+            assert!(q200 > 2.1 * q40, "SM {sm} {rpm} rpm: {q40} -> {q200} N·m");
+        }
+    }
+    // SM 0.10, the seed's dCM/dCL = -0.10, gives the seed's θ range at a held 6500 rpm (-0.1 to just
+    // over +0.2 rad), and with it 2.9 times the load: 3.2 kW at 200 ft/s, beyond a 2-hp motor.
+    let sim = with_static_margin(dir.path(), 0.10);
+    let (t40, q40) = trim_at(&sim, 6500.0, V40);
+    let (t200, q200) = trim_at(&sim, 6500.0, V200);
+    assert!(
+        near(t40, -0.124, 0.002) && near(t200, 0.208, 0.002),
+        "{t40} {t200}"
+    );
+    assert!(
+        near(q40, 1.664, 0.005) && near(q200, 4.747, 0.005),
+        "{q40} {q200}"
+    );
+    assert!(q200 * 6500.0 * PI / 30.0 > 2.0 * 745.7);
+    // The shipped SM 0.20: the trim at 200 ft/s sits 2.5° above the pitch that would absorb the
+    // 40-ft/s load, where the torque changes by about 0.55 N·m per degree.
+    let sim = with_static_margin(dir.path(), 0.20);
+    let (_, q40) = trim_at(&sim, 6500.0, V40);
+    let (t200, q200) = trim_at(&sim, 6500.0, V200);
+    assert!(
+        near(q40, 0.882, 0.005) && near(q200, 2.281, 0.005),
+        "{q40} {q200}"
+    );
+    let c = sim.model.condition(6500.0 * PI / 30.0, V200);
+    let fixed = |dbeta_deg: f64| {
+        solve_fixed(&sim.model.blade, &c, dbeta_deg.to_radians(), None)
+            .loads
+            .torque
+    };
+    let held = fixed(t200.to_degrees() - 2.5);
+    assert!(near(held, q40, 0.1 * q40), "{held} vs {q40}");
+    let per_degree = fixed(t200.to_degrees()) - fixed(t200.to_degrees() - 1.0);
+    assert!(per_degree > 0.5 && per_degree < 0.6, "{per_degree}");
 }
