@@ -536,3 +536,43 @@ fn simulate_and_mission_take_tables() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn fit_polar_cli_prints_a_design_block_and_refuses_bad_input() {
+    let exe = env!("CARGO_BIN_EXE_freepitch");
+    let file = root().join("designs/airfoils/e230_Re500000_Ncrit9.txt");
+    let out = std::process::Command::new(exe)
+        .args(["fit-polar", &file.display().to_string(), "--re", "500000"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    // The block parses as a design's [airfoil] section and validates.
+    let body = &text[text.find("[airfoil]").unwrap() + "[airfoil]".len()..];
+    let af: LinearAirfoil = toml::from_str(body).unwrap();
+    af.validate().unwrap();
+    // SUMMARY_cm0.tsv: E230 at Re 5e5 has cm0_fit 0.0399.
+    assert!((af.cm0 - 0.0399).abs() < 0.01, "cm0 {}", af.cm0);
+    for (args, needle) in [
+        (vec!["fit-polar", "absent.txt", "--re", "1e5"], "absent.txt"),
+        (
+            vec!["fit-polar", &file.display().to_string(), "--re=-3"],
+            "--re",
+        ),
+    ] {
+        let out = std::process::Command::new(exe)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(needle) && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
+}
