@@ -1,7 +1,9 @@
 // freepitch: the physics core in WGSL, f32. One invocation solves one (design, V) point: fixed blade,
 // or the free blade trimmed between its stops. Mirrors src/physics/{real,airfoil,section,blade,trim}.rs
-// function for function (each tagged `mirrors …`); iteration counts are fixed bounds.
-// Keep the structs in sync with src/gpu/layout.rs (sizes and offsets are checked by tests/gpu_layout.rs).
+// function for function (each tagged `mirrors …`); iteration counts are fixed bounds. Every section
+// solve starts from QPROP's psi0 (the sweep's cold PsiCache), and the elementary functions are computed
+// here to f32 rounding rather than taken from the driver (see below).
+// Keep the structs in sync with src/gpu/layout.rs (sizes and offsets are checked by tests/gpu_shaders.rs).
 
 // ---- data (keep in sync with src/gpu/layout.rs) -------------------------------------------------
 
@@ -42,13 +44,68 @@ struct PointOut {
 @group(0) @binding(4) var<storage, read_write> results: array<PointOut>;
 
 const PI: f32 = 3.14159265358979;
-const MAX_PANELS: u32 = 64u;
 const MODE_FREE: u32 = 0u;
 const STATUS_OK: u32 = 0u;
 const STATUS_STOP_MIN: u32 = 1u;
 const STATUS_STOP_MAX: u32 = 2u;
 const STATUS_REVERSED: u32 = 3u;
 const STATUS_NOT_CONVERGED: u32 = 4u;
+
+// ---- elementary functions to f32 rounding -------------------------------------------------------
+// The built-ins are as accurate as the driver makes them: Vulkan asks only 2^-11 absolute of sin and
+// cos and 4096 ulp of atan2 (acos follows atan2); lavapipe's acos is 1.6e-4 off near 1, its atan2
+// 1.6e-6. Through alpha = beta - phi and the tip factor that biased the pivot moment by ~4e-8 N·m
+// (200x the f32 rounding of the sum), enough to move the trim by 4e-6 rad: where QPROP's stall switch
+// makes the moment jump (two stable trim roots 4e-6 rad apart in the shipped space) the GPU landed on
+// the other one. So the functions the section physics rests on are computed here to about 1 ulp with
+// Cephes' single-precision polynomials, the same on every adapter.
+
+// (sin x, cos x) for |x| up to a few pi: x = k pi/2 + r (three-part pi/2), polynomials on |r| <= pi/4.
+fn sincos_f(x: f32) -> vec2<f32> {
+    let k = round(x * 0.636619772);
+    let r = ((x - k * 1.5703125) - k * 4.83751297e-4) - k * 7.54978995e-8;
+    let z = r * r;
+    let s = ((-1.9515295891e-4 * z + 8.3321608736e-3) * z - 1.6666654611e-1) * z * r + r;
+    let c = ((2.443315711809948e-5 * z - 1.388731625493765e-3) * z + 4.166664568298827e-2) * z * z
+        - 0.5 * z + 1.0;
+    let q = i32(k) & 3;
+    if (q == 0) { return vec2<f32>(s, c); }
+    if (q == 1) { return vec2<f32>(c, -s); }
+    if (q == 2) { return vec2<f32>(-s, -c); }
+    return vec2<f32>(-c, s);
+}
+
+// atan(u) for |u| <= tan(pi/8).
+fn atan_small(u: f32) -> f32 {
+    let z = u * u;
+    return (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * u + u;
+}
+
+fn atan2_f(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    let big = max(ax, ay);
+    var t = 0.0;
+    if (big > 0.0) { t = min(ax, ay) / big; }
+    var r = 0.0;
+    if (t > 0.414213562) { r = 0.785398163 + atan_small((t - 1.0) / (t + 1.0)); } else { r = atan_small(t); }
+    if (ay > ax) { r = 1.57079633 - r; }
+    if (x < 0.0) { r = 3.14159265 - r; }
+    if (y < 0.0) { r = -r; }
+    return r;
+}
+
+// acos(x) = atan2(sqrt((1 - x)(1 + x)), x): 1 - x is exact near 1, where acos is steep.
+fn acos_f(x: f32) -> f32 { return atan2_f(sqrt(max((1.0 - x) * (1.0 + x), 0.0)), x); }
+
+// exp(x): x = k ln2 + r (Cody-Waite, two-part ln2), a degree-6 polynomial on |r| <= ln2/2.
+fn exp_f(x: f32) -> f32 {
+    let k = floor(1.44269504 * x + 0.5);
+    let r = (x - k * 0.693359375) + k * 2.12194440e-4;
+    let p = (((((1.9875691500e-4 * r + 1.3981999507e-3) * r + 8.3334519073e-3) * r + 4.1665795894e-2) * r
+        + 1.6666665459e-1) * r + 5.0000001201e-1) * r * r + r + 1.0;
+    return ldexp(p, i32(k));
+}
 
 // ---- dual numbers: (value, d/dpsi, d/ddbeta) — mirrors src/physics/real.rs ----------------------
 
@@ -62,13 +119,13 @@ fn ddiv(a: D, b: D) -> D {
 }
 fn dchain(a: D, v: f32, dv: f32) -> D { return D(v, a.y * dv, a.z * dv); }
 fn dsqrt(a: D) -> D { let s = sqrt(a.x); return dchain(a, s, 0.5 / s); }
-fn dsin(a: D) -> D { return dchain(a, sin(a.x), cos(a.x)); }
-fn dcos(a: D) -> D { return dchain(a, cos(a.x), -sin(a.x)); }
-fn dexp(a: D) -> D { let e = exp(a.x); return dchain(a, e, e); }
-fn dacos(a: D) -> D { return dchain(a, acos(a.x), -1.0 / sqrt(max(1.0 - a.x * a.x, 1e-30))); }
+fn dsin(a: D) -> D { let sc = sincos_f(a.x); return dchain(a, sc.x, sc.y); }
+fn dcos(a: D) -> D { let sc = sincos_f(a.x); return dchain(a, sc.y, -sc.x); }
+fn dexp(a: D) -> D { let e = exp_f(a.x); return dchain(a, e, e); }
+fn dacos(a: D) -> D { return dchain(a, acos_f(a.x), -1.0 / sqrt(max((1.0 - a.x) * (1.0 + a.x), 1e-30))); }
 fn datan2(y: D, x: D) -> D {
     let r2 = y.x * y.x + x.x * x.x;
-    return D(atan2(y.x, x.x), (x.x * y.y - y.x * x.y) / r2, (x.x * y.z - y.x * x.z) / r2);
+    return D(atan2_f(y.x, x.x), (x.x * y.y - y.x * x.y) / r2, (x.x * y.z - y.x * x.z) / r2);
 }
 fn dpow(a: D, p: f32) -> D { let y = pow(a.x, p); return dchain(a, y, p * y / a.x); }
 fn dabs(a: D) -> D { if (a.x < 0.0) { return -a; } return a; }
@@ -115,8 +172,9 @@ fn section_residual(psi: D, dbeta: D, p: Panel, d: Design, v: f32) -> Residual {
     let ua = v;
     let ut = d.omega * p.r;
     let u = sqrt(ua * ua + ut * ut);
-    let wa = dc(0.5 * ua) + dsin(psi) * (0.5 * u);
-    let wt = dc(0.5 * ut) + dcos(psi) * (0.5 * u);
+    let sc = sincos_f(psi.x);
+    let wa = dc(0.5 * ua) + dchain(psi, sc.x, sc.y) * (0.5 * u);
+    let wt = dc(0.5 * ut) + dchain(psi, sc.y, -sc.x) * (0.5 * u);
     let vt = dc(ut) - wt;
     let r_over_tip = p.r / d.tip_radius;
     let lambda = ddiv(wa, wt) * r_over_tip;
@@ -148,7 +206,8 @@ fn section_loads(r: Residual, p: Panel, d: Design) -> SectionLoads {
     let fa = dmul(half_rho_c_w, dmul(r.cl, r.wt) - dmul(cd, r.wa));
     let ft = dmul(half_rho_c_w, dmul(r.cl, r.wa) + dmul(cd, r.wt));
     let q = dmul(r.w, r.w) * (0.5 * d.rho);
-    let cn = dmul(r.cl, dcos(r.alpha)) + dmul(cd, dsin(r.alpha));
+    let sc = sincos_f(r.alpha.x);
+    let cn = dmul(r.cl, dchain(r.alpha, sc.y, -sc.x)) + dmul(cd, dchain(r.alpha, sc.x, sc.y));
     let dm = dmul(q * (p.chord * p.chord), dc(p.cm0)) - dmul(q, cn) * (p.chord * p.arm);
     return SectionLoads(fa, ft, dm);
 }
@@ -160,7 +219,7 @@ fn residual_value(psi: f32, dbeta: f32, p: Panel, d: Design, v: f32) -> f32 {
 // ---- section solve — mirrors solve_section (Newton, bracket, no-root closest approach) -----------
 
 struct Solution {
-    psi: f32, dpsi_ddbeta: f32, converged: bool, reversed: bool,
+    psi: f32, converged: bool, reversed: bool,
     fa: f32, ft: f32, dm: f32, ddm: f32, dfa: f32, dft: f32,
 }
 
@@ -183,7 +242,7 @@ fn outputs(p: Panel, d: Design, r: Residual, psi: f32, s: f32, converged: bool) 
     var dpsi = 0.0;
     if (converged) { dpsi = -r.residual.z / r.residual.y; }
     if (!(abs(dpsi) < 1e30)) { dpsi = 0.0; }
-    return Solution(psi + s, dpsi, converged, r.reversed,
+    return Solution(psi + s, converged, r.reversed,
         l.fa.x + s * l.fa.y, l.ft.x + s * l.ft.y, l.dm.x + s * l.dm.y,
         total(l.dm, dpsi), total(l.fa, dpsi), total(l.ft, dpsi));
 }
@@ -209,7 +268,7 @@ fn newton(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> NewtonOut {
         }
         psi += step;
     }
-    return NewtonOut(false, Solution(psi, 0.0, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+    return NewtonOut(false, Solution(psi, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
 }
 
 struct Root { psi: f32, converged: bool }
@@ -248,7 +307,7 @@ fn golden_min_abs(dbeta: f32, p: Panel, d: Design, v: f32, x0_in: f32, x1_in: f3
 
 // mirrors bracket_psi()
 fn bracket_psi(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> Root {
-    let psi_u = atan2(v, d.omega * p.r);
+    let psi_u = atan2_f(v, d.omega * p.r);
     let lo = psi_u - PI + 1e-4;
     let h = (2.0 * PI - 2e-4) / f32(PSI_SCAN_SAMPLES);
     var found = false;
@@ -272,59 +331,22 @@ fn bracket_psi(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> Root {
     return Root(golden_min_abs(dbeta, p, d, v, closest - h, closest + h), false);
 }
 
-// mirrors local_search()
-fn local_search(dbeta: f32, p: Panel, d: Design, v: f32, g: f32) -> Root {
-    let half = 0.15;
-    let h = 2.0 * half / 12.0;
-    var a = g - half;
-    var fa = residual_value(a, dbeta, p, d, v);
-    var closest = a; var closest_f = abs(fa);
-    for (var i = 1; i <= 12; i++) {
-        let b = g - half + h * f32(i);
-        let fb = residual_value(b, dbeta, p, d, v);
-        if (abs(fb) < closest_f) { closest = b; closest_f = abs(fb); }
-        if (abs(fa) < 1e30 && abs(fb) < 1e30 && ((fa <= 0.0) != (fb <= 0.0))) {
-            return bisect(dbeta, p, d, v, a, b, fa);
-        }
-        a = b; fa = fb;
-    }
-    return Root(golden_min_abs(dbeta, p, d, v, closest - h, closest + h), false);
-}
-
-// Per-invocation ψ cache — mirrors PsiCache / CachedRoot (0 cold, 1 root, 2 no root).
-var<private> cache_kind: array<u32, 64>;
-var<private> cache_psi: array<f32, 64>;
-var<private> cache_slope: array<f32, 64>;
-var<private> cache_at: array<f32, 64>;
-
 // mirrors qprop_psi_start()
 fn qprop_start(dbeta: f32, p: Panel, d: Design, v: f32) -> f32 {
-    return max(atan2(v, d.omega * p.r), p.beta + dbeta + p.cl0 / p.cla);
+    return max(atan2_f(v, d.omega * p.r), p.beta + dbeta + p.cl0 / p.cla);
 }
 
-// mirrors solve_section()
-fn solve_section(i: u32, dbeta: f32, p: Panel, d: Design, v: f32) -> Solution {
+// mirrors solve_section() from PsiStart::Qprop, the sweep's only start (PsiCache::cold): every
+// evaluation solves from QPROP's psi0, so the loads are a function of (dbeta, V) alone.
+fn solve_section(dbeta: f32, p: Panel, d: Design, v: f32) -> Solution {
     let q = qprop_start(dbeta, p, d, v);
-    let kind = cache_kind[i];
-    if (kind == 1u) {
-        let n = newton(dbeta, p, d, v, cache_psi[i] + cache_slope[i] * (dbeta - cache_at[i]));
-        if (n.ok && !n.sol.reversed) { return n.sol; }
-    } else if (kind == 2u) {
-        let r = local_search(dbeta, p, d, v, cache_psi[i]);
-        if (r.converged) {
-            let n = newton(dbeta, p, d, v, r.psi);
-            if (n.ok) { return n.sol; }
-            return eval_at(r.psi, dbeta, p, d, v, true);
-        }
-        return eval_at(r.psi, dbeta, p, d, v, false);
-    }
     let n = newton(dbeta, p, d, v, q);
     if (n.ok) { return n.sol; }
     let r = bracket_psi(dbeta, p, d, v, q);
     return eval_at(r.psi, dbeta, p, d, v, r.converged);
 }
 
-// ---- blade — mirrors Blade::loads ------------------------------------------------------------------
+// ---- blade — mirrors Blade::loads with a cold PsiCache -------------------------------------------
 
 struct Loads {
     thrust: f32, torque: f32, moment: f32, dmoment: f32, dthrust: f32, dtorque: f32,
@@ -335,14 +357,7 @@ fn blade_loads(d: Design, v: f32, dbeta: f32) -> Loads {
     var out = Loads(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u);
     for (var i = 0u; i < d.n_panels; i++) {
         let p = panels[d.panel_offset + i];
-        let s = solve_section(i, dbeta, p, d, v);
-        if (s.converged && !s.reversed) {
-            cache_kind[i] = 1u; cache_psi[i] = s.psi; cache_slope[i] = s.dpsi_ddbeta; cache_at[i] = dbeta;
-        } else if (s.converged) {
-            cache_kind[i] = 0u;
-        } else {
-            cache_kind[i] = 2u; cache_psi[i] = s.psi;
-        }
+        let s = solve_section(dbeta, p, d, v);
         if (!s.converged) { out.unconverged += 1u; }
         if (s.reversed) { out.reversed += 1u; }
         out.thrust += d.blades * s.fa * p.dr;
@@ -382,13 +397,27 @@ fn finish(x: f32, l: Loads, status: u32, n: u32) -> PointOut {
     return PointOut(x, l.thrust, l.torque, l.moment, l.dmoment, classify(l, status), l.reversed, n);
 }
 
+struct Rest { x: f32, l: Loads }
+
+// mirrors balance(): the zero of the moment interpolated across a closed bracket, loads to match.
+fn balance(a: f32, la: Loads, b: f32, lb: Loads) -> Rest {
+    var w = la.moment / (la.moment - lb.moment);
+    if (!(abs(w) < 1e30)) { w = 0.5; }
+    w = clamp(w, 0.0, 1.0);
+    let l = Loads(
+        mix(la.thrust, lb.thrust, w), mix(la.torque, lb.torque, w), mix(la.moment, lb.moment, w),
+        mix(la.dmoment, lb.dmoment, w), mix(la.dthrust, lb.dthrust, w), mix(la.dtorque, lb.dtorque, w),
+        max(la.unconverged, lb.unconverged), max(la.reversed, lb.reversed));
+    return Rest(mix(a, b, w), l);
+}
+
 fn solve_trim(d: Design, v: f32) -> PointOut {
     var x = clamp(0.0, d.stop_min, d.stop_max);
     var n = 1u;
     var l = blade_loads(d, v, x);
     let m_floor = 1e-7 * moment_scale(d, v);
-    var has_lo = false; var lo = 0.0;
-    var has_hi = false; var hi = 0.0;
+    var has_lo = false; var lo = 0.0; var lo_l = l;
+    var has_hi = false; var hi = 0.0; var hi_l = l;
     var w1 = 1e30; var w2 = 1e30; // bracket widths one and two steps ago
     loop {
         if (n >= TRIM_MAX_ITERS) { break; }
@@ -406,7 +435,7 @@ fn solve_trim(d: Design, v: f32) -> PointOut {
             c.moment = l.moment + step0 * dm;
             return finish(landing, c, STATUS_OK, n);
         }
-        if (m > 0.0) { has_lo = true; lo = x; } else { has_hi = true; hi = x; }
+        if (m > 0.0) { has_lo = true; lo = x; lo_l = l; } else { has_hi = true; hi = x; hi_l = l; }
         var next = x;
         if (has_lo && has_hi && lo < hi) {
             let newton_x = x - m / dm;
@@ -432,7 +461,17 @@ fn solve_trim(d: Design, v: f32) -> PointOut {
         l = blade_loads(d, v, x);
         // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
         let strictly_inside = x > d.stop_min && x < d.stop_max;
-        if (closed || (abs(step) < TRIM_TOL && l.dmoment < 0.0 && strictly_inside)) { return finish(x, l, STATUS_OK, n); }
+        if (closed || (abs(step) < TRIM_TOL && l.dmoment < 0.0 && strictly_inside)) {
+            if (has_lo && has_hi) {
+                // The last point narrows the bracket; if closed, rest where the interpolated moment is zero.
+                if (l.moment > 0.0) { lo = x; lo_l = l; } else if (l.moment <= 0.0) { hi = x; hi_l = l; }
+                if (abs(hi - lo) < TRIM_TOL) {
+                    let b = balance(lo, lo_l, hi, hi_l);
+                    return finish(b.x, b.l, STATUS_OK, n);
+                }
+            }
+            return finish(x, l, STATUS_OK, n);
+        }
     }
     var out = finish(x, l, STATUS_OK, n);
     out.status = STATUS_NOT_CONVERGED;
@@ -446,7 +485,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let index = params.point_offset + local_index;
     let pt = points[index];
     let d = designs[pt.design];
-    for (var i = 0u; i < MAX_PANELS; i++) { cache_kind[i] = 0u; }
     if (d.mode == MODE_FREE) {
         results[index] = solve_trim(d, pt.v);
     } else {

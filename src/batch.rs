@@ -126,7 +126,11 @@ pub fn solve_speeds<A: SectionModel>(
     mode: BladeMode,
 ) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(speeds.len());
-    let mut cache = PsiCache::new();
+    // Every evaluation solves every section from QPROP's own ψ₀, so where a section has several roots
+    // the loads at a given δβ are QPROP's whatever the trim evaluated before: the GPU kernel, which
+    // solves each point on its own from δβ = 0, then trims the same function of δβ. (Warm starts
+    // along the trim landed on other roots than QPROP's, depending on the path: issue 4.)
+    let mut cache = PsiCache::cold();
     // Trim start: the previous point's δβ, extrapolated along V from the two before it when both
     // trimmed freely (a first-order predictor saves about one blade evaluation per point).
     let mut history: Vec<(f64, f64)> = Vec::new();
@@ -137,10 +141,6 @@ pub fn solve_speeds<A: SectionModel>(
             [] => 0.0,
         };
         let c = condition(blade, fluid, rpm, v);
-        // Each point's first evaluation starts every section from QPROP's own ψ₀, so where a section
-        // has several roots the point gets QPROP's (and the GPU kernel's, which solves each point on
-        // its own); later evaluations of the trim warm-start from it.
-        cache.clear();
         let solved = match mode {
             BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
             BladeMode::Free { stop_min, stop_max } => {

@@ -1,8 +1,11 @@
 //! CPU path against the WGSL kernel on the shipped space (issue 4): statuses equal on >= 99.5 % of
-//! points; on points ok on both, |Δδβ| <= 0.05°, |Δη| <= 2e-3, |ΔT| <= 0.5 % of the design's static
-//! thrust; the top 20 of pareto.csv the same set. Runs on whatever adapter wgpu finds (Mesa's lavapipe
-//! in CI; `WGPU_BACKEND=gl` for the GL route). With no adapter it fails under CI (CI=true) and says
-//! loudly that it skipped elsewhere.
+//! points; on every point ok on both, |Δδβ| <= 0.05°, |Δη| <= 2e-3, |ΔT| <= 0.5 % of the design's
+//! static thrust, none outside; the top 20 of pareto.csv the same set. Runs on whatever adapter wgpu
+//! finds (Mesa's lavapipe in CI; `WGPU_BACKEND=gl` for the GL route). With no adapter it fails under CI
+//! (CI=true) and says loudly that it skipped elsewhere.
+//!
+//! Measured on lavapipe and on llvmpipe (GL): statuses equal on all 23,040 points; of 20,407 points ok
+//! on both, worst |Δδβ| 2.1e-3°, |Δη| 3.0e-4, |ΔT| 1.7e-4 of the static thrust.
 
 use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::sweep::backend::CpuBackend;
@@ -125,7 +128,8 @@ fn gpu_matches_cpu_on_the_shipped_space() {
         .filter(|(a, b)| a["status"] == b["status"])
         .count();
     let agree = same as f64 / c.len() as f64;
-    let (mut n_ok, mut outside) = (0usize, 0usize);
+    let mut n_ok = 0usize;
+    let mut outside: Vec<String> = Vec::new();
     let mut worst = [0.0f64; 3];
     for (a, b) in c.iter().zip(&g) {
         assert_eq!(a["design_id"], b["design_id"]);
@@ -142,26 +146,35 @@ fn gpu_matches_cpu_on_the_shipped_space() {
         for k in 0..3 {
             worst[k] = worst[k].max(d[k]);
         }
-        outside += usize::from(d.iter().any(|&x| x > 1.0));
+        if d.iter().any(|&x| x > 1.0) {
+            outside.push(format!(
+                "design {} J {}: dbeta_deg {} vs {}, eta {} vs {}, thrust_N {} vs {}",
+                a["design_id"],
+                a["J"],
+                a["dbeta_deg"],
+                b["dbeta_deg"],
+                a["eta"],
+                b["eta"],
+                a["thrust_N"],
+                b["thrust_N"]
+            ));
+        }
     }
     eprintln!(
-        "statuses agree on {:.4} of {} points; of {n_ok} points ok on both, {outside} outside the tolerances; worst |Δδβ| {:.2e} deg, |Δη| {:.2e}, |ΔT|/T_static {:.2e}",
+        "statuses agree on {:.4} of {} points; of {n_ok} points ok on both, {} outside the tolerances; worst |Δδβ| {:.2e} deg, |Δη| {:.2e}, |ΔT|/T_static {:.2e}",
         agree,
         c.len(),
+        outside.len(),
         worst[0] * 0.05,
         worst[1] * 2e-3,
         worst[2] * 0.005
     );
     assert!(agree >= 0.995, "statuses agree on only {agree}");
-    // f32 against f64: a few sections with near-tangent roots (a tip section close to having no root)
-    // land differently; allow 1 in 1000 points outside the tolerances, and no gross disagreement.
     assert!(
-        outside * 1000 <= n_ok,
-        "{outside} of {n_ok} points outside the tolerances"
-    );
-    assert!(
-        worst.iter().all(|&w| w < 5.0),
-        "worst normalised differences {worst:?}"
+        outside.is_empty(),
+        "{} of {n_ok} points outside the tolerances (cpu vs gpu):\n{}",
+        outside.len(),
+        outside[..outside.len().min(20)].join("\n")
     );
 
     let (cd, gd) = (

@@ -164,3 +164,91 @@ fn trim_does_not_depend_on_the_start() {
         );
     }
 }
+
+#[test]
+fn trim_on_two_root_sections_does_not_depend_on_the_path() {
+    // Points of the shipped space (issue 4) where a section has two roots near the trim: design 45 at
+    // J 1.5 (the root section straddles QPROP's stall switch at CLmin), design 192 at J 0.15 (the tip
+    // section is near the fold where its two roots merge), design 9 at J 0.55 (the moment jumps across
+    // zero where a section goes onto its stall branch). From the J sweep's start, from δβ = 0 (the GPU
+    // kernel's), from the lower stop and from just above, every evaluation solving from QPROP's ψ₀, the
+    // trim ends at one point.
+    use freepitch::sweep::{design_job, space::load_space};
+    let space = load_space(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/heinzen-graupner-10x8.space.toml"),
+    )
+    .unwrap();
+    for (id, k) in [(45, 29), (192, 2), (9, 10)] {
+        let (job, _) = design_job(&space, &space.params(id), false);
+        let BladeMode::Free { stop_min, stop_max } = job.mode else {
+            unreachable!()
+        };
+        let swept = solve_speeds(&job.blade, &job.fluid, job.rpm, &job.speeds, job.mode);
+        let p = &swept[k];
+        assert_eq!(p.status, PointStatus::Ok, "design {id}");
+        let c = condition(&job.blade, &job.fluid, job.rpm, p.v);
+        for start in [0.0, stop_min, p.dbeta + 0.02] {
+            let s = freepitch::physics::solve_trim(
+                &job.blade,
+                &c,
+                start,
+                &freepitch::physics::TrimSettings::with_stops(stop_min, stop_max),
+                &mut PsiCache::cold(),
+            );
+            assert_eq!(s.status, PointStatus::Ok, "design {id}, start {start}");
+            let scale = swept[0].thrust.abs();
+            assert!(
+                (s.dbeta - p.dbeta).abs() < 1e-8
+                    && (s.loads.thrust - p.thrust).abs() < 1e-6 * scale
+                    && (s.loads.torque - p.torque).abs() < 1e-6 * p.torque.abs(),
+                "design {id} J {}, start {start}: dbeta {} vs {}, T {} vs {}, Q {} vs {}",
+                p.j,
+                s.dbeta,
+                p.dbeta,
+                s.loads.thrust,
+                p.thrust,
+                s.loads.torque,
+                p.torque
+            );
+        }
+    }
+}
+
+#[test]
+fn blade_rests_at_a_jump_of_the_moment_with_the_sides_mixed() {
+    // Design 9 of the shipped space at J 0.55: a section goes onto QPROP's stall branch at
+    // δβ ≈ 10.9735°, and the moment jumps from + to − there. The blade rests at the jump, its loads the
+    // mix of the two sides that balances the moment, not those of one side.
+    use freepitch::sweep::{design_job, space::load_space};
+    let space = load_space(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/heinzen-graupner-10x8.space.toml"),
+    )
+    .unwrap();
+    let (job, _) = design_job(&space, &space.params(9), false);
+    let swept = solve_speeds(&job.blade, &job.fluid, job.rpm, &job.speeds, job.mode);
+    let p = &swept[10];
+    assert_eq!(p.status, PointStatus::Ok);
+    let c = condition(&job.blade, &job.fluid, job.rpm, p.v);
+    let side = |dbeta: f64| {
+        job.blade
+            .loads(&c, dbeta, Some(&mut PsiCache::cold()), true, None)
+    };
+    let (below, above) = (side(p.dbeta - 1e-8), side(p.dbeta + 1e-8));
+    assert!(
+        below.moment > 0.0 && above.moment < 0.0,
+        "{below:?} {above:?}"
+    );
+    // A jump, not a slope: the moment changes by far more than dM/dδβ over 2e-8 rad.
+    assert!(below.moment - above.moment > 1e3 * 2e-8 * below.dmoment_ddbeta.abs());
+    let w = below.moment / (below.moment - above.moment);
+    assert!(w > 0.1 && w < 0.9, "w {w}");
+    let mixed = below.thrust + w * (above.thrust - below.thrust);
+    assert!(
+        (p.thrust - mixed).abs() < 1e-3 * (above.thrust - below.thrust).abs(),
+        "T {} vs the mix {mixed} of {} and {}",
+        p.thrust,
+        below.thrust,
+        above.thrust
+    );
+    assert!(p.moment.abs() < 1e-3 * below.moment);
+}

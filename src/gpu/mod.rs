@@ -15,8 +15,6 @@ use std::time::Instant;
 
 /// The WGSL source of the trim kernel.
 pub const TRIM_SHADER: &str = include_str!("../../shaders/trim.wgsl");
-/// Panels per blade the kernel's per-invocation ψ cache holds (`MAX_PANELS` in the shader).
-pub const MAX_PANELS: usize = 64;
 const WORKGROUP: u32 = 64;
 /// Points per dispatch: bounded so one dispatch stays well inside driver watchdogs.
 const MAX_POINTS_PER_DISPATCH: usize = 1 << 18;
@@ -280,12 +278,6 @@ impl GpuContext {
         let mut designs = Vec::with_capacity(jobs.len());
         let mut points = Vec::new();
         for (k, j) in jobs.iter().enumerate() {
-            if j.blade.panels.len() > MAX_PANELS {
-                return Err(format!(
-                    "{} panels: the GPU kernel holds at most {MAX_PANELS}",
-                    j.blade.panels.len()
-                ));
-            }
             let (mode, dbeta_fixed, stop_min, stop_max) = match j.mode {
                 BladeMode::Free { stop_min, stop_max } => (0, 0.0, stop_min, stop_max),
                 BladeMode::Fixed { dbeta } => (1, dbeta, 0.0, 0.0),

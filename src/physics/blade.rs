@@ -75,10 +75,18 @@ pub struct SectionRecord {
 
 /// Reusable per-panel ψ roots: warm starts between evaluations at nearby conditions. With the
 /// derivative, the start is predicted to first order in the change of δβ.
+///
+/// Where a section has several roots (a tip section near the fold where its two roots merge and
+/// vanish, a section straddling QPROP's stall switch, where lift and drag jump), a warm start follows
+/// the root it came from while QPROP's ψ₀ may lead to the other: the loads then depend on the
+/// evaluations before, not only on (δβ, condition). [`PsiCache::cold`] keeps nothing, for callers that
+/// need every evaluation to be QPROP's own solve.
 #[derive(Clone, Debug, Default)]
 pub struct PsiCache {
     /// Each panel's last solve.
     roots: Vec<CachedRoot>,
+    /// Keep no roots: every evaluation starts every section from QPROP's ψ₀.
+    cold: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -101,6 +109,15 @@ impl PsiCache {
     /// An empty cache: the next evaluation starts every panel from QPROP's own ψ₀.
     pub fn new() -> Self {
         Self::default()
+    }
+    /// A cache that stays cold: every evaluation solves every section from QPROP's own ψ₀, so the loads
+    /// are a function of (δβ, condition) alone, whatever was evaluated before (the sweep's choice: its
+    /// GPU twin, which takes another path to the same trim, then lands on the same roots).
+    pub fn cold() -> Self {
+        PsiCache {
+            roots: Vec::new(),
+            cold: true,
+        }
     }
     /// Forget the warm starts.
     pub fn clear(&mut self) {
@@ -134,7 +151,7 @@ impl<A: SectionModel> Blade<A> {
         let n = self.panels.len();
         let mut local = PsiCache::default();
         let cache = cache.unwrap_or(&mut local);
-        let warm = cache.roots.len() == n;
+        let warm = !cache.cold && cache.roots.len() == n;
         if !warm {
             cache.roots.clear();
             cache.roots.resize(n, CachedRoot::Cold);

@@ -6,7 +6,9 @@
 //! from + to − met that way always brackets a stable root; safeguarded Newton (bisection when Newton
 //! leaves the bracket) then converges on it. Of several stable roots this picks the one the blade reaches
 //! from the neighbouring J, i.e. the branch continuous along the J sweep. Reaching a stop with the
-//! moment still pushing into it leaves the blade resting there (`stop_max` / `stop_min`).
+//! moment still pushing into it leaves the blade resting there (`stop_max` / `stop_min`). A bracket that
+//! closes on a jump of M across zero leaves the blade at the jump, its loads mixed from both sides
+//! (`balance`).
 
 use super::airfoil::SectionModel;
 use super::blade::{Blade, Loads, PsiCache};
@@ -99,6 +101,36 @@ fn classify(loads: &Loads, status: PointStatus) -> PointStatus {
     }
 }
 
+/// The rest point inside a closed bracket: M(a) > 0 ≥ M(b), |b − a| below the trim tolerance. Where M
+/// is continuous this is one more secant step. Where M jumps across zero (a section switching between
+/// two roots, e.g. onto QPROP's stall branch, whose lift and drag jump), neither end is the answer, and
+/// which one the iteration evaluated last is down to round-off (the f32 GPU path and the f64 CPU path
+/// end on different sides): the blade rests at the jump, with the loads the convex combination of the
+/// two sides that balances the moment (Filippov's convention for a discontinuous right-hand side).
+/// Either way the result depends continuously on the loads at the ends.
+fn balance(a: f64, la: &Loads, b: f64, lb: &Loads) -> (f64, Loads) {
+    let w = la.moment / (la.moment - lb.moment);
+    let w = if w.is_finite() {
+        w.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let mix = |p: f64, q: f64| p + w * (q - p);
+    (
+        mix(a, b),
+        Loads {
+            thrust: mix(la.thrust, lb.thrust),
+            torque: mix(la.torque, lb.torque),
+            moment: mix(la.moment, lb.moment),
+            dmoment_ddbeta: mix(la.dmoment_ddbeta, lb.dmoment_ddbeta),
+            dthrust_ddbeta: mix(la.dthrust_ddbeta, lb.dthrust_ddbeta),
+            dtorque_ddbeta: mix(la.dtorque_ddbeta, lb.dtorque_ddbeta),
+            unconverged_sections: la.unconverged_sections.max(lb.unconverged_sections),
+            reversed_sections: la.reversed_sections.max(lb.reversed_sections),
+        },
+    )
+}
+
 /// Loads at a fixed blade rotation `dbeta` [rad]; section solves start from `cache` when it holds
 /// roots, else from QPROP's own ψ₀.
 pub fn solve_fixed<A: SectionModel>(
@@ -132,9 +164,11 @@ pub fn solve_trim<A: SectionModel>(
     let mut n = 0;
     let mut l = eval(x, &mut n);
     let m_floor = 1e-13 * blade.moment_scale(c);
-    // Bracket: M(lo) > 0 > M(hi), lo < hi.
+    // Bracket: M(lo) > 0 > M(hi), lo < hi, with the loads at each end.
     let mut lo: Option<f64> = None;
     let mut hi: Option<f64> = None;
+    let mut lo_loads = Loads::default();
+    let mut hi_loads = Loads::default();
     let mut widths: Vec<f64> = Vec::new();
     let done = |x: f64, l: Loads, st: PointStatus, n: u32| Solved {
         dbeta: x,
@@ -170,8 +204,10 @@ pub fn solve_trim<A: SectionModel>(
         }
         if m > 0.0 {
             lo = Some(x);
+            lo_loads = l;
         } else {
             hi = Some(x);
+            hi_loads = l;
         }
         let next = match (lo, hi) {
             (Some(a), Some(b)) if a < b => {
@@ -211,6 +247,19 @@ pub fn solve_trim<A: SectionModel>(
         // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
         let inside = x > s.stop_min && x < s.stop_max;
         if bracket_closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0 && inside) {
+            if let (Some(a), Some(b)) = (lo, hi) {
+                // The last point narrows the bracket; if that leaves it closed, the blade rests where
+                // the moment interpolated between its ends is zero (see `balance`).
+                let (a, la, b, lb) = match l.moment {
+                    m if m > 0.0 => (x, l, b, hi_loads),
+                    m if m <= 0.0 => (a, lo_loads, x, l),
+                    _ => (a, lo_loads, b, hi_loads),
+                };
+                if (b - a).abs() < s.tolerance {
+                    let (x, l) = balance(a, &la, b, &lb);
+                    return done(x, l, PointStatus::Ok, n);
+                }
+            }
             return done(x, l, PointStatus::Ok, n);
         }
     }
