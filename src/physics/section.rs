@@ -203,11 +203,12 @@ pub fn section_state<T: Real, A: SectionModel>(
 
 /// Newton step limit [rad] (QPROP's).
 const PSI_STEP_LIMIT: f64 = 0.1;
-/// Accept when the Newton step is below this [rad]: the outputs then get the first-order correction
-/// s·∂X/∂ψ from the dual numbers, leaving an O(s²) ≈ 1e-8 error — below QPROP's own 1e-6 tolerance on
-/// ψ — so Newton stops an iteration earlier than at 1e-6 (3.2 instead of 3.65 residuals per fixed-pitch
-/// section on the shipped space, 2.0 instead of 2.5 per trim evaluation).
-const PSI_ACCEPT: f64 = 1e-4;
+/// Accept when the Newton step is below this [rad] (QPROP's own tolerance): the outputs then get the
+/// first-order correction s·∂X/∂ψ from the dual numbers, leaving an O(s²) ≈ 1e-12 error, so one
+/// evaluation less is needed than a convergence check on the next iterate would take. (1e-4 would save
+/// a further 11 % of residuals but lets the correction step across QPROP's stall switch, where lift and
+/// drag jump: it moved a shipped-space point by Δη 2.4e-3.)
+const PSI_ACCEPT: f64 = 1e-6;
 /// Newton iterations before the bracketing fallback.
 const PSI_NEWTON_ITERS: usize = 20;
 /// Samples of the bracketing scan over the full circle of ψ.
