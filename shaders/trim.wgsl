@@ -1,28 +1,40 @@
 // freepitch: the physics core in WGSL, f32. One invocation solves one (design, V) point: fixed blade,
 // or the free blade trimmed between its stops. Mirrors src/physics/{real,airfoil,section,blade,trim}.rs
-// function for function (each tagged `mirrors …`); iteration counts are fixed bounds.
-// Keep the structs in sync with src/gpu/layout.rs (sizes and offsets are checked by tests/gpu_layout.rs).
+// function for function (each tagged `mirrors …`); iteration counts are fixed bounds. Tabulated polars
+// (src/physics/polar.rs) are read from the `tables` storage buffer, in f32.
+// Keep the structs in sync with src/gpu/layout.rs (sizes and offsets are checked by tests/gpu_shaders.rs).
 
 // ---- data (keep in sync with src/gpu/layout.rs) -------------------------------------------------
 
 struct Params {
-    n_points: u32,
+    n_points: u32,     // invocations of this dispatch: points, or designs when per_design = 1
     row_stride: u32,   // invocations per dispatch row (2-D dispatch beyond 65,535 workgroups)
-    point_offset: u32, // first point of this dispatch
-    _pad: u32,
+    point_offset: u32, // first point (or design) of this dispatch
+    per_design: u32,   // 1: one invocation per design, solving its point j_index (see main)
+    j_index: u32,
+    _pad0: u32, _pad1: u32, _pad2: u32,
 }
 
 struct Panel {
     r: f32, dr: f32, chord: f32, beta: f32,
     arm: f32, cl0: f32, cla: f32, clmin: f32,
     clmax: f32, cd0: f32, cd2u: f32, cd2l: f32,
-    clcd0: f32, reref: f32, reexp: f32, cm0: f32,
+    clcd0: f32, reref: f32, reexp: f32, cm0: f32, // cm0: the linear CM0, or a table's cm offset
+    kind: u32,          // KIND_LINEAR or KIND_TABLE
+    inner_offset: u32,  // tables: first vec4 in `tables` of the inboard station's polar block
+    inner_n_re: u32,    // tables: its Reynolds numbers
+    outer_offset: u32,  // tables: the outboard station's polar block
+    outer_n_re: u32,
+    outer_weight: f32,  // tables: weight of the outboard polar (radial blend)
+    alpha0: f32,        // tables: blended zero-lift angle [rad], for QPROP's ψ start (host-computed)
+    _pad0: u32,
 }
 
 struct Design {
     rho: f32, mu: f32, speed_of_sound: f32, blades: f32,
     tip_radius: f32, omega: f32, stop_min: f32, stop_max: f32,
     dbeta_fixed: f32, mode: u32, panel_offset: u32, n_panels: u32,
+    point_offset: u32, n_points: u32, _pad0: u32, _pad1: u32, // the design's points, in J order
 }
 
 struct Point {
@@ -40,6 +52,10 @@ struct PointOut {
 @group(0) @binding(2) var<storage, read> designs: array<Design>;
 @group(0) @binding(3) var<storage, read> points: array<Point>;
 @group(0) @binding(4) var<storage, read_write> results: array<PointOut>;
+// Polar blocks, one per distinct polar of the dispatch (src/gpu/mod.rs, `PolarPack`): two vec4 of
+// the tables' ln Re (increasing, MAX_RE at most), then per table, per α interval i, per coefficient
+// (cl, cd, cm): (y_i, dy/dα_i, y_i+1, dy/dα_i+1), from src/physics/polar.rs's `nodes`, in f32.
+@group(0) @binding(5) var<storage, read> tables: array<vec4<f32>>;
 
 const PI: f32 = 3.14159265358979;
 const MAX_PANELS: u32 = 64u;
@@ -49,6 +65,12 @@ const STATUS_STOP_MIN: u32 = 1u;
 const STATUS_STOP_MAX: u32 = 2u;
 const STATUS_REVERSED: u32 = 3u;
 const STATUS_NOT_CONVERGED: u32 = 4u;
+const KIND_LINEAR: u32 = 0u;
+const KIND_TABLE: u32 = 1u;
+// Lines ending in `// tables` call the tabulated model: the host drops them for its linear-only
+// pipeline (src/gpu/mod.rs, `shader_source`), so the table code, unused there, is not compiled for
+// linear work (driver-side dead-branch removal comes after inlining: too late for lavapipe, whose
+// compile time is seconds for the linear kernel and tens of seconds with tables).
 
 // ---- dual numbers: (value, d/dpsi, d/ddbeta) — mirrors src/physics/real.rs ----------------------
 
@@ -72,12 +94,14 @@ fn datan2(y: D, x: D) -> D {
 }
 fn dpow(a: D, p: f32) -> D { let y = pow(a.x, p); return dchain(a, y, p * y / a.x); }
 fn dabs(a: D) -> D { if (a.x < 0.0) { return -a; } return a; }
+fn dln(a: D) -> D { return dchain(a, log(a.x), 1.0 / a.x); }
 
 // ---- airfoil — mirrors LinearAirfoil::{lift, drag_moment} ----------------------------------------
 
 struct Lift { cl: D, stalled: bool }
 
-fn lift(p: Panel, alpha: D, mach: D) -> Lift {
+// mirrors LinearAirfoil::lift
+fn linear_lift(p: Panel, alpha: D, mach: D) -> Lift {
     let pg = dsqrt(dc(1.0) - dmul(mach, mach));
     let cl = ddiv(dc(p.cl0) + alpha * p.cla, pg);
     let alpha_cl0 = p.cl0 / p.cla;
@@ -86,6 +110,7 @@ fn lift(p: Panel, alpha: D, mach: D) -> Lift {
     return Lift(cl, false);
 }
 
+// mirrors LinearAirfoil::drag_moment (the drag; its cm is the constant cm0)
 fn drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
     var cd2 = p.cd2l;
     if (cl.x > p.clcd0) { cd2 = p.cd2u; }
@@ -102,6 +127,146 @@ fn drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
         cd = cd + dmul(s, s) * 2.0;
     }
     return cd;
+}
+
+// ---- tabulated polars — mirrors src/physics/polar.rs and TableSection ----------------------------
+// The table code is inlined into every section solve, and lavapipe's compile time grows steeply
+// with the loads and branches there: one wide load per lookup, no descriptor reads (a polar is
+// referenced by the (offset, n_re) its panel carries), cd and cm from one Re bracket, and the two
+// stations' polars as the iterations of one short loop rather than two copies of the code.
+
+const ALPHA_INTERVALS: u32 = 1440u;             // mirrors polar::ALPHA_NODES − 1 (−180° to 180°)
+const ALPHA_STEP_DEG: f32 = 0.25;               // mirrors polar::ALPHA_STEP_DEG
+const ALPHA_STEP: f32 = 0.00436332312998582;    // 0.25° [rad]
+const MAX_RE: u32 = 8u;                         // Reynolds numbers per polar (src/gpu/mod.rs)
+
+// mirrors wrap(): α into [−π, π)
+fn wrap_alpha(a: f32) -> f32 {
+    let x = a + PI;
+    return select(x - 2.0 * PI * floor(x / (2.0 * PI)) - PI, a, a >= -PI && a < PI);
+}
+
+// The grid interval of α and the cubic Hermite basis there (t carries α's derivatives, 1/h).
+struct Hermite { i: u32, h00: D, h10: D, h01: D, h11: D }
+
+// mirrors locate() and the basis of hermite()
+fn hermite_at(alpha: D) -> Hermite {
+    let x = (wrap_alpha(alpha.x) * (180.0 / PI) + 180.0) / ALPHA_STEP_DEG;
+    let fi = min(max(floor(x), 0.0), f32(ALPHA_INTERVALS - 1u));
+    let t = D(x - fi, alpha.y / ALPHA_STEP, alpha.z / ALPHA_STEP);
+    let one = dc(1.0);
+    let s = one - t;
+    let t2 = dmul(t, t);
+    let s2 = dmul(s, s);
+    return Hermite(u32(fi), dmul(one + t * 2.0, s2), dmul(t, s2), dmul(t2, dc(3.0) - t * 2.0), dmul(t2, t - one));
+}
+
+// Coefficient c (0 cl, 1 cd, 2 cm) of table k of the polar block at `offset` — mirrors hermite()
+// on Polar::nodes
+fn table_at(offset: u32, k: u32, h: Hermite, c: u32) -> D {
+    let n = tables[offset + 2u + (k * ALPHA_INTERVALS + h.i) * 3u + c];
+    return h.h00 * n.x + h.h10 * (ALPHA_STEP * n.y) + h.h01 * n.z + h.h11 * (ALPHA_STEP * n.w);
+}
+
+// The Re bracket [lo, lo + 1] and the weight of the upper table; `interp` false: table `lo` alone
+// (clamped to the end tables, or a polar of one table).
+struct ReWeight { lo: u32, hi: u32, interp: bool, w: D }
+
+// ln Re of table k from the block's two header vec4.
+fn ln_re_at(l0: vec4<f32>, l1: vec4<f32>, k: u32) -> f32 {
+    return select(l1[k & 3u], l0[k & 3u], k < 4u);
+}
+
+// mirrors Polar::re_weight()
+fn re_weight(offset: u32, n_re: u32, re: D) -> ReWeight {
+    let l0 = tables[offset];
+    let l1 = tables[offset + 1u];
+    let last = n_re - 1u;
+    let x = log(max(re.x, 1e-30));
+    // j: how many tables after the first lie at or below x, short of the last (the bracket's lower
+    // table when x is inside the range), as Polar::re_weight's search; written out for MAX_RE = 8.
+    var j = 0u;
+    j += select(0u, 1u, 1u < last && x >= l0.y);
+    j += select(0u, 1u, 2u < last && x >= l0.z);
+    j += select(0u, 1u, 3u < last && x >= l0.w);
+    j += select(0u, 1u, 4u < last && x >= l1.x);
+    j += select(0u, 1u, 5u < last && x >= l1.y);
+    j += select(0u, 1u, 6u < last && x >= l1.z);
+    let hi = min(j + 1u, last);
+    let x_lo = ln_re_at(l0, l1, j);
+    let x_hi = ln_re_at(l0, l1, hi);
+    // Below the first table (or one table): j = 0 and x <= x_lo; above the last: x >= x_hi.
+    let interp = x > x_lo && x < x_hi;
+    let w = (dln(re) - dc(x_lo)) * (1.0 / (x_hi - x_lo));
+    let lo = select(j, last, x >= x_hi);
+    return ReWeight(lo, hi, interp, select(dc(0.0), w, interp));
+}
+
+// Coefficients of a section at one (α, Re): cl alone (`drag` false), or cd and cm.
+struct Coefficients { first: D, cm: D }
+
+// mirrors Polar::coefficient(): cl, cm linear in ln Re, cd log-linear (a power law in Re); cd and
+// cm share the Re bracket
+fn polar_coefficients(offset: u32, n_re: u32, h: Hermite, re: D, drag: bool) -> Coefficients {
+    let rw = re_weight(offset, n_re, re);
+    let c = select(0u, 1u, drag);
+    let a = table_at(offset, rw.lo, h, c);
+    let b = table_at(offset, rw.hi, h, c);
+    var v = a + dmul(b - a, rw.w);
+    var cm = dc(0.0);
+    if (drag) {
+        let la = dln(a);
+        v = dexp(la + dmul(dln(b) - la, rw.w));
+        let ma = table_at(offset, rw.lo, h, 2u);
+        let mb = table_at(offset, rw.hi, h, 2u);
+        cm = select(ma, ma + dmul(mb - ma, rw.w), rw.interp);
+    }
+    return Coefficients(select(a, v, rw.interp), cm);
+}
+
+// mirrors TableSection::blended(): the two stations' polars, linear in r
+fn blended(p: Panel, h: Hermite, re: D, drag: bool) -> Coefficients {
+    var n = 1u;
+    if (p.outer_weight != 0.0) { n = 2u; }
+    var a = Coefficients(dc(0.0), dc(0.0));
+    for (var k = 0u; k < n; k++) {
+        let outer = k == 1u;
+        let b = polar_coefficients(select(p.inner_offset, p.outer_offset, outer), select(p.inner_n_re, p.outer_n_re, outer), h, re, drag);
+        a = Coefficients(select(b.first, a.first + (b.first - a.first) * p.outer_weight, outer), select(b.cm, a.cm + (b.cm - a.cm) * p.outer_weight, outer));
+    }
+    return a;
+}
+
+// mirrors TableSection::lift (Prandtl–Glauert on cl). Its stall flag only feeds the CPU's radial
+// dump (the tables' drag ignores it), so it is not computed here.
+fn table_lift(p: Panel, alpha: D, re: D, mach: D) -> Lift {
+    let pg = dsqrt(dc(1.0) - dmul(mach, mach));
+    return Lift(ddiv(blended(p, hermite_at(alpha), re, false).first, pg), false);
+}
+
+struct DragMoment { cd: D, cm: D }
+
+// mirrors TableSection::drag_moment (QPROP's drag rise above M 0.7; cm0 is the offset to the cm)
+fn table_drag_moment(p: Panel, alpha: D, re: D, mach: D) -> DragMoment {
+    let t = blended(p, hermite_at(alpha), re, true);
+    var cd = t.first;
+    if (mach.x > 0.7) {
+        let dm = mach - dc(0.7);
+        cd = cd + dmul(dmul(dm, dm), dm) * 10.0;
+    }
+    return DragMoment(cd, t.cm + dc(p.cm0));
+}
+
+// mirrors Airfoil::lift
+fn lift(p: Panel, alpha: D, re: D, mach: D) -> Lift {
+    if (p.kind == KIND_TABLE) { return table_lift(p, alpha, re, mach); } // tables
+    return linear_lift(p, alpha, mach);
+}
+
+// mirrors Airfoil::drag_moment
+fn drag_moment(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> DragMoment {
+    if (p.kind == KIND_TABLE) { return table_drag_moment(p, alpha, re, mach); } // tables
+    return DragMoment(drag(p, alpha, cl, stalled, re, mach), dc(p.cm0));
 }
 
 // ---- section — mirrors section_residual / section_loads -----------------------------------------
@@ -135,7 +300,7 @@ fn section_residual(psi: D, dbeta: D, p: Panel, d: Design, v: f32) -> Residual {
     var mach = w * (1.0 / d.speed_of_sound);
     if (mach.x * mach.x > 0.9) { mach = dc(sqrt(0.9)); }
     let re = w * (d.rho * p.chord / d.mu);
-    let l = lift(p, alpha, mach);
+    let l = lift(p, alpha, re, mach);
     let residual = gamma - dmul(l.cl, w) * (0.5 * p.chord);
     return Residual(residual, wa, wt, w, alpha, mach, re, l.cl, l.stalled, reversed);
 }
@@ -143,13 +308,14 @@ fn section_residual(psi: D, dbeta: D, p: Panel, d: Design, v: f32) -> Residual {
 struct SectionLoads { fa: D, ft: D, dm: D }
 
 fn section_loads(r: Residual, p: Panel, d: Design) -> SectionLoads {
-    let cd = drag(p, r.alpha, r.cl, r.stalled, r.re, r.mach);
+    let dmc = drag_moment(p, r.alpha, r.cl, r.stalled, r.re, r.mach);
+    let cd = dmc.cd;
     let half_rho_c_w = r.w * (0.5 * d.rho * p.chord);
     let fa = dmul(half_rho_c_w, dmul(r.cl, r.wt) - dmul(cd, r.wa));
     let ft = dmul(half_rho_c_w, dmul(r.cl, r.wa) + dmul(cd, r.wt));
     let q = dmul(r.w, r.w) * (0.5 * d.rho);
     let cn = dmul(r.cl, dcos(r.alpha)) + dmul(cd, dsin(r.alpha));
-    let dm = dmul(q * (p.chord * p.chord), dc(p.cm0)) - dmul(q, cn) * (p.chord * p.arm);
+    let dm = dmul(q * (p.chord * p.chord), dmc.cm) - dmul(q, cn) * (p.chord * p.arm);
     return SectionLoads(fa, ft, dm);
 }
 
@@ -297,8 +463,9 @@ var<private> cache_psi: array<f32, 64>;
 var<private> cache_slope: array<f32, 64>;
 var<private> cache_at: array<f32, 64>;
 
-// mirrors qprop_psi_start()
+// mirrors qprop_psi_start(): max(atan2(Ua, Ut), β + δβ − α₀)
 fn qprop_start(dbeta: f32, p: Panel, d: Design, v: f32) -> f32 {
+    if (p.kind == KIND_TABLE) { return max(atan2(v, d.omega * p.r), p.beta + dbeta - p.alpha0); } // tables
     return max(atan2(v, d.omega * p.r), p.beta + dbeta + p.cl0 / p.cla);
 }
 
@@ -382,8 +549,8 @@ fn finish(x: f32, l: Loads, status: u32, n: u32) -> PointOut {
     return PointOut(x, l.thrust, l.torque, l.moment, l.dmoment, classify(l, status), l.reversed, n);
 }
 
-fn solve_trim(d: Design, v: f32) -> PointOut {
-    var x = clamp(0.0, d.stop_min, d.stop_max);
+fn solve_trim(d: Design, v: f32, start: f32) -> PointOut {
+    var x = clamp(start, d.stop_min, d.stop_max);
     var n = 1u;
     var l = blade_loads(d, v, x);
     let m_floor = 1e-7 * moment_scale(d, v);
@@ -439,16 +606,48 @@ fn solve_trim(d: Design, v: f32) -> PointOut {
     return out;
 }
 
+// The trim start of a design's point q from its points q − 1, q − 2 (solved by the previous
+// dispatches): the last δβ, extrapolated along V when both trimmed — mirrors the history of
+// solve_speeds (cleared by a point that did not converge, restarted by one on a stop).
+fn trim_start(d: Design, q: u32, v: f32) -> f32 {
+    if (q == 0u) { return 0.0; }
+    let r1 = results[d.point_offset + q - 1u];
+    if (r1.status == STATUS_NOT_CONVERGED) { return 0.0; }
+    if (r1.status != STATUS_OK || q < 2u) { return r1.dbeta; }
+    let r2 = results[d.point_offset + q - 2u];
+    let v1 = points[d.point_offset + q - 1u].v;
+    let v0 = points[d.point_offset + q - 2u].v;
+    if (r2.status == STATUS_NOT_CONVERGED || v1 == v0) { return r1.dbeta; }
+    let start = r1.dbeta + (r1.dbeta - r2.dbeta) * (v - v1) / (v1 - v0);
+    if (!(abs(start) < 1e30)) { return 0.0; }
+    return start;
+}
+
+// Per point (QPROP's linear sections, whose trim is unique): every point trims from δβ = 0 on its
+// own. Per design (tabulated polars, whose moment curves can hold several stable trims): one
+// dispatch per J, each invocation one design's point j_index, trimmed from the design's previous
+// points as the CPU path does (solve_speeds), so the trim continuous in J is the one taken.
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local_index = gid.y * params.row_stride + gid.x;
     if (local_index >= params.n_points) { return; }
-    let index = params.point_offset + local_index;
+    var index = params.point_offset + local_index;
+    var design = 0u;
+    var start = 0.0;
+    if (params.per_design == 1u) {
+        design = index;
+        let dd = designs[design];
+        if (params.j_index >= dd.n_points) { return; }
+        index = dd.point_offset + params.j_index;
+        start = trim_start(dd, params.j_index, points[index].v);
+    } else {
+        design = points[index].design;
+    }
     let pt = points[index];
-    let d = designs[pt.design];
+    let d = designs[design];
     for (var i = 0u; i < MAX_PANELS; i++) { cache_kind[i] = 0u; }
     if (d.mode == MODE_FREE) {
-        results[index] = solve_trim(d, pt.v);
+        results[index] = solve_trim(d, pt.v, start);
     } else {
         let l = blade_loads(d, pt.v, d.dbeta_fixed);
         results[index] = finish(d.dbeta_fixed, l, STATUS_OK, 1u);

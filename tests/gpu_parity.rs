@@ -1,11 +1,13 @@
-//! CPU path against the WGSL kernel on the shipped space (issue 4): statuses equal on >= 99.5 % of
-//! points; on points ok on both, |Δδβ| <= 0.05°, |Δη| <= 2e-3, |ΔT| <= 0.5 % of the design's static
-//! thrust; the top 20 of pareto.csv the same set. Runs on whatever adapter wgpu finds (Mesa's lavapipe
-//! in CI; `WGPU_BACKEND=gl` for the GL route). With no adapter it fails under CI (CI=true) and says
-//! loudly that it skipped elsewhere.
+//! CPU path against the WGSL kernel on the shipped spaces (issue 4), with QPROP's linear sections and
+//! with tabulated polars (issue 9): statuses equal on >= 99.5 % of points; on points ok on both,
+//! |Δδβ| <= 0.05°, |Δη| <= 2e-3, |ΔT| <= 0.5 % of the design's static thrust; the top 20 of
+//! pareto.csv the same set. Runs on whatever adapter wgpu finds (Mesa's lavapipe in CI;
+//! `WGPU_BACKEND=gl` for the GL route). With no adapter it fails under CI (CI=true) and says loudly
+//! that it skipped elsewhere.
 
 use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::sweep::backend::CpuBackend;
+use freepitch::sweep::bench::jobs_sample;
 use freepitch::sweep::space::load_space;
 use freepitch::sweep::{run_sweep, Silent, SweepOptions};
 use std::collections::HashMap;
@@ -72,6 +74,16 @@ fn top20(front: &Rows, all: &Rows) -> Vec<String> {
 
 #[test]
 fn gpu_matches_cpu_on_the_shipped_space() {
+    parity("designs/heinzen-graupner-10x8.space.toml", false);
+}
+
+/// The Graupner CAM 10x8 space on Clark Y polars: the tables go to the GPU as a storage buffer.
+#[test]
+fn gpu_matches_cpu_with_tabulated_polars() {
+    parity("designs/graupner-cam-10x8-polar.space.toml", true);
+}
+
+fn parity(space_file: &str, tables: bool) {
     let Some(ctx) = context() else { return };
     eprintln!(
         "adapter: {} ({}, {}){}",
@@ -84,10 +96,17 @@ fn gpu_matches_cpu_on_the_shipped_space() {
             ""
         }
     );
-    let space = load_space(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/heinzen-graupner-10x8.space.toml"),
-    )
-    .unwrap();
+    let space = load_space(&Path::new(env!("CARGO_MANIFEST_DIR")).join(space_file)).unwrap();
+    let sample = jobs_sample(&space, 1);
+    assert!(
+        sample[0]
+            .blade
+            .airfoils
+            .iter()
+            .all(|a| a.linear().is_none() == tables),
+        "{space_file}: expected {} sections",
+        if tables { "tabulated" } else { "linear" }
+    );
     let t = tempfile::tempdir().unwrap();
     let (cpu_dir, gpu_dir) = (t.path().join("cpu"), t.path().join("gpu"));
     let opts = |d: &Path| SweepOptions {
@@ -145,7 +164,7 @@ fn gpu_matches_cpu_on_the_shipped_space() {
         outside += usize::from(d.iter().any(|&x| x > 1.0));
     }
     eprintln!(
-        "statuses agree on {:.4} of {} points; of {n_ok} points ok on both, {outside} outside the tolerances; worst |Δδβ| {:.2e} deg, |Δη| {:.2e}, |ΔT|/T_static {:.2e}",
+        "{space_file}: statuses agree on {:.4} of {} points; of {n_ok} points ok on both, {outside} outside the tolerances; worst |Δδβ| {:.2e} deg, |Δη| {:.2e}, |ΔT|/T_static {:.2e}",
         agree,
         c.len(),
         worst[0] * 0.05,

@@ -67,15 +67,46 @@ fn struct_layouts_match_the_rust_twins() {
         &m,
         "Params",
         ParamsGpu,
-        [n_points, row_stride, point_offset, _pad]
+        [
+            n_points,
+            row_stride,
+            point_offset,
+            per_design,
+            j_index,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
     );
     check_layout!(
         &m,
         "Panel",
         PanelGpu,
         [
-            r, dr, chord, beta, arm, cl0, cla, clmin, clmax, cd0, cd2u, cd2l, clcd0, reref, reexp,
-            cm0
+            r,
+            dr,
+            chord,
+            beta,
+            arm,
+            cl0,
+            cla,
+            clmin,
+            clmax,
+            cd0,
+            cd2u,
+            cd2l,
+            clcd0,
+            reref,
+            reexp,
+            cm0,
+            kind,
+            inner_offset,
+            inner_n_re,
+            outer_offset,
+            outer_n_re,
+            outer_weight,
+            alpha0,
+            _pad0
         ]
     );
     check_layout!(
@@ -94,7 +125,11 @@ fn struct_layouts_match_the_rust_twins() {
             dbeta_fixed,
             mode,
             panel_offset,
-            n_panels
+            n_panels,
+            point_offset,
+            n_points,
+            _pad0,
+            _pad1
         ]
     );
     check_layout!(&m, "Point", PointGpu, [design, v]);
@@ -113,4 +148,57 @@ fn struct_layouts_match_the_rust_twins() {
             evaluations
         ]
     );
+}
+
+/// The value of a scalar `const` of the shader.
+fn constant(m: &naga::Module, name: &str) -> f64 {
+    let (_, c) = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("const {name} not in the shader"));
+    match m.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v as f64,
+        naga::Expression::Literal(naga::Literal::F32(v)) => v as f64,
+        ref e => panic!("const {name} is not a scalar literal: {e:?}"),
+    }
+}
+
+#[test]
+fn shader_constants_match_the_rust_side() {
+    use freepitch::gpu::layout::{KIND_LINEAR, KIND_TABLE};
+    use freepitch::physics::polar::{ALPHA_NODES, ALPHA_STEP_DEG};
+    let m = module("trim.wgsl");
+    assert_eq!(constant(&m, "ALPHA_INTERVALS") as usize, ALPHA_NODES - 1);
+    assert_eq!(constant(&m, "ALPHA_STEP_DEG"), ALPHA_STEP_DEG);
+    assert!((constant(&m, "ALPHA_STEP") - ALPHA_STEP_DEG.to_radians()).abs() < 1e-9);
+    assert_eq!(constant(&m, "MAX_RE") as usize, freepitch::gpu::MAX_RE);
+    assert_eq!(
+        constant(&m, "MAX_PANELS") as usize,
+        freepitch::gpu::MAX_PANELS
+    );
+    assert_eq!(constant(&m, "KIND_LINEAR") as u32, KIND_LINEAR);
+    assert_eq!(constant(&m, "KIND_TABLE") as u32, KIND_TABLE);
+}
+
+/// The linear-only pipeline's source: the whole kernel less the three lines that call the tables.
+#[test]
+fn linear_only_source_validates_and_drops_only_the_table_calls() {
+    let whole = freepitch::gpu::shader_source(true);
+    let linear = freepitch::gpu::shader_source(false);
+    assert_eq!(whole, freepitch::gpu::TRIM_SHADER);
+    assert_eq!(whole.lines().count() - linear.lines().count(), 3);
+    for call in [
+        "return table_lift(",
+        "return table_drag_moment(",
+        "p.alpha0",
+    ] {
+        assert!(whole.contains(call));
+        assert!(!linear.contains(call), "{call} left in the linear source");
+    }
+    let m = naga::front::wgsl::parse_str(&linear)
+        .unwrap_or_else(|e| panic!("linear source: {}", e.emit_to_string(&linear)));
+    Validator::new(ValidationFlags::all(), Capabilities::empty())
+        .validate(&m)
+        .unwrap_or_else(|e| panic!("linear source: {e:?}"));
 }

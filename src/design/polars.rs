@@ -263,7 +263,9 @@ pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<PolarData>> {
         col("cd")?,
         col("cm")?,
     ];
-    let mut groups: Vec<(f64, Vec<(usize, [f64; 4])>)> = Vec::new();
+    // Per Reynolds number: its rows as (line number, [alpha_deg, cl, cd, cm]).
+    type Rows = Vec<(usize, [f64; 4])>;
+    let mut groups: Vec<(f64, Rows)> = Vec::new();
     for (i, line) in lines {
         let line_no = i + 1;
         let toks: Vec<&str> = line.split(',').collect();

@@ -7,17 +7,25 @@ use bytemuck::{Pod, Zeroable};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ParamsGpu {
-    /// Points in this dispatch.
+    /// Invocations in this dispatch: points, or designs per design.
     pub n_points: u32,
     /// Invocations per dispatch row.
     pub row_stride: u32,
-    /// Index of the dispatch's first point.
+    /// Index of the dispatch's first point (or design, per design).
     pub point_offset: u32,
-    /// Padding to 16 bytes.
-    pub _pad: u32,
+    /// 1: one invocation per design, solving its point `j_index` (tables); 0: one point.
+    pub per_design: u32,
+    /// Per design: the point (J index) of every design this dispatch solves.
+    pub j_index: u32,
+    /// Padding to 32 bytes.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
 }
 
-/// One integration panel with its airfoil constants.
+/// One integration panel with its section model: QPROP's linear constants or references to polars.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 #[allow(missing_docs)]
@@ -37,8 +45,30 @@ pub struct PanelGpu {
     pub clcd0: f32,
     pub reref: f32,
     pub reexp: f32,
+    /// The linear model's CM0, or the offset added to a table's cm.
     pub cm0: f32,
+    /// [`KIND_LINEAR`] or [`KIND_TABLE`].
+    pub kind: u32,
+    /// Tables: first vec4 in the tables buffer of the inboard station's polar block.
+    pub inner_offset: u32,
+    /// Tables: Reynolds numbers (tables) of the inboard polar.
+    pub inner_n_re: u32,
+    /// Tables: the outboard station's polar block.
+    pub outer_offset: u32,
+    /// Tables: Reynolds numbers of the outboard polar.
+    pub outer_n_re: u32,
+    /// Tables: weight of the outboard polar in the radial blend.
+    pub outer_weight: f32,
+    /// Zero-lift angle [rad] of the section (blended for tables): QPROP's ψ start.
+    pub alpha0: f32,
+    pub _pad0: u32,
 }
+
+/// `PanelGpu::kind` of QPROP's linear model (the constants `cl0` … `cm0`).
+pub const KIND_LINEAR: u32 = 0;
+/// `PanelGpu::kind` of tabulated polars (`inner_*`, `outer_*`, `outer_weight`, `cm0` as the
+/// offset to the tables' cm, `alpha0`).
+pub const KIND_TABLE: u32 = 1;
 
 /// One job: a blade at its rpm, free or fixed.
 #[repr(C)]
@@ -58,6 +88,12 @@ pub struct DesignGpu {
     pub mode: u32,
     pub panel_offset: u32,
     pub n_panels: u32,
+    /// The design's first point in the points buffer (its J list follows in order).
+    pub point_offset: u32,
+    /// The design's points.
+    pub n_points: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// One operating point.

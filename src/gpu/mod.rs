@@ -6,20 +6,39 @@
 pub mod layout;
 
 use crate::batch::{point_result, BladeMode, PointResult};
-use crate::physics::{Loads, PointStatus, Solved};
+use crate::physics::{Airfoil, Loads, PointStatus, Polar, SectionModel, Solved};
 use crate::sweep::backend::{Backend, Job};
-use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu};
+use bytemuck::Zeroable;
+use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// The WGSL source of the trim kernel.
 pub const TRIM_SHADER: &str = include_str!("../../shaders/trim.wgsl");
+/// The tag of the kernel's lines that call the tabulated model.
+const TABLE_LINE_TAG: &str = "// tables";
+
+/// The kernel's source: whole (`tables`), or without the lines that call the tabulated model, so a
+/// linear-only pipeline does not compile the table code (lavapipe takes tens of seconds over it).
+pub fn shader_source(tables: bool) -> String {
+    if tables {
+        return TRIM_SHADER.to_string();
+    }
+    TRIM_SHADER
+        .lines()
+        .filter(|l| !l.trim_end().ends_with(TABLE_LINE_TAG))
+        .flat_map(|l| [l, "\n"])
+        .collect()
+}
 /// Panels per blade the kernel's per-invocation ψ cache holds (`MAX_PANELS` in the shader).
 pub const MAX_PANELS: usize = 64;
 const WORKGROUP: u32 = 64;
 /// Points per dispatch: bounded so one dispatch stays well inside driver watchdogs.
 const MAX_POINTS_PER_DISPATCH: usize = 1 << 18;
+/// Storage buffers the kernel binds (panels, designs, points, results, tables): one over WebGPU's
+/// downlevel minimum of 4, inside every desktop and mobile driver's limit.
+const STORAGE_BUFFERS: u32 = 5;
 
 /// A wgpu error as one line (its Display spans several).
 fn one_line(e: impl std::fmt::Display) -> String {
@@ -57,20 +76,28 @@ pub struct AdapterSummary {
     pub software: bool,
 }
 
+/// Storage buffers sized by the inputs: panels, designs, points, tables.
+const INPUTS: usize = 4;
+
 struct Buffers {
-    capacity: [u64; 3],
+    capacity: [u64; INPUTS],
     panels: wgpu::Buffer,
     designs: wgpu::Buffer,
     points: wgpu::Buffer,
+    tables: wgpu::Buffer,
     results: wgpu::Buffer,
     staging: wgpu::Buffer,
 }
 
-/// The wgpu device, pipeline and reusable buffers.
+/// The wgpu device, pipelines and reusable buffers.
 pub struct GpuContext {
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// The kernel without the tabulated model.
     pipeline: wgpu::ComputePipeline,
+    /// The whole kernel, built on the first dispatch with tables (an error is kept and returned).
+    table_pipeline: std::sync::OnceLock<Result<wgpu::ComputePipeline, String>>,
+    pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     buffers: Mutex<Option<Buffers>>,
@@ -79,6 +106,31 @@ pub struct GpuContext {
     /// The adapter.
     pub adapter: AdapterSummary,
     timings: Mutex<GpuTimings>,
+}
+
+/// Compiles the kernel (with or without the tabulated model) into a compute pipeline.
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    tables: bool,
+) -> Result<wgpu::ComputePipeline, String> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("trim.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(shader_source(tables).into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(if tables { "trim (tables)" } else { "trim" }),
+        layout: Some(layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(one_line(e)),
+        None => Ok(pipeline),
+    }
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -131,12 +183,19 @@ impl GpuContext {
     pub fn from_adapter(adapter: &wgpu::Adapter) -> Result<GpuContext, String> {
         let info = adapter.get_info();
         let limits = adapter.limits();
+        if limits.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS {
+            return Err(format!(
+                "{} allows {} storage buffers per shader stage; the trim kernel needs {STORAGE_BUFFERS}",
+                info.name, limits.max_storage_buffers_per_shader_stage
+            ));
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("freepitch"),
             required_features: wgpu::Features::empty(),
             required_limits: wgpu::Limits {
                 max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
                 max_buffer_size: limits.max_buffer_size,
+                max_storage_buffers_per_shader_stage: STORAGE_BUFFERS,
                 ..wgpu::Limits::downlevel_defaults()
             },
             ..Default::default()
@@ -145,11 +204,6 @@ impl GpuContext {
         let lost = Arc::new(AtomicBool::new(false));
         let flag = lost.clone();
         device.set_device_lost_callback(move |_, _| flag.store(true, Ordering::SeqCst));
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("trim.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(TRIM_SHADER.into()),
-        });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trim"),
             entries: &[
@@ -167,6 +221,7 @@ impl GpuContext {
                 storage_entry(2, true),
                 storage_entry(3, true),
                 storage_entry(4, false),
+                storage_entry(5, true),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -174,21 +229,8 @@ impl GpuContext {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("trim"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!(
-                "the trim shader failed to build on {}: {}",
-                info.name,
-                one_line(e)
-            ));
-        }
+        let pipeline = build_pipeline(&device, &pipeline_layout, false)
+            .map_err(|e| format!("the trim shader failed to build on {}: {e}", info.name))?;
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("params"),
             size: std::mem::size_of::<ParamsGpu>() as u64,
@@ -204,6 +246,8 @@ impl GpuContext {
             device,
             queue,
             pipeline,
+            table_pipeline: std::sync::OnceLock::new(),
+            pipeline_layout,
             layout,
             params,
             buffers: Mutex::new(None),
@@ -224,6 +268,24 @@ impl GpuContext {
         })
     }
 
+    /// The pipeline for a dispatch: the whole kernel if it has tables (built on first use).
+    fn pipeline_for(&self, tables: bool) -> Result<&wgpu::ComputePipeline, String> {
+        if !tables {
+            return Ok(&self.pipeline);
+        }
+        self.table_pipeline
+            .get_or_init(|| {
+                build_pipeline(&self.device, &self.pipeline_layout, true).map_err(|e| {
+                    format!(
+                        "the trim shader with tables failed to build on {}: {e}",
+                        self.adapter.name
+                    )
+                })
+            })
+            .as_ref()
+            .map_err(|e| e.clone())
+    }
+
     /// Timings accumulated so far.
     pub fn timings(&self) -> GpuTimings {
         *self.timings.lock().expect("timings lock")
@@ -231,16 +293,16 @@ impl GpuContext {
 
     fn ensure_buffers(
         &self,
-        need: [u64; 3],
+        need: [u64; INPUTS],
         points: u64,
     ) -> std::sync::MutexGuard<'_, Option<Buffers>> {
         let mut guard = self.buffers.lock().expect("buffer lock");
         let fits = guard.as_ref().is_some_and(|b| {
-            (0..3).all(|k| b.capacity[k] >= need[k]) && b.results.size() >= points * 32
+            (0..INPUTS).all(|k| b.capacity[k] >= need[k]) && b.results.size() >= points * 32
         });
         if !fits {
             let grow = |n: u64| n.next_power_of_two().max(256);
-            let cap = [grow(need[0]), grow(need[1]), grow(need[2])];
+            let cap = need.map(grow);
             let storage = |label, size| {
                 self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(label),
@@ -257,6 +319,7 @@ impl GpuContext {
                 panels: storage("panels", cap[0]),
                 designs: storage("designs", cap[1]),
                 points: storage("points", cap[2]),
+                tables: storage("tables", cap[3]),
                 results: storage("results", out_size),
                 staging: self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("staging"),
@@ -279,6 +342,7 @@ impl GpuContext {
         let mut panels = Vec::new();
         let mut designs = Vec::with_capacity(jobs.len());
         let mut points = Vec::new();
+        let mut polars = PolarPack::default();
         for (k, j) in jobs.iter().enumerate() {
             if j.blade.panels.len() > MAX_PANELS {
                 return Err(format!(
@@ -303,29 +367,45 @@ impl GpuContext {
                 mode,
                 panel_offset: panels.len() as u32,
                 n_panels: j.blade.panels.len() as u32,
+                point_offset: points.len() as u32,
+                n_points: j.speeds.len() as u32,
+                _pad0: 0,
+                _pad1: 0,
             });
             for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
-                let Some(a) = a.linear() else {
-                    return Err("the GPU kernel has no tabulated polars yet".into());
-                };
-                panels.push(PanelGpu {
+                let mut g = PanelGpu {
                     r: p.r as f32,
                     dr: p.dr as f32,
                     chord: p.chord as f32,
                     beta: p.beta as f32,
                     arm: p.arm as f32,
-                    cl0: a.cl0 as f32,
-                    cla: a.cla as f32,
-                    clmin: a.clmin as f32,
-                    clmax: a.clmax as f32,
-                    cd0: a.cd0 as f32,
-                    cd2u: a.cd2u as f32,
-                    cd2l: a.cd2l as f32,
-                    clcd0: a.clcd0 as f32,
-                    reref: a.reref as f32,
-                    reexp: a.reexp as f32,
-                    cm0: a.cm0 as f32,
-                });
+                    alpha0: a.alpha_zero_lift() as f32,
+                    ..PanelGpu::zeroed()
+                };
+                match a {
+                    Airfoil::Linear(a) => {
+                        g.kind = KIND_LINEAR;
+                        g.cl0 = a.cl0 as f32;
+                        g.cla = a.cla as f32;
+                        g.clmin = a.clmin as f32;
+                        g.clmax = a.clmax as f32;
+                        g.cd0 = a.cd0 as f32;
+                        g.cd2u = a.cd2u as f32;
+                        g.cd2l = a.cd2l as f32;
+                        g.clcd0 = a.clcd0 as f32;
+                        g.reref = a.reref as f32;
+                        g.reexp = a.reexp as f32;
+                        g.cm0 = a.cm0 as f32;
+                    }
+                    Airfoil::Table(t) => {
+                        g.kind = KIND_TABLE;
+                        (g.inner_offset, g.inner_n_re) = polars.block(&t.inner)?;
+                        (g.outer_offset, g.outer_n_re) = polars.block(&t.outer)?;
+                        g.outer_weight = t.outer_weight as f32;
+                        g.cm0 = t.cm_offset as f32;
+                    }
+                }
+                panels.push(g);
             }
             points.extend(j.speeds.iter().map(|&v| PointGpu {
                 design: k as u32,
@@ -335,22 +415,25 @@ impl GpuContext {
         if points.is_empty() {
             return Ok(jobs.iter().map(|_| Vec::new()).collect());
         }
+        // A binding may not be empty: a dispatch without tables binds one zero.
+        let has_tables = !polars.tables.is_empty();
+        if !has_tables {
+            polars.tables.push([0.0; 4]);
+        }
         let bytes = [
             std::mem::size_of_val(panels.as_slice()) as u64,
             std::mem::size_of_val(designs.as_slice()) as u64,
             std::mem::size_of_val(points.as_slice()) as u64,
+            std::mem::size_of_val(polars.tables.as_slice()) as u64,
         ];
         let out_bytes = (points.len() * std::mem::size_of::<PointOutGpu>()) as u64;
-        if bytes
-            .iter()
-            .chain([&out_bytes])
-            .any(|&b| b > self.max_binding)
-        {
+        let largest = bytes.iter().chain([&out_bytes]).copied().max().unwrap_or(0);
+        if largest > self.max_binding {
             // Split the jobs so every buffer fits the adapter's storage-binding limit.
             if jobs.len() < 2 {
                 return Err(format!(
-                    "one job needs {out_bytes} bytes, over the adapter's {} byte storage binding",
-                    self.max_binding
+                    "one job needs a {largest} byte buffer (its polars' tables: {} bytes), over the adapter's {} byte storage binding",
+                    bytes[3], self.max_binding
                 ));
             }
             let (a, b) = jobs.split_at(jobs.len() / 2);
@@ -358,6 +441,7 @@ impl GpuContext {
             out.extend(self.solve_jobs(b)?);
             return Ok(out);
         }
+        let pipeline = self.pipeline_for(has_tables)?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope_v = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let guard = self.ensure_buffers(bytes, points.len() as u64);
@@ -368,6 +452,8 @@ impl GpuContext {
             .write_buffer(&buf.designs, 0, bytemuck::cast_slice(&designs));
         self.queue
             .write_buffer(&buf.points, 0, bytemuck::cast_slice(&points));
+        self.queue
+            .write_buffer(&buf.tables, 0, bytemuck::cast_slice(&polars.tables));
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trim"),
             layout: &self.layout,
@@ -392,15 +478,37 @@ impl GpuContext {
                     binding: 4,
                     resource: buf.results.as_entire_binding(),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: buf.tables.as_entire_binding(),
+                },
             ],
         });
         let t_upload = t0.elapsed().as_secs_f64();
         // Dispatches of at most MAX_POINTS_PER_DISPATCH points; the host packs and queues the next
         // while the GPU runs the previous (wgpu's single queue runs copies and compute in order).
+        // With tables, one dispatch per J, one invocation per design, each trim starting from the
+        // design's previous points as the CPU path does (a table's moment curve can hold several
+        // stable trims: the one continuous in J is taken). A loop over J inside the kernel would
+        // run into lavapipe's cap on an invocation's loop iterations.
+        let per_design = has_tables;
+        let (items, steps) = if per_design {
+            let longest = jobs.iter().map(|j| j.speeds.len()).max().unwrap_or(0);
+            (jobs.len(), longest)
+        } else {
+            (points.len(), 1)
+        };
+        let mut dispatches = Vec::new();
+        for j_index in 0..steps {
+            let mut offset = 0usize;
+            while offset < items {
+                let n = (items - offset).min(MAX_POINTS_PER_DISPATCH);
+                dispatches.push((j_index, offset, n));
+                offset += n;
+            }
+        }
         let t1 = Instant::now();
-        let mut offset = 0usize;
-        while offset < points.len() {
-            let n = (points.len() - offset).min(MAX_POINTS_PER_DISPATCH);
+        for (j_index, offset, n) in dispatches {
             let groups = (n as u32).div_ceil(WORKGROUP);
             let (gx, gy) = if groups <= 65_535 {
                 (groups, 1)
@@ -411,7 +519,11 @@ impl GpuContext {
                 n_points: n as u32,
                 row_stride: gx * WORKGROUP,
                 point_offset: offset as u32,
-                _pad: 0,
+                per_design: u32::from(per_design),
+                j_index: j_index as u32,
+                _pad0: 0,
+                _pad1: 0,
+                _pad2: 0,
             };
             self.queue
                 .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -425,12 +537,11 @@ impl GpuContext {
                     label: Some("trim"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
             self.queue.submit([enc.finish()]);
-            offset += n;
         }
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
@@ -520,6 +631,65 @@ impl GpuContext {
         t.readback_s += t2.elapsed().as_secs_f64();
         t.points += points.len() as u64;
         Ok(out)
+    }
+}
+
+/// Reynolds numbers one polar may hold on the GPU (`MAX_RE` in the shader: two vec4 of ln Re).
+pub const MAX_RE: usize = 8;
+
+/// The polars of one dispatch, each once (shared `Arc`s: a space's designs all hold the base
+/// design's), as blocks of the tables buffer (vec4 of f32): two vec4 of the polar's ln Re (zero
+/// padded), then per table, per α interval i, per coefficient (cl, cd, cm) the Hermite data of
+/// the interval, (y_i, dy/dα_i, y_i+1, dy/dα_i+1), from [`Polar::nodes`]. One wide load per
+/// lookup keeps the kernel's compile time and memory traffic down (the tables take twice the
+/// nodes' f32, ~69 KB per Reynolds number). A panel refers to a block by (offset, number of Re).
+#[derive(Default)]
+struct PolarPack {
+    seen: Vec<(Arc<Polar>, u32)>,
+    tables: Vec<[f32; 4]>,
+}
+
+impl PolarPack {
+    /// (offset, number of Re) of `polar`'s block, packing it on first sight.
+    fn block(&mut self, polar: &Arc<Polar>) -> Result<(u32, u32), String> {
+        use crate::physics::polar::{ALPHA_NODES, NODE_WIDTH};
+        let n_re = polar.ln_re.len();
+        if let Some((_, offset)) = self.seen.iter().find(|(p, _)| Arc::ptr_eq(p, polar)) {
+            return Ok((*offset, n_re as u32));
+        }
+        if !(1..=MAX_RE).contains(&n_re) {
+            return Err(format!(
+                "polar {}: {n_re} Reynolds numbers; the GPU kernel holds 1 to {MAX_RE}",
+                polar.name
+            ));
+        }
+        let offset = self.tables.len();
+        let end = offset + 2 + n_re * (ALPHA_NODES - 1) * 3;
+        let offset = u32::try_from(offset)
+            .ok()
+            .filter(|_| u32::try_from(end).is_ok())
+            .ok_or_else(|| "the polars' tables exceed 2^32 entries".to_string())?;
+        let mut header = [0.0f32; 2 * 4];
+        for (h, x) in header.iter_mut().zip(&polar.ln_re) {
+            *h = *x as f32;
+        }
+        self.tables
+            .push([header[0], header[1], header[2], header[3]]);
+        self.tables
+            .push([header[4], header[5], header[6], header[7]]);
+        let n = &polar.nodes;
+        for k in 0..n_re {
+            for i in 0..ALPHA_NODES - 1 {
+                let node = (k * ALPHA_NODES + i) * NODE_WIDTH;
+                for c in 0..3 {
+                    let (a, b) = (node + 2 * c, node + NODE_WIDTH + 2 * c);
+                    self.tables
+                        .push([n[a] as f32, n[a + 1] as f32, n[b] as f32, n[b + 1] as f32]);
+                }
+            }
+        }
+        self.seen.push((polar.clone(), offset));
+        Ok((offset, n_re as u32))
     }
 }
 
@@ -624,5 +794,67 @@ pub fn choose_backend(
                 )),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::polar::{PolarData, ALPHA_NODES, DEFAULT_CD_MAX, NODE_WIDTH};
+
+    fn polar(res: &[f64]) -> Arc<Polar> {
+        let data = res
+            .iter()
+            .map(|&re| {
+                let alpha_deg: Vec<f64> = (-10..=12).map(|a| a as f64).collect();
+                PolarData {
+                    re,
+                    cl: alpha_deg.iter().map(|a| 0.3 + 0.1 * a).collect(),
+                    cd: alpha_deg.iter().map(|a| 0.01 + 1e-4 * a * a).collect(),
+                    cm: alpha_deg.iter().map(|a| -0.05 - 1e-3 * a).collect(),
+                    alpha_deg,
+                }
+            })
+            .collect();
+        Arc::new(Polar::new("test", data, 0.25, DEFAULT_CD_MAX).unwrap())
+    }
+
+    #[test]
+    fn polars_are_packed_once_with_their_ln_re_and_interval_data() {
+        let (a, b) = (polar(&[6e4, 2e5]), polar(&[1e5]));
+        let mut pack = PolarPack::default();
+        assert_eq!(pack.block(&a).unwrap(), (0, 2));
+        let block_a = 2 + 2 * (ALPHA_NODES - 1) * 3;
+        assert_eq!(pack.tables.len(), block_a);
+        assert_eq!(pack.block(&b).unwrap(), (block_a as u32, 1));
+        // The same Arc again: no new block.
+        assert_eq!(pack.block(&a.clone()).unwrap(), (0, 2));
+        assert_eq!(pack.tables.len(), block_a + 2 + (ALPHA_NODES - 1) * 3);
+        assert_eq!(
+            pack.tables[0][..2],
+            [6e4f64.ln() as f32, 2e5f64.ln() as f32]
+        );
+        assert_eq!(pack.tables[0][2..], [0.0, 0.0]);
+        // Table 1, interval 700, cm: values and slopes of nodes 700 and 701.
+        let (k, i, c) = (1, 700, 2);
+        let n = &a.nodes;
+        let node = (k * ALPHA_NODES + i) * NODE_WIDTH + 2 * c;
+        let expect = [
+            n[node],
+            n[node + 1],
+            n[node + NODE_WIDTH],
+            n[node + NODE_WIDTH + 1],
+        ];
+        let got = pack.tables[2 + (k * (ALPHA_NODES - 1) + i) * 3 + c];
+        for (g, e) in got.iter().zip(expect) {
+            assert_eq!(*g, e as f32);
+        }
+    }
+
+    #[test]
+    fn a_polar_with_too_many_reynolds_numbers_is_refused() {
+        let res: Vec<f64> = (0..=MAX_RE).map(|k| 5e4 * (k + 1) as f64).collect();
+        let err = PolarPack::default().block(&polar(&res)).unwrap_err();
+        assert!(err.contains("Reynolds numbers"), "{err}");
     }
 }
