@@ -125,12 +125,25 @@ pub fn solve_speeds<A: SectionModel>(
     speeds: &[f64],
     mode: BladeMode,
 ) -> Vec<PointResult> {
+    // Every evaluation gives every section QPROP's own root (the one its ψ₀ leads to), so where a
+    // section has several roots the loads at a given δβ are QPROP's whatever the trim evaluated
+    // before: the GPU kernel, which solves each point on its own from δβ = 0, then trims the same
+    // function of δβ. (Warm starts along the trim landed on other roots than QPROP's, depending on
+    // the path: issue 4.)
+    solve_speeds_with(blade, fluid, rpm, speeds, mode, PsiCache::cold())
+}
+
+/// [`solve_speeds`] with a given (cold) ψ cache: [`PsiCache::strictly_cold`] is the reference the
+/// anchored starts of [`PsiCache::cold`] are checked against.
+pub fn solve_speeds_with<A: SectionModel>(
+    blade: &Blade<A>,
+    fluid: &Fluid,
+    rpm: f64,
+    speeds: &[f64],
+    mode: BladeMode,
+    mut cache: PsiCache,
+) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(speeds.len());
-    // Every evaluation solves every section from QPROP's own ψ₀, so where a section has several roots
-    // the loads at a given δβ are QPROP's whatever the trim evaluated before: the GPU kernel, which
-    // solves each point on its own from δβ = 0, then trims the same function of δβ. (Warm starts
-    // along the trim landed on other roots than QPROP's, depending on the path: issue 4.)
-    let mut cache = PsiCache::cold();
     // Trim start: the previous point's δβ, extrapolated along V from the two before it when both
     // trimmed freely (a first-order predictor saves about one blade evaluation per point).
     let mut history: Vec<(f64, f64)> = Vec::new();

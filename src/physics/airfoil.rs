@@ -19,6 +19,11 @@ pub trait SectionModel: Sync + Send {
     fn alpha_zero_lift(&self) -> f64;
     /// Chord fraction of the aerodynamic centre (0.25 by default).
     fn x_ac(&self) -> f64;
+    /// Distance [rad] from `alpha` to the nearest angle where the model's lift jumps (QPROP's stall
+    /// switch); infinite for a model without jumps.
+    fn switch_distance(&self, _alpha: f64, _mach: f64) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// QPROP's linear airfoil model with a constant CM0.
@@ -169,6 +174,14 @@ impl SectionModel for LinearAirfoil {
         -self.cl0 / self.cla
     }
 
+    fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
+        // (cl0 + cla·α)/√(1 − M²) reaches clmax or clmin.
+        let pg = (1.0 - mach * mach).sqrt();
+        let a_max = (self.clmax * pg - self.cl0) / self.cla;
+        let a_min = (self.clmin * pg - self.cl0) / self.cla;
+        (alpha - a_max).abs().min((alpha - a_min).abs())
+    }
+
     fn x_ac(&self) -> f64 {
         self.x_ac
     }
@@ -293,6 +306,13 @@ impl SectionModel for Airfoil {
         match self {
             Airfoil::Linear(a) => a.x_ac(),
             Airfoil::Table(t) => t.x_ac(),
+        }
+    }
+
+    fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
+        match self {
+            Airfoil::Linear(a) => a.switch_distance(alpha, mach),
+            Airfoil::Table(_) => f64::INFINITY,
         }
     }
 }

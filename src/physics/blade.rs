@@ -87,6 +87,8 @@ pub struct PsiCache {
     roots: Vec<CachedRoot>,
     /// Keep no roots: every evaluation starts every section from QPROP's ψ₀.
     cold: bool,
+    /// With `cold`: never start from an anchor (the reference the anchored path is checked against).
+    strict: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -103,20 +105,50 @@ enum CachedRoot {
     },
     /// No root existed; the closest approach ψ.
     NoRoot(f64),
+    /// A cold cache's robust root from QPROP's ψ₀ at (δβ, V), with dψ/dδβ and its stall state: a later
+    /// evaluation at the same V and nearby δβ may start from it (see [`PsiCache::cold`]).
+    Anchor {
+        psi: f64,
+        dpsi_ddbeta: f64,
+        dbeta: f64,
+        v: f64,
+        stalled: bool,
+    },
 }
+
+/// Largest |Δδβ| [rad] from an anchor at which a cold cache starts from it.
+const ANCHOR_WINDOW: f64 = 0.02;
+/// Largest distance [rad] of the root found from an anchor to its first-order prediction.
+const ANCHOR_TOL: f64 = 1e-3;
 
 impl PsiCache {
     /// An empty cache: the next evaluation starts every panel from QPROP's own ψ₀.
     pub fn new() -> Self {
         Self::default()
     }
-    /// A cache that stays cold: every evaluation solves every section from QPROP's own ψ₀, so the loads
-    /// are a function of (δβ, condition) alone, whatever was evaluated before (the sweep's choice: its
-    /// GPU twin, which takes another path to the same trim, then lands on the same roots).
+    /// A cache that stays cold: every evaluation gives every section the root QPROP's own ψ₀ leads to,
+    /// so the loads are a function of (δβ, condition) alone, whatever was evaluated before (the sweep's
+    /// choice: its GPU twin, which takes another path to the same trim, then lands on the same roots).
+    /// To save Newton iterations a later evaluation at the same speed and within 0.02 rad of δβ starts
+    /// from the cold root (predicted by dψ/dδβ) when Newton's path from ψ₀ to it was robust — every
+    /// iterate on one side of the stall switch and every slope of the root's sign and at least a
+    /// quarter of its size, so the path moves continuously with δβ — and the root found is the
+    /// continuation (same stall state, within 1e-3 rad of the prediction); otherwise it solves from ψ₀
+    /// again. tests/sweep.rs checks that this gives the pure cold results on the shipped spaces.
     pub fn cold() -> Self {
         PsiCache {
             roots: Vec::new(),
             cold: true,
+            strict: false,
+        }
+    }
+    /// A cold cache that never starts from an anchor: every section solved from QPROP's ψ₀ at every
+    /// evaluation (the reference for [`PsiCache::cold`]'s anchored starts).
+    pub fn strictly_cold() -> Self {
+        PsiCache {
+            roots: Vec::new(),
+            cold: true,
+            strict: true,
         }
     }
     /// Forget the warm starts.
@@ -151,7 +183,7 @@ impl<A: SectionModel> Blade<A> {
         let n = self.panels.len();
         let mut local = PsiCache::default();
         let cache = cache.unwrap_or(&mut local);
-        let warm = !cache.cold && cache.roots.len() == n;
+        let warm = cache.roots.len() == n;
         if !warm {
             cache.roots.clear();
             cache.roots.resize(n, CachedRoot::Cold);
@@ -163,51 +195,102 @@ impl<A: SectionModel> Blade<A> {
         let mut out = Loads::default();
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
             let prev = cache.roots[i];
-            let start = match prev {
-                CachedRoot::Cold => PsiStart::Qprop,
-                CachedRoot::Root {
-                    psi,
-                    dpsi_ddbeta,
-                    dbeta: at,
-                    v,
-                    dpsi_dv,
-                } => PsiStart::Warm(psi + dpsi_ddbeta * (dbeta - at) + dpsi_dv * (c.v_axial - v)),
-                CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
-            };
-            let sol = if with_derivative {
-                solve_section::<2, A>(dbeta, p, c, af, start)
-            } else {
-                solve_section::<1, A>(dbeta, p, c, af, start)
-            };
-            cache.roots[i] = match (sol.converged, sol.reversed) {
-                (true, false) => {
-                    // dψ/dV from the last root at another speed, corrected for the change of δβ.
-                    let dpsi_dv = match prev {
-                        CachedRoot::Root {
-                            psi,
-                            dpsi_ddbeta,
-                            dbeta: at,
-                            v,
-                            dpsi_dv,
-                        } => {
-                            if v != c.v_axial {
-                                (sol.psi - psi - dpsi_ddbeta * (dbeta - at)) / (c.v_axial - v)
+            let strict = cache.strict;
+            let sol = if cache.cold {
+                let solve = |start| {
+                    if with_derivative {
+                        solve_section::<2, A>(dbeta, p, c, af, start)
+                    } else {
+                        solve_section::<1, A>(dbeta, p, c, af, start)
+                    }
+                };
+                let anchored = match prev {
+                    CachedRoot::Anchor {
+                        psi,
+                        dpsi_ddbeta,
+                        dbeta: at,
+                        v,
+                        stalled,
+                    } if !strict && v == c.v_axial && (dbeta - at).abs() <= ANCHOR_WINDOW => {
+                        let pred = psi + dpsi_ddbeta * (dbeta - at);
+                        let s = solve(PsiStart::Warm(pred));
+                        (s.converged
+                            && !s.reversed
+                            && s.stalled == stalled
+                            && (s.psi - pred).abs() <= ANCHOR_TOL)
+                            .then_some(s)
+                    }
+                    _ => None,
+                };
+                match anchored {
+                    Some(s) => s,
+                    None => {
+                        let s = solve(PsiStart::Qprop);
+                        cache.roots[i] =
+                            if s.robust && s.converged && !s.reversed && with_derivative {
+                                CachedRoot::Anchor {
+                                    psi: s.psi,
+                                    dpsi_ddbeta: s.dpsi_ddbeta,
+                                    dbeta,
+                                    v: c.v_axial,
+                                    stalled: s.stalled,
+                                }
                             } else {
-                                dpsi_dv
-                            }
-                        }
-                        _ => 0.0,
-                    };
-                    CachedRoot::Root {
-                        psi: sol.psi,
-                        dpsi_ddbeta: sol.dpsi_ddbeta,
-                        dbeta,
-                        v: c.v_axial,
-                        dpsi_dv: if dpsi_dv.is_finite() { dpsi_dv } else { 0.0 },
+                                CachedRoot::Cold
+                            };
+                        s
                     }
                 }
-                (true, true) => CachedRoot::Cold,
-                (false, _) => CachedRoot::NoRoot(sol.psi),
+            } else {
+                let start = match prev {
+                    CachedRoot::Cold | CachedRoot::Anchor { .. } => PsiStart::Qprop,
+                    CachedRoot::Root {
+                        psi,
+                        dpsi_ddbeta,
+                        dbeta: at,
+                        v,
+                        dpsi_dv,
+                    } => {
+                        PsiStart::Warm(psi + dpsi_ddbeta * (dbeta - at) + dpsi_dv * (c.v_axial - v))
+                    }
+                    CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
+                };
+                let sol = if with_derivative {
+                    solve_section::<2, A>(dbeta, p, c, af, start)
+                } else {
+                    solve_section::<1, A>(dbeta, p, c, af, start)
+                };
+                cache.roots[i] = match (sol.converged, sol.reversed) {
+                    (true, false) => {
+                        // dψ/dV from the last root at another speed, corrected for the change of δβ.
+                        let dpsi_dv = match prev {
+                            CachedRoot::Root {
+                                psi,
+                                dpsi_ddbeta,
+                                dbeta: at,
+                                v,
+                                dpsi_dv,
+                            } => {
+                                if v != c.v_axial {
+                                    (sol.psi - psi - dpsi_ddbeta * (dbeta - at)) / (c.v_axial - v)
+                                } else {
+                                    dpsi_dv
+                                }
+                            }
+                            _ => 0.0,
+                        };
+                        CachedRoot::Root {
+                            psi: sol.psi,
+                            dpsi_ddbeta: sol.dpsi_ddbeta,
+                            dbeta,
+                            v: c.v_axial,
+                            dpsi_dv: if dpsi_dv.is_finite() { dpsi_dv } else { 0.0 },
+                        }
+                    }
+                    (true, true) => CachedRoot::Cold,
+                    (false, _) => CachedRoot::NoRoot(sol.psi),
+                };
+                sol
             };
             out.unconverged_sections += u32::from(!sol.converged);
             out.reversed_sections += u32::from(sol.reversed);

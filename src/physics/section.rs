@@ -209,6 +209,10 @@ const PSI_STEP_LIMIT: f64 = 0.1;
 /// a further 11 % of residuals but lets the correction step across QPROP's stall switch, where lift and
 /// drag jump: it moved a shipped-space point by Δη 2.4e-3.)
 const PSI_ACCEPT: f64 = 1e-6;
+/// Smallest distance [rad] of every Newton iterate from the lift model's jumps for the path to count
+/// as robust (2.5 times the 0.02 rad δβ window of an anchored start: a path moved by that window
+/// stays on its side of the stall switch).
+const ROBUST_SWITCH_MARGIN: f64 = 0.05;
 /// Newton iterations before the bracketing fallback.
 const PSI_NEWTON_ITERS: usize = 20;
 /// Samples of the bracketing scan over the full circle of ψ.
@@ -237,6 +241,12 @@ pub struct SectionSolution {
     pub dfa_ddbeta: f64,
     /// Total derivative of `ft` with δβ [N/m/rad].
     pub dft_ddbeta: f64,
+    /// Past CLmax/CLmin at the root.
+    pub stalled: bool,
+    /// Newton's path to this root is insensitive to small changes of δβ: every iterate on the same
+    /// side of the stall switch as the root and at least 0.05 rad from it, and every slope of the
+    /// root's sign and at least a quarter of its size (so no clipped step can flip direction).
+    pub robust: bool,
 }
 
 /// QPROP's initial ψ: max(atan2(Ua, Ut), β + δβ − α₀).
@@ -280,6 +290,8 @@ fn outputs<const N: usize>(
         ddm_ddbeta: total(&st.dm),
         dfa_ddbeta: total(&st.fa),
         dft_ddbeta: total(&st.ft),
+        stalled: st.stalled,
+        robust: false,
     }
 }
 
@@ -369,15 +381,29 @@ fn newton<const N: usize, A: SectionModel>(
     psi0: f64,
 ) -> Option<SectionSolution> {
     let mut psi = psi0;
+    // The path's slopes (smallest by size, and whether both signs occurred) and stall states.
+    let (mut min_slope, mut pos, mut neg) = (f64::INFINITY, false, false);
+    let (mut any_stalled, mut any_attached) = (false, false);
+    let mut min_switch = f64::INFINITY;
     for _ in 0..PSI_NEWTON_ITERS {
         let r = residual_n::<N, A>(psi, dbeta, p, c, af);
         let (res, slope) = (r.residual.v, r.residual.d[0]);
         if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
             return None;
         }
+        min_slope = min_slope.min(slope.abs());
+        pos |= slope > 0.0;
+        neg |= slope < 0.0;
+        any_stalled |= r.stalled;
+        any_attached |= !r.stalled;
+        min_switch = min_switch.min(af.switch_distance(r.alpha.v, r.mach.v));
         let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
         if step.abs() < PSI_ACCEPT {
-            return Some(outputs(&section_loads(&r, p, c, af), psi, step, true));
+            let mut sol = outputs(&section_loads(&r, p, c, af), psi, step, true);
+            let mixed = (pos && neg) || (any_stalled && any_attached);
+            sol.robust =
+                !mixed && min_slope >= 0.25 * slope.abs() && min_switch >= ROBUST_SWITCH_MARGIN;
+            return Some(sol);
         }
         psi += step;
     }
