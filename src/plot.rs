@@ -12,12 +12,13 @@ const RED: RGBColor = RGBColor(214, 39, 40);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const GREY: RGBColor = RGBColor(120, 120, 120);
 
-fn plot_err<E: std::fmt::Display>(e: E) -> Error {
+/// A plotters error as the library's.
+pub(crate) fn plot_err<E: std::fmt::Display>(e: E) -> Error {
     Error::invalid(format!("plot: {e}"))
 }
 
 /// The legend box every figure uses.
-fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
     position: SeriesLabelPosition,
 ) -> Result<()> {

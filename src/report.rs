@@ -152,13 +152,7 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
             html += &format!("<h2>{prov}</h2><pre>{}</pre>", escape(&text));
         }
     }
-    let mut svgs: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(dir, e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
-        .collect();
-    svgs.sort();
-    for p in svgs {
+    for p in svg_files(dir)? {
         let svg = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
         html += &format!(
             "<h2>{}</h2>{}",
@@ -203,16 +197,21 @@ pub fn svg_to_png(svg: &str) -> Result<Vec<u8>> {
         .map_err(|e| Error::invalid(format!("png: {e}")))
 }
 
-/// Writes NAME.png beside every NAME.svg of `dir`; returns how many.
-pub fn write_pngs(dir: &Path) -> Result<usize> {
-    let mut n = 0;
+/// The SVG files of `dir`, sorted by name.
+fn svg_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     let mut svgs: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "svg"))
         .collect();
     svgs.sort();
-    for p in svgs {
+    Ok(svgs)
+}
+
+/// Writes NAME.png beside every NAME.svg of `dir`; returns how many.
+pub fn write_pngs(dir: &Path) -> Result<usize> {
+    let mut n = 0;
+    for p in svg_files(dir)? {
         let svg = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
         let png = svg_to_png(&svg).map_err(|e| Error::file(&p, e.to_string()))?;
         let out = p.with_extension("png");

@@ -2,19 +2,9 @@
 //! legend promises, and `report.html` names every figure of its folder.
 
 use std::path::Path;
-use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_freepitch");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn ok(args: &[&str]) {
-    let o = Command::new(BIN).args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+mod cli_common;
+use cli_common::{ok, ROOT};
 
 fn svg(path: &Path, series: &[&str]) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

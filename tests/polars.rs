@@ -12,16 +12,23 @@ use freepitch::physics::{Airfoil, LinearAirfoil, PointStatus, Polar, SectionMode
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod cli_common;
+use cli_common::{ok_in, run_in};
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn clark_y() -> Polar {
-    let files: Vec<PathBuf> = [60000, 100000, 200000, 500000]
+/// The shipped Clark Y XFOIL polars, Re 60k to 500k.
+fn clark_y_files() -> Vec<PathBuf> {
+    [60000, 100000, 200000, 500000]
         .iter()
         .map(|re| root().join(format!("designs/airfoils/clarky_Re{re}_Ncrit9.txt")))
-        .collect();
-    load_polar(&files, 0.25, DEFAULT_CD_MAX).unwrap()
+        .collect()
+}
+
+fn clark_y() -> Polar {
+    load_polar(&clark_y_files(), 0.25, DEFAULT_CD_MAX).unwrap()
 }
 
 fn run(d: &Design, rpm: f64, js: &[f64], mode: BladeMode) -> Vec<PointResult> {
@@ -283,24 +290,21 @@ fn fit_polar_recovers_the_linear_constants_from_their_table() {
 fn fit_polar_of_xfoil_data_is_close_to_the_summary_table() {
     // SUMMARY_cm0.tsv (computed independently from the same XFOIL files): E325 at Re 5e5 has
     // cm0_fit 0.0499 and CLalpha 0.1107/deg over -2..4 deg, alpha_L0 0.138 deg.
-    let files: Vec<PathBuf> = [500000]
-        .iter()
-        .map(|re| root().join(format!("designs/airfoils/e325_Re{re}_Ncrit9.txt")))
-        .collect();
+    let files = [root().join("designs/airfoils/e325_Re500000_Ncrit9.txt")];
     let polar = load_polar(&files, 0.25, DEFAULT_CD_MAX).unwrap();
     let fit = fit_linear(&polar, 5e5).unwrap();
     let a = fit.airfoil;
+    // Measured: cla 0.1055/deg (our window, alpha0 - 2 .. alpha0 + 6 deg, reaches past the summary's
+    // -2 .. 4 into the flatter part), the fitted line's zero at 0.43 deg (the table's own zero, where
+    // the summary interpolates, is 0.14; E325's lift wiggles there), cm0 0.0513.
     assert!(
         (a.cla.to_radians() - 0.1107).abs() < 0.01,
         "cla {} /deg",
         a.cla.to_radians()
     );
-    assert!(
-        (-a.cl0 / a.cla).to_degrees().abs() < 0.5,
-        "alpha0 {}",
-        (-a.cl0 / a.cla).to_degrees()
-    );
-    assert!((a.cm0 - 0.0499).abs() < 0.01, "cm0 {}", a.cm0);
+    let alpha0 = (-a.cl0 / a.cla).to_degrees();
+    assert!((alpha0 - 0.138).abs() < 0.4, "alpha0 {alpha0}");
+    assert!((a.cm0 - 0.0499).abs() < 0.005, "cm0 {}", a.cm0);
     assert!(!fit.reexp_from_data && a.reexp == -0.5);
 }
 
@@ -438,17 +442,9 @@ fn polar_twin(dir: &Path, design: &str, cm0: f64) -> PathBuf {
         if line.starts_with('[') {
             skipping = line.trim() == "[airfoil]";
             if skipping {
-                let files: Vec<String> = [60000, 100000, 200000, 500000]
+                let files: Vec<String> = clark_y_files()
                     .iter()
-                    .map(|re| {
-                        format!(
-                            "{:?}",
-                            root()
-                                .join(format!("designs/airfoils/clarky_Re{re}_Ncrit9.txt"))
-                                .display()
-                                .to_string()
-                        )
-                    })
+                    .map(|f| format!("{:?}", f.display().to_string()))
                     .collect();
                 out.push_str(&format!("[polar]\nfiles = [{}]\n", files.join(", ")));
                 continue;
@@ -480,7 +476,6 @@ fn polar_twin(dir: &Path, design: &str, cm0: f64) -> PathBuf {
 fn simulate_and_mission_take_tables() {
     let dir = std::env::temp_dir().join(format!("freepitch-polar-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let exe = env!("CARGO_BIN_EXE_freepitch");
     // simulate: the shipped electric run on the 18-inch blade with Clark Y tables.
     let design = polar_twin(&dir, "heinzen-18in-80c.toml", 0.14);
     let sim = std::fs::read_to_string(root().join("designs/heinzen-dynamic-electric.sim.toml"))
@@ -490,15 +485,9 @@ fn simulate_and_mission_take_tables() {
             &format!("design = {:?}", design.display().to_string()),
         );
     std::fs::write(dir.join("run.sim.toml"), sim).unwrap();
-    let out = std::process::Command::new(exe)
-        .args(["simulate", "run.sim.toml", "--out", "sim", "--quiet"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    ok_in(
+        &dir,
+        &["simulate", "run.sim.toml", "--out", "sim", "--quiet"],
     );
     let csv = std::fs::read_to_string(dir.join("sim/timeseries_free.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
@@ -509,23 +498,17 @@ fn simulate_and_mission_take_tables() {
     // mission: the 80 mm DA4052 with Clark Y tables flies the shipped aircraft.
     // (cm0 is an offset to Clark Y's own cm of about -0.08: 0.12 makes it a reflexed section.)
     let prop = polar_twin(&dir, "da4052-40mm.toml", 0.12);
-    let out = std::process::Command::new(exe)
-        .args([
+    let aircraft = root().join("designs/serrano-dep-uav.aircraft.toml");
+    ok_in(
+        &dir,
+        &[
             "mission",
-            &root()
-                .join("designs/serrano-dep-uav.aircraft.toml")
-                .display()
-                .to_string(),
-        ])
-        .arg(&prop)
-        .args(["--out", "mission", "-q"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+            &aircraft.display().to_string(),
+            &prop.display().to_string(),
+            "--out",
+            "mission",
+            "-q",
+        ],
     );
     let designs = std::fs::read_to_string(dir.join("mission/mission_designs.csv")).unwrap();
     // Header, the free blade and its fixed twin; both fly the mission.
@@ -539,12 +522,11 @@ fn simulate_and_mission_take_tables() {
 
 #[test]
 fn fit_polar_cli_prints_a_design_block_and_refuses_bad_input() {
-    let exe = env!("CARGO_BIN_EXE_freepitch");
-    let file = root().join("designs/airfoils/e230_Re500000_Ncrit9.txt");
-    let out = std::process::Command::new(exe)
-        .args(["fit-polar", &file.display().to_string(), "--re", "500000"])
-        .output()
-        .unwrap();
+    let file = root()
+        .join("designs/airfoils/e230_Re500000_Ncrit9.txt")
+        .display()
+        .to_string();
+    let out = run_in(&root(), &["fit-polar", &file, "--re", "500000"]);
     assert!(
         out.status.success(),
         "{}",
@@ -555,19 +537,14 @@ fn fit_polar_cli_prints_a_design_block_and_refuses_bad_input() {
     let body = &text[text.find("[airfoil]").unwrap() + "[airfoil]".len()..];
     let af: LinearAirfoil = toml::from_str(body).unwrap();
     af.validate().unwrap();
-    // SUMMARY_cm0.tsv: E230 at Re 5e5 has cm0_fit 0.0399.
-    assert!((af.cm0 - 0.0399).abs() < 0.01, "cm0 {}", af.cm0);
+    // SUMMARY_cm0.tsv: E230 at Re 5e5 has cm0_fit 0.0399 (a line over -0.2 <= CL <= 0.6; ours is
+    // over alpha0 - 2 .. alpha0 + 6 deg and gives 0.0388).
+    assert!((af.cm0 - 0.0399).abs() < 0.005, "cm0 {}", af.cm0);
     for (args, needle) in [
         (vec!["fit-polar", "absent.txt", "--re", "1e5"], "absent.txt"),
-        (
-            vec!["fit-polar", &file.display().to_string(), "--re=-3"],
-            "--re",
-        ),
+        (vec!["fit-polar", file.as_str(), "--re=-3"], "--re"),
     ] {
-        let out = std::process::Command::new(exe)
-            .args(&args)
-            .output()
-            .unwrap();
+        let out = run_in(&root(), &args);
         assert!(!out.status.success());
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(

@@ -3,17 +3,8 @@
 
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_freepitch");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn ok(args: &[&str]) {
-    let o = Command::new(BIN).args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+mod cli_common;
+use cli_common::{ok, BIN, ROOT};
 
 #[test]
 fn report_pages_are_self_contained() {

@@ -3,10 +3,10 @@
 //! bad spaces are refused naming the key.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_freepitch");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+mod cli_common;
+use cli_common::{ok, run, BIN, ROOT};
 const OUTPUTS: [&str; 4] = [
     "points.csv",
     "fixed_points.csv",
@@ -16,20 +16,6 @@ const OUTPUTS: [&str; 4] = [
 
 fn space(name: &str) -> String {
     format!("{ROOT}/tests/data/spaces/{name}.space.toml")
-}
-
-fn run(args: &[&str]) -> Output {
-    let o = Command::new(BIN).args(args).output().expect("binary runs");
-    o
-}
-
-fn ok(args: &[&str]) {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 fn sweep(space: &str, out: &Path, extra: &[&str]) {

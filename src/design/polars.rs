@@ -370,7 +370,7 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
             })
             .collect()
     };
-    let a0 = polar_zero_lift(polar, re, lo, hi);
+    let a0 = polar.zero_lift_deg(re, lo, hi).unwrap_or(lo);
     let lin = sample((a0 - 2.0).max(lo), (a0 + 6.0).min(hi));
     if lin.len() < 3 {
         return Err(format!(
@@ -461,26 +461,6 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
         cm_rms,
         reexp_from_data,
     })
-}
-
-/// Zero-lift angle [deg] at `re` within [lo, hi]: the sign change of cl nearest 0°.
-fn polar_zero_lift(polar: &Polar, re: f64, lo: f64, hi: f64) -> f64 {
-    let cl = |a: f64| polar.coefficient(a.to_radians(), re, 0);
-    let step = crate::physics::polar::ALPHA_STEP_DEG;
-    let mut best: Option<f64> = None;
-    let mut a = lo;
-    while a < hi {
-        let b = (a + step).min(hi);
-        let (ca, cb) = (cl(a), cl(b));
-        if ca == 0.0 || ca * cb < 0.0 {
-            let root = a + (b - a) * ca / (ca - cb);
-            if best.is_none_or(|x: f64| root.abs() < x.abs()) {
-                best = Some(root);
-            }
-        }
-        a = b;
-    }
-    best.unwrap_or(lo)
 }
 
 /// The fit as a TOML `[airfoil]` block ready for a design file, with its provenance as comments.

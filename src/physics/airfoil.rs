@@ -226,8 +226,8 @@ impl SectionModel for TableSection {
     #[inline(always)]
     fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
         let pg = (T::cst(1.0) - mach * mach).sqrt();
-        let cl = self.blended(alpha, re, 0) / pg;
-        (cl, self.inner.outside_data(alpha.val(), re.val()))
+        // A table's lift is continuous (C¹) all round: nothing to flag as a stall switch.
+        (self.blended(alpha, re, 0) / pg, false)
     }
 
     #[inline(always)]

@@ -249,14 +249,20 @@ impl Polar {
             alpha_zero_lift: 0.0,
             data,
         };
-        polar.alpha_zero_lift = polar.zero_lift_angle(nearest);
+        // No zero lift in the data (a table of positive lift only): the lowest angle, a start below
+        // the lift curve, is the closest QPROP-like choice.
+        let (lo, hi) = polar.data_range_deg[nearest];
+        polar.alpha_zero_lift = polar
+            .zero_lift_deg(polar.re[nearest], lo, hi)
+            .unwrap_or(lo)
+            .to_radians();
         Ok(polar)
     }
 
-    /// Zero-lift angle [rad] of table `k`: the sign change of cl nearest α = 0 in the data range.
-    fn zero_lift_angle(&self, k: usize) -> f64 {
-        let (lo, hi) = self.data_range_deg[k];
-        let cl = |a_deg: f64| self.table_coefficient(k, a_deg.to_radians(), 0);
+    /// Zero-lift angle [deg] at `re` within [lo, hi] [deg]: the sign change of cl nearest 0°
+    /// (bisected), or `None` when cl keeps one sign there.
+    pub fn zero_lift_deg(&self, re: f64, lo: f64, hi: f64) -> Option<f64> {
+        let cl = |a_deg: f64| self.coefficient(a_deg.to_radians(), re, 0);
         let mut best: Option<f64> = None;
         let steps = ((hi - lo) / ALPHA_STEP_DEG).round() as usize;
         for i in 0..steps {
@@ -264,8 +270,7 @@ impl Polar {
             let a1 = (a0 + ALPHA_STEP_DEG).min(hi);
             let (c0, c1) = (cl(a0), cl(a1));
             if c0 == 0.0 || c0 * c1 < 0.0 {
-                let mut a = a0;
-                let mut b = a1;
+                let (mut a, mut b) = (a0, a1);
                 for _ in 0..60 {
                     let m = 0.5 * (a + b);
                     if cl(a) * cl(m) <= 0.0 {
@@ -280,14 +285,12 @@ impl Polar {
                 }
             }
         }
-        // No zero lift in the data (a table of positive lift only): the lowest angle, a start below
-        // the lift curve, is the closest QPROP-like choice.
-        best.unwrap_or(lo).to_radians()
+        best
     }
 
-    /// Coefficient `c` (0 cl, 1 cd, 2 cm) of table `k` at α [rad], in f64 (no Re or Mach terms).
-    pub fn table_coefficient(&self, k: usize, alpha: f64, c: usize) -> f64 {
-        let (i, t) = locate(alpha);
+    /// Coefficient `c` (0 cl, 1 cd, 2 cm) of table `k` on grid interval `i` at fraction `t`.
+    #[inline(always)]
+    fn node_hermite<T: Real>(&self, k: usize, i: usize, t: T, c: usize) -> T {
         let base = (k * ALPHA_NODES + i) * NODE_WIDTH + 2 * c;
         let n = &self.nodes;
         hermite(
@@ -300,12 +303,22 @@ impl Polar {
         )
     }
 
+    /// Coefficient `c` (0 cl, 1 cd, 2 cm) of table `k` at α [rad], in f64 (no Re or Mach terms).
+    pub fn table_coefficient(&self, k: usize, alpha: f64, c: usize) -> f64 {
+        let (i, t) = locate(alpha);
+        self.node_hermite(k, i, t, c)
+    }
+
     /// Table pair and weight of the upper table for a Reynolds number (ln Re linear, clamped).
     #[inline(always)]
     fn re_weight<T: Real>(&self, re: T) -> (usize, usize, Option<T>) {
         let last = self.re.len() - 1;
-        let x = re.val().max(1e-300).ln();
-        if last == 0 || x <= self.ln_re[0] {
+        if last == 0 || re.val() <= 0.0 {
+            return (0, 0, None);
+        }
+        let ln_re = re.ln();
+        let x = ln_re.val();
+        if x <= self.ln_re[0] {
             return (0, 0, None);
         }
         if x >= self.ln_re[last] {
@@ -315,7 +328,7 @@ impl Polar {
         while x >= self.ln_re[j + 1] {
             j += 1;
         }
-        let w = (re.ln() - T::cst(self.ln_re[j])).scale(1.0 / (self.ln_re[j + 1] - self.ln_re[j]));
+        let w = (ln_re - T::cst(self.ln_re[j])).scale(1.0 / (self.ln_re[j + 1] - self.ln_re[j]));
         (j, j + 1, Some(w))
     }
 
@@ -325,19 +338,7 @@ impl Polar {
         let (i, t0) = locate(alpha.val());
         let t = (alpha - T::cst(alpha.val() - t0 * ALPHA_STEP_DEG.to_radians()))
             .scale(1.0 / ALPHA_STEP_DEG.to_radians());
-        let h = ALPHA_STEP_DEG.to_radians();
-        let at = |k: usize| {
-            let base = (k * ALPHA_NODES + i) * NODE_WIDTH + 2 * c;
-            let n = &self.nodes;
-            hermite(
-                t,
-                h,
-                n[base],
-                n[base + 1],
-                n[base + NODE_WIDTH],
-                n[base + NODE_WIDTH + 1],
-            )
-        };
+        let at = |k: usize| self.node_hermite(k, i, t, c);
         let (lo, hi, w) = self.re_weight(re);
         match w {
             None => at(lo),
@@ -351,21 +352,6 @@ impl Polar {
                 }
             }
         }
-    }
-
-    /// Whether α [rad] lies beyond the data of the table nearest `re` (post-stall model).
-    pub fn outside_data(&self, alpha: f64, re: f64) -> bool {
-        let x = re.max(1e-300).ln();
-        let k = (0..self.re.len())
-            .min_by(|&a, &b| {
-                (self.ln_re[a] - x)
-                    .abs()
-                    .total_cmp(&(self.ln_re[b] - x).abs())
-            })
-            .unwrap_or(0);
-        let (lo, hi) = self.data_range_deg[k];
-        let a = wrap(alpha).to_degrees();
-        a < lo || a > hi
     }
 
     /// A polar sampled from the linear model at M = 0 on every node of the α grid at the given

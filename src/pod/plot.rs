@@ -2,7 +2,8 @@
 //! SVG as `<text>` with an estimated width, so no font files or system font libraries are needed).
 
 use super::PodResult;
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::plot::{legend, plot_err};
 use plotters::prelude::*;
 
 const SIZE: (u32, u32) = (800, 500);
@@ -16,10 +17,6 @@ const COLOURS: [RGBColor; 4] = [
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
 ];
-
-fn plot_err<E: std::fmt::Display>(e: E) -> Error {
-    Error::invalid(format!("plot: {e}"))
-}
 
 /// Energy fraction per mode on a log scale, with the kept K marked.
 pub(crate) fn energy_svg(pod: &PodResult) -> Result<String> {
@@ -74,13 +71,7 @@ pub(crate) fn energy_svg(pod: &PodResult) -> Result<String> {
                 pod.cumulative[pod.mode_count() - 1]
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLOURS[1]));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
@@ -132,13 +123,7 @@ pub(crate) fn modes_svg(pod: &PodResult) -> Result<String> {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(plot_err)?;
     }
     Ok(svg)
