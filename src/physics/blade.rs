@@ -85,10 +85,20 @@ pub struct SectionRecord {
 pub struct PsiCache {
     /// Each panel's last solve.
     roots: Vec<CachedRoot>,
-    /// Keep no roots: every evaluation starts every section from QPROP's ψ₀.
-    cold: bool,
-    /// With `cold`: never start from an anchor (the reference the anchored path is checked against).
-    strict: bool,
+    /// How evaluations start.
+    mode: CacheMode,
+}
+
+/// How a [`PsiCache`] starts each evaluation's sections.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum CacheMode {
+    /// From the previous evaluation's roots (predicted), wherever they came from.
+    #[default]
+    Warm,
+    /// QPROP's own root: from ψ₀, or from a robust cold root of the same speed (an anchor).
+    Cold,
+    /// From ψ₀ at every evaluation (the reference the anchored starts are checked against).
+    StrictlyCold,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -138,8 +148,7 @@ impl PsiCache {
     pub fn cold() -> Self {
         PsiCache {
             roots: Vec::new(),
-            cold: true,
-            strict: false,
+            mode: CacheMode::Cold,
         }
     }
     /// A cold cache that never starts from an anchor: every section solved from QPROP's ψ₀ at every
@@ -147,8 +156,7 @@ impl PsiCache {
     pub fn strictly_cold() -> Self {
         PsiCache {
             roots: Vec::new(),
-            cold: true,
-            strict: true,
+            mode: CacheMode::StrictlyCold,
         }
     }
     /// Forget the warm starts.
@@ -195,15 +203,14 @@ impl<A: SectionModel> Blade<A> {
         let mut out = Loads::default();
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
             let prev = cache.roots[i];
-            let strict = cache.strict;
-            let sol = if cache.cold {
-                let solve = |start| {
-                    if with_derivative {
-                        solve_section::<2, A>(dbeta, p, c, af, start)
-                    } else {
-                        solve_section::<1, A>(dbeta, p, c, af, start)
-                    }
-                };
+            let solve = |start| {
+                if with_derivative {
+                    solve_section::<2, A>(dbeta, p, c, af, start)
+                } else {
+                    solve_section::<1, A>(dbeta, p, c, af, start)
+                }
+            };
+            let sol = if cache.mode != CacheMode::Warm {
                 let anchored = match prev {
                     CachedRoot::Anchor {
                         psi,
@@ -211,7 +218,10 @@ impl<A: SectionModel> Blade<A> {
                         dbeta: at,
                         v,
                         stalled,
-                    } if !strict && v == c.v_axial && (dbeta - at).abs() <= ANCHOR_WINDOW => {
+                    } if cache.mode == CacheMode::Cold
+                        && v == c.v_axial
+                        && (dbeta - at).abs() <= ANCHOR_WINDOW =>
+                    {
                         let pred = psi + dpsi_ddbeta * (dbeta - at);
                         let s = solve(PsiStart::Warm(pred));
                         (s.converged
@@ -255,11 +265,7 @@ impl<A: SectionModel> Blade<A> {
                     }
                     CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
                 };
-                let sol = if with_derivative {
-                    solve_section::<2, A>(dbeta, p, c, af, start)
-                } else {
-                    solve_section::<1, A>(dbeta, p, c, af, start)
-                };
+                let sol = solve(start);
                 cache.roots[i] = match (sol.converged, sol.reversed) {
                     (true, false) => {
                         // dψ/dV from the last root at another speed, corrected for the change of δβ.

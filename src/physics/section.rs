@@ -391,18 +391,24 @@ fn newton<const N: usize, A: SectionModel>(
         if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
             return None;
         }
-        min_slope = min_slope.min(slope.abs());
-        pos |= slope > 0.0;
-        neg |= slope < 0.0;
-        any_stalled |= r.stalled;
-        any_attached |= !r.stalled;
-        min_switch = min_switch.min(af.switch_distance(r.alpha.v, r.mach.v));
+        // Only a solve with dψ/dδβ can become an anchor (PsiCache::cold): the fixed-pitch path
+        // (N = 1) skips the bookkeeping.
+        if N > 1 {
+            min_slope = min_slope.min(slope.abs());
+            pos |= slope > 0.0;
+            neg |= slope < 0.0;
+            any_stalled |= r.stalled;
+            any_attached |= !r.stalled;
+            min_switch = min_switch.min(af.switch_distance(r.alpha.v, r.mach.v));
+        }
         let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
         if step.abs() < PSI_ACCEPT {
             let mut sol = outputs(&section_loads(&r, p, c, af), psi, step, true);
             let mixed = (pos && neg) || (any_stalled && any_attached);
-            sol.robust =
-                !mixed && min_slope >= 0.25 * slope.abs() && min_switch >= ROBUST_SWITCH_MARGIN;
+            sol.robust = N > 1
+                && !mixed
+                && min_slope >= 0.25 * slope.abs()
+                && min_switch >= ROBUST_SWITCH_MARGIN;
             return Some(sol);
         }
         psi += step;
