@@ -2,8 +2,9 @@
 //! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre; the tabulated one
 //! reads polars ([`super::polar`]); [`Airfoil`] is either, per panel.
 
+use super::lanes::{F64x4, M4};
 use super::polar::Polar;
-use super::real::Real;
+use super::real::{Mask, Real, ScalarReal};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -12,9 +13,9 @@ use std::sync::Arc;
 pub trait SectionModel: Sync + Send {
     /// Lift coefficient and stall flag at `alpha` [rad], Reynolds number `re`, Mach `mach` (capped).
     /// Split from drag so the ψ iteration, which needs only lift, skips the drag.
-    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool);
+    fn lift<T: ScalarReal>(&self, alpha: T, re: T, mach: T) -> (T, bool);
     /// Drag and moment coefficients, given the lift `cl` and stall flag from [`SectionModel::lift`].
-    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T);
+    fn drag_moment<T: ScalarReal>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T);
     /// Zero-lift angle of attack [rad]; QPROP starts its ψ iteration from β − α₀.
     fn alpha_zero_lift(&self) -> f64;
     /// Chord fraction of the aerodynamic centre (0.25 by default).
@@ -23,6 +24,37 @@ pub trait SectionModel: Sync + Send {
     /// switch); infinite for a model without jumps.
     fn switch_distance(&self, _alpha: f64, _mach: f64) -> f64 {
         f64::INFINITY
+    }
+    /// QPROP's linear constants, when this is that model (the batched four-section solve takes
+    /// those).
+    fn linear(&self) -> Option<&LinearAirfoil> {
+        None
+    }
+}
+
+/// What the section solve asks of a section model, for one section ([`SectionModel`]s) or four
+/// ([`LinearConsts`] of four linear sections).
+pub trait SectionLift<T: Real> {
+    /// Lift coefficient and stall flags (see [`SectionModel::lift`]).
+    fn lift(&self, alpha: T, re: T, mach: T) -> (T, T::Mask);
+    /// Drag and moment coefficients (see [`SectionModel::drag_moment`]).
+    fn drag_moment(&self, alpha: T, cl: T, stalled: T::Mask, re: T, mach: T) -> (T, T);
+    /// Distance to the nearest lift jump (see [`SectionModel::switch_distance`]).
+    fn switch_distance(&self, alpha: T::Base, mach: T::Base) -> T::Base;
+}
+
+impl<T: ScalarReal, A: SectionModel> SectionLift<T> for A {
+    #[inline(always)]
+    fn lift(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+        SectionModel::lift(self, alpha, re, mach)
+    }
+    #[inline(always)]
+    fn drag_moment(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
+        SectionModel::drag_moment(self, alpha, cl, stalled, re, mach)
+    }
+    #[inline(always)]
+    fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
+        SectionModel::switch_distance(self, alpha, mach)
     }
 }
 
@@ -131,43 +163,146 @@ const MACH_CRIT: f64 = 0.70;
 /// QPROP's drag-rise factor: cd += 10 (M − Mcrit)³.
 const MACH_DRAG_FACTOR: f64 = 10.0;
 
-impl SectionModel for LinearAirfoil {
+/// QPROP's linear constants in the value type of a solve: `f64` for one section, [`F64x4`] for four
+/// (each lane its own section's constants). The one implementation of the linear model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearConsts<B> {
+    cl0: B,
+    cla: B,
+    clmin: B,
+    clmax: B,
+    cd0: B,
+    cd2u: B,
+    cd2l: B,
+    clcd0: B,
+    reref: B,
+    reexp: B,
+    cm0: B,
+}
+
+impl LinearConsts<f64> {
     #[inline(always)]
-    fn lift<T: Real>(&self, alpha: T, _re: T, mach: T) -> (T, bool) {
+    fn of(a: &LinearAirfoil) -> Self {
+        LinearConsts {
+            cl0: a.cl0,
+            cla: a.cla,
+            clmin: a.clmin,
+            clmax: a.clmax,
+            cd0: a.cd0,
+            cd2u: a.cd2u,
+            cd2l: a.cd2l,
+            clcd0: a.clcd0,
+            reref: a.reref,
+            reexp: a.reexp,
+            cm0: a.cm0,
+        }
+    }
+}
+
+impl LinearConsts<F64x4> {
+    /// The constants of four sections, one per lane.
+    pub fn gather(a: [&LinearAirfoil; 4]) -> Self {
+        let lanes = |f: fn(&LinearAirfoil) -> f64| F64x4(a.map(f));
+        LinearConsts {
+            cl0: lanes(|a| a.cl0),
+            cla: lanes(|a| a.cla),
+            clmin: lanes(|a| a.clmin),
+            clmax: lanes(|a| a.clmax),
+            cd0: lanes(|a| a.cd0),
+            cd2u: lanes(|a| a.cd2u),
+            cd2l: lanes(|a| a.cd2l),
+            clcd0: lanes(|a| a.clcd0),
+            reref: lanes(|a| a.reref),
+            reexp: lanes(|a| a.reexp),
+            cm0: lanes(|a| a.cm0),
+        }
+    }
+}
+
+impl<B: Real<Base = B>> LinearConsts<B> {
+    #[inline(always)]
+    fn lift<T: Real<Base = B, Mask = B::Mask>>(&self, alpha: T, mach: T) -> (T, B::Mask) {
         // Prandtl–Glauert on the linear lift; `mach` is capped upstream (M² ≤ 0.9).
         let pg = (T::cst(1.0) - mach * mach).sqrt();
-        let cl = (T::cst(self.cl0) + alpha.scale(self.cla)) / pg;
-        let alpha_cl0 = self.cl0 / self.cla;
-        // As QPROP: the stalled value drops the PG factor.
-        if cl.val() > self.clmax {
-            ((alpha - T::cst(alpha_cl0)).cos().scale(self.clmax), true)
-        } else if cl.val() < self.clmin {
-            ((alpha - T::cst(alpha_cl0)).cos().scale(self.clmin), true)
-        } else {
-            (cl, false)
+        let cl = (T::base(self.cl0) + alpha.scale_by(self.cla)) / pg;
+        let above = cl.gt(self.clmax);
+        let stalled = above | cl.lt(self.clmin);
+        if !stalled.any() {
+            return (cl, stalled);
         }
+        // As QPROP: the stalled value drops the PG factor.
+        let alpha_cl0 = self.cl0 / self.cla;
+        let limit = B::select(above, self.clmax, self.clmin);
+        let cl_stalled = (alpha - T::base(alpha_cl0)).cos().scale_by(limit);
+        (T::select(stalled, cl_stalled, cl), stalled)
     }
 
     #[inline(always)]
-    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
-        let cd2 = if cl.val() > self.clcd0 {
-            self.cd2u
-        } else {
-            self.cd2l
-        };
-        let dcl = cl - T::cst(self.clcd0);
-        let re_corr = (re.scale(1.0 / self.reref)).powf(self.reexp);
-        let mut cd = (T::cst(self.cd0) + dcl * dcl.scale(cd2)) * re_corr;
-        if mach.val() > MACH_CRIT {
+    fn drag_moment<T: Real<Base = B, Mask = B::Mask>>(
+        &self,
+        alpha: T,
+        cl: T,
+        stalled: B::Mask,
+        re: T,
+        mach: T,
+    ) -> (T, T) {
+        let cd2 = B::select(cl.gt(self.clcd0), self.cd2u, self.cd2l);
+        let dcl = cl - T::base(self.clcd0);
+        let re_corr = (re.scale_by(B::cst(1.0) / self.reref)).powf(self.reexp);
+        let mut cd = (T::base(self.cd0) + dcl * dcl.scale_by(cd2)) * re_corr;
+        let rise = mach.gt(B::cst(MACH_CRIT));
+        if rise.any() {
             let dm = mach - T::cst(MACH_CRIT);
-            cd = cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR);
+            cd = T::select(rise, cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR), cd);
         }
-        if stalled {
+        if stalled.any() {
             let alpha_cd0 = (self.clcd0 - self.cl0) / self.cla;
-            let s = (alpha - T::cst(alpha_cd0)).sin();
-            cd = cd + (s * s).scale(2.0);
+            let s = (alpha - T::base(alpha_cd0)).sin();
+            cd = T::select(stalled, cd + (s * s).scale(2.0), cd);
         }
-        (cd, T::cst(self.cm0))
+        (cd, T::base(self.cm0))
+    }
+
+    /// Zero-lift angle of attack −cl0/cla [rad].
+    #[inline(always)]
+    pub fn alpha_zero_lift(&self) -> B {
+        -self.cl0 / self.cla
+    }
+
+    #[inline(always)]
+    fn switch_distance(&self, alpha: B, mach: B) -> B {
+        // (cl0 + cla·α)/√(1 − M²) reaches clmax or clmin.
+        let pg = (B::cst(1.0) - mach * mach).sqrt();
+        let a_max = (self.clmax * pg - self.cl0) / self.cla;
+        let a_min = (self.clmin * pg - self.cl0) / self.cla;
+        (alpha - a_max).abs().min((alpha - a_min).abs())
+    }
+}
+
+impl<T: Real<Base = F64x4, Mask = M4>> SectionLift<T> for LinearConsts<F64x4> {
+    #[inline(always)]
+    fn lift(&self, alpha: T, _re: T, mach: T) -> (T, M4) {
+        LinearConsts::lift(self, alpha, mach)
+    }
+    #[inline(always)]
+    fn drag_moment(&self, alpha: T, cl: T, stalled: M4, re: T, mach: T) -> (T, T) {
+        LinearConsts::drag_moment(self, alpha, cl, stalled, re, mach)
+    }
+    #[inline(always)]
+    fn switch_distance(&self, alpha: F64x4, mach: F64x4) -> F64x4 {
+        LinearConsts::switch_distance(self, alpha, mach)
+    }
+}
+
+impl SectionModel for LinearAirfoil {
+    #[inline(always)]
+    fn lift<T: ScalarReal>(&self, alpha: T, _re: T, mach: T) -> (T, bool) {
+        LinearConsts::of(self).lift(alpha, mach)
+    }
+
+    #[inline(always)]
+    fn drag_moment<T: ScalarReal>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
+        LinearConsts::of(self).drag_moment(alpha, cl, stalled, re, mach)
     }
 
     fn alpha_zero_lift(&self) -> f64 {
@@ -175,15 +310,15 @@ impl SectionModel for LinearAirfoil {
     }
 
     fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
-        // (cl0 + cla·α)/√(1 − M²) reaches clmax or clmin.
-        let pg = (1.0 - mach * mach).sqrt();
-        let a_max = (self.clmax * pg - self.cl0) / self.cla;
-        let a_min = (self.clmin * pg - self.cl0) / self.cla;
-        (alpha - a_max).abs().min((alpha - a_min).abs())
+        LinearConsts::of(self).switch_distance(alpha, mach)
     }
 
     fn x_ac(&self) -> f64 {
         self.x_ac
+    }
+
+    fn linear(&self) -> Option<&LinearAirfoil> {
+        Some(self)
     }
 }
 
@@ -212,7 +347,7 @@ impl TableSection {
         }
     }
 
-    fn blended<T: Real>(&self, alpha: T, re: T, c: usize) -> T {
+    fn blended<T: ScalarReal>(&self, alpha: T, re: T, c: usize) -> T {
         let a = self.inner.coefficient(alpha, re, c);
         if self.outer_weight == 0.0 {
             return a;
@@ -224,14 +359,21 @@ impl TableSection {
 
 impl SectionModel for TableSection {
     #[inline(always)]
-    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+    fn lift<T: ScalarReal>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
         let pg = (T::cst(1.0) - mach * mach).sqrt();
         // A table's lift is continuous (C¹) all round: nothing to flag as a stall switch.
         (self.blended(alpha, re, 0) / pg, false)
     }
 
     #[inline(always)]
-    fn drag_moment<T: Real>(&self, alpha: T, _cl: T, _stalled: bool, re: T, mach: T) -> (T, T) {
+    fn drag_moment<T: ScalarReal>(
+        &self,
+        alpha: T,
+        _cl: T,
+        _stalled: bool,
+        re: T,
+        mach: T,
+    ) -> (T, T) {
         let mut cd = self.blended(alpha, re, 1);
         if mach.val() > MACH_CRIT {
             let dm = mach - T::cst(MACH_CRIT);
@@ -280,18 +422,18 @@ impl Airfoil {
 
 impl SectionModel for Airfoil {
     #[inline(always)]
-    fn lift<T: Real>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+    fn lift<T: ScalarReal>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
         match self {
-            Airfoil::Linear(a) => a.lift(alpha, re, mach),
-            Airfoil::Table(t) => t.lift(alpha, re, mach),
+            Airfoil::Linear(a) => SectionModel::lift(a, alpha, re, mach),
+            Airfoil::Table(t) => SectionModel::lift(t, alpha, re, mach),
         }
     }
 
     #[inline(always)]
-    fn drag_moment<T: Real>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
+    fn drag_moment<T: ScalarReal>(&self, alpha: T, cl: T, stalled: bool, re: T, mach: T) -> (T, T) {
         match self {
-            Airfoil::Linear(a) => a.drag_moment(alpha, cl, stalled, re, mach),
-            Airfoil::Table(t) => t.drag_moment(alpha, cl, stalled, re, mach),
+            Airfoil::Linear(a) => SectionModel::drag_moment(a, alpha, cl, stalled, re, mach),
+            Airfoil::Table(t) => SectionModel::drag_moment(t, alpha, cl, stalled, re, mach),
         }
     }
 
@@ -311,8 +453,12 @@ impl SectionModel for Airfoil {
 
     fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
         match self {
-            Airfoil::Linear(a) => a.switch_distance(alpha, mach),
+            Airfoil::Linear(a) => SectionModel::switch_distance(a, alpha, mach),
             Airfoil::Table(_) => f64::INFINITY,
         }
+    }
+
+    fn linear(&self) -> Option<&LinearAirfoil> {
+        Airfoil::linear(self)
     }
 }

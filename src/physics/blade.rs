@@ -1,8 +1,14 @@
 //! A discretised blade and its integrated loads (PHYSICS.md §3–4): thrust, torque, and the pitching
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
+use super::airfoil::LinearConsts;
 use super::airfoil::SectionModel;
-use super::section::{section_state, solve_section, Condition, Panel, PsiStart};
+use super::lanes::{F64x4, LANES, M4};
+use super::real::Mask;
+use super::section::{
+    bracket_section, newton4, qprop_psi_start4, section_state, solve_section, Condition, Panel,
+    PsiStart, SectionSolution,
+};
 
 /// A blade on its integration panels, with the section model of each panel.
 #[derive(Clone, Debug)]
@@ -166,6 +172,123 @@ impl PsiCache {
 }
 
 impl<A: SectionModel> Blade<A> {
+    /// [`Blade::solve_lanes`] compiled for AVX2 where the CPU has it (four lanes per instruction
+    /// instead of SSE2's two). The same operations in the same order, none fused, so the results
+    /// are bit for bit those of the SSE2 build.
+    fn solve_lanes_fastest<const N: usize>(
+        &self,
+        c: &Condition,
+        dbeta: f64,
+        cache: &mut PsiCache,
+        add: &mut impl FnMut(usize, SectionSolution),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if super::lanes::avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.solve_lanes_avx2::<N>(c, dbeta, cache, add) };
+            return;
+        }
+        self.solve_lanes::<N>(c, dbeta, cache, add)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn solve_lanes_avx2<const N: usize>(
+        &self,
+        c: &Condition,
+        dbeta: f64,
+        cache: &mut PsiCache,
+        add: &mut impl FnMut(usize, SectionSolution),
+    ) {
+        self.solve_lanes::<N>(c, dbeta, cache, add)
+    }
+
+    /// A cold cache's evaluation of a blade of linear sections, four panels at a time (the last
+    /// group padded with copies of the last panel, whose results are dropped): anchored lanes first
+    /// (see [`PsiCache::cold`]), then every other lane from QPROP's ψ₀, a lane whose Newton fails
+    /// falling back to the one-section solve. `add` receives each panel's solution in panel order.
+    #[inline(always)]
+    fn solve_lanes<const N: usize>(
+        &self,
+        c: &Condition,
+        dbeta: f64,
+        cache: &mut PsiCache,
+        add: &mut impl FnMut(usize, SectionSolution),
+    ) {
+        let n = self.panels.len();
+        for i0 in (0..n).step_by(LANES) {
+            let used = (n - i0).min(LANES);
+            let idx: [usize; LANES] = std::array::from_fn(|l| i0 + l.min(used - 1));
+            let panels = Panel::gather(idx.map(|i| &self.panels[i]));
+            let linear = LinearConsts::gather(idx.map(|i| {
+                self.airfoils[i]
+                    .linear()
+                    .expect("solve_lanes is called for linear sections only")
+            }));
+            let mut found: [Option<SectionSolution>; LANES] = [None; LANES];
+            let mut out = [None; LANES];
+            if cache.mode == CacheMode::Cold {
+                let mut anchored = M4::splat(false);
+                let mut pred = [0.0; LANES];
+                let mut stall = [false; LANES];
+                for l in 0..used {
+                    if let CachedRoot::Anchor {
+                        psi,
+                        dpsi_ddbeta,
+                        dbeta: at,
+                        v,
+                        stalled,
+                    } = cache.roots[i0 + l]
+                    {
+                        if v == c.v_axial && (dbeta - at).abs() <= ANCHOR_WINDOW {
+                            anchored.set(l, true);
+                            pred[l] = psi + dpsi_ddbeta * (dbeta - at);
+                            stall[l] = stalled;
+                        }
+                    }
+                }
+                if anchored.any() {
+                    newton4::<N>(dbeta, &panels, c, &linear, F64x4(pred), anchored, &mut out);
+                    for l in 0..used {
+                        found[l] = out[l].filter(|s| {
+                            anchored.get(l)
+                                && s.converged
+                                && !s.reversed
+                                && s.stalled == stall[l]
+                                && (s.psi - pred[l]).abs() <= ANCHOR_TOL
+                        });
+                    }
+                }
+            }
+            let cold = M4::from_fn(|l| l < used && found[l].is_none());
+            if cold.any() {
+                let start = qprop_psi_start4(dbeta, &panels, c, &linear);
+                newton4::<N>(dbeta, &panels, c, &linear, start, cold, &mut out);
+                for l in (0..used).filter(|&l| cold.get(l)) {
+                    let i = i0 + l;
+                    let s = out[l].unwrap_or_else(|| {
+                        bracket_section::<N, A>(dbeta, &self.panels[i], c, &self.airfoils[i])
+                    });
+                    cache.roots[i] = if N > 1 && s.robust && s.converged && !s.reversed {
+                        CachedRoot::Anchor {
+                            psi: s.psi,
+                            dpsi_ddbeta: s.dpsi_ddbeta,
+                            dbeta,
+                            v: c.v_axial,
+                            stalled: s.stalled,
+                        }
+                    } else {
+                        CachedRoot::Cold
+                    };
+                    found[l] = Some(s);
+                }
+            }
+            for (l, s) in found.iter().enumerate().take(used) {
+                add(i0 + l, s.expect("every used lane is solved"));
+            }
+        }
+    }
+
     /// Sum of q·c²·dr over the panels with q at the tip [N·m]: the scale of the pivot moment.
     pub fn moment_scale(&self, c: &Condition) -> f64 {
         let q_tip =
@@ -201,6 +324,46 @@ impl<A: SectionModel> Blade<A> {
         }
         let b = self.blades as f64;
         let mut out = Loads::default();
+        let mut add = |i: usize, sol: SectionSolution| {
+            let (p, af) = (&self.panels[i], &self.airfoils[i]);
+            out.unconverged_sections += u32::from(!sol.converged);
+            out.reversed_sections += u32::from(sol.reversed);
+            out.thrust += b * sol.fa * p.dr;
+            out.torque += b * sol.ft * p.r * p.dr;
+            out.moment += sol.dm * p.dr;
+            out.dmoment_ddbeta += sol.ddm_ddbeta * p.dr;
+            out.dthrust_ddbeta += b * sol.dfa_ddbeta * p.dr;
+            out.dtorque_ddbeta += b * sol.dft_ddbeta * p.r * p.dr;
+            if let Some(s) = sections.as_deref_mut() {
+                let st = section_state(sol.psi, dbeta, p, c, af);
+                s.push(SectionRecord {
+                    r: p.r,
+                    chord: p.chord,
+                    beta: p.beta + dbeta,
+                    alpha: st.alpha,
+                    cl: st.cl,
+                    cd: st.cd,
+                    cm: st.cm,
+                    w: st.w,
+                    re: st.re,
+                    mach: st.mach,
+                    dt_dr: b * st.fa,
+                    dq_dr: b * st.ft * p.r,
+                    dm_dr: st.dm,
+                    converged: sol.converged,
+                    reversed: st.reversed,
+                });
+            }
+        };
+        // Cold evaluations of linear sections go four at a time; tables and warm starts one by one.
+        if cache.mode != CacheMode::Warm && self.airfoils.iter().all(|a| a.linear().is_some()) {
+            if with_derivative {
+                self.solve_lanes_fastest::<2>(c, dbeta, cache, &mut add);
+            } else {
+                self.solve_lanes_fastest::<1>(c, dbeta, cache, &mut add);
+            }
+            return out;
+        }
         for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
             let prev = cache.roots[i];
             let solve = |start| {
@@ -298,34 +461,7 @@ impl<A: SectionModel> Blade<A> {
                 };
                 sol
             };
-            out.unconverged_sections += u32::from(!sol.converged);
-            out.reversed_sections += u32::from(sol.reversed);
-            out.thrust += b * sol.fa * p.dr;
-            out.torque += b * sol.ft * p.r * p.dr;
-            out.moment += sol.dm * p.dr;
-            out.dmoment_ddbeta += sol.ddm_ddbeta * p.dr;
-            out.dthrust_ddbeta += b * sol.dfa_ddbeta * p.dr;
-            out.dtorque_ddbeta += b * sol.dft_ddbeta * p.r * p.dr;
-            if let Some(s) = sections.as_deref_mut() {
-                let st = section_state(sol.psi, dbeta, p, c, af);
-                s.push(SectionRecord {
-                    r: p.r,
-                    chord: p.chord,
-                    beta: p.beta + dbeta,
-                    alpha: st.alpha,
-                    cl: st.cl,
-                    cd: st.cd,
-                    cm: st.cm,
-                    w: st.w,
-                    re: st.re,
-                    mach: st.mach,
-                    dt_dr: b * st.fa,
-                    dq_dr: b * st.ft * p.r,
-                    dm_dr: st.dm,
-                    converged: sol.converged,
-                    reversed: st.reversed,
-                });
-            }
+            add(i, sol);
         }
         out
     }

@@ -3,6 +3,7 @@
 
 pub mod airfoil;
 pub mod blade;
+pub mod lanes;
 pub mod pivot;
 pub mod polar;
 pub mod real;

@@ -15,7 +15,7 @@
 //! - Mach: Prandtl–Glauert on cl (the tables are incompressible, as XFOIL's at M = 0), and QPROP's
 //!   drag rise 10(M − 0.7)³ above M = 0.7.
 
-use super::real::Real;
+use super::real::{Real, ScalarReal};
 use std::f64::consts::PI;
 
 /// Spacing of the resampled α grid [deg].
@@ -290,7 +290,7 @@ impl Polar {
 
     /// Coefficient `c` (0 cl, 1 cd, 2 cm) of table `k` on grid interval `i` at fraction `t`.
     #[inline(always)]
-    fn node_hermite<T: Real>(&self, k: usize, i: usize, t: T, c: usize) -> T {
+    fn node_hermite<T: ScalarReal>(&self, k: usize, i: usize, t: T, c: usize) -> T {
         let base = (k * ALPHA_NODES + i) * NODE_WIDTH + 2 * c;
         let n = &self.nodes;
         hermite(
@@ -311,7 +311,7 @@ impl Polar {
 
     /// Table pair and weight of the upper table for a Reynolds number (ln Re linear, clamped).
     #[inline(always)]
-    fn re_weight<T: Real>(&self, re: T) -> (usize, usize, Option<T>) {
+    fn re_weight<T: ScalarReal>(&self, re: T) -> (usize, usize, Option<T>) {
         let last = self.re.len() - 1;
         if last == 0 || re.val() <= 0.0 {
             return (0, 0, None);
@@ -334,7 +334,7 @@ impl Polar {
 
     /// Interpolated coefficient `c` (0 cl, 1 cd, 2 cm) at α [rad] and Re.
     #[inline(always)]
-    pub fn coefficient<T: Real>(&self, alpha: T, re: T, c: usize) -> T {
+    pub fn coefficient<T: ScalarReal>(&self, alpha: T, re: T, c: usize) -> T {
         let (i, t0) = locate(alpha.val());
         let t = (alpha - T::cst(alpha.val() - t0 * ALPHA_STEP_DEG.to_radians()))
             .scale(1.0 / ALPHA_STEP_DEG.to_radians());

@@ -1,22 +1,47 @@
-//! A minimal scalar abstraction so the section physics is written once and evaluated either in plain
-//! `f64` (the fast path) or in forward-mode dual numbers (exact derivatives for the Newton solves and
-//! for dM/dδβ, which a finite difference would only approximate).
+//! A minimal scalar abstraction so the section physics is written once and evaluated in plain `f64`
+//! (the fast path), in forward-mode dual numbers (exact derivatives for the Newton solves and for
+//! dM/dδβ, which a finite difference would only approximate), or on a [`F64x4`] of four sections at
+//! once (the batched solve, [`super::lanes`]). Branches of the physics are lane-wise selects, so the
+//! same code serves one section or four.
 
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use super::lanes::{F64x4, LANES, M4};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Scalar used by the physics kernels: `f64` or a [`Dual`] number.
+/// Lane-wise booleans: `bool` for one section, [`M4`] for four.
+pub trait Mask:
+    Copy + std::fmt::Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
+    /// True in some lane.
+    fn any(self) -> bool;
+}
+
+impl Mask for bool {
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+}
+
+/// Scalar used by the physics kernels: `f64`, [`F64x4`], or a [`Dual`] number over either.
 pub trait Real:
     Copy
+    + std::fmt::Debug
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
     + Div<Output = Self>
     + Neg<Output = Self>
 {
-    /// A constant (zero derivative).
+    /// The value type without derivatives (`f64` or [`F64x4`]): what panel constants are made of.
+    type Base: Real<Base = Self::Base, Mask = Self::Mask>;
+    /// Lane-wise booleans of the value.
+    type Mask: Mask;
+    /// A constant (zero derivative), the same in every lane.
     fn cst(x: f64) -> Self;
+    /// A constant of the base type (zero derivative).
+    fn base(b: Self::Base) -> Self;
     /// The value part.
-    fn val(self) -> f64;
+    fn value(self) -> Self::Base;
     /// Square root.
     fn sqrt(self) -> Self;
     /// Sine.
@@ -34,36 +59,70 @@ pub trait Real:
     /// `atan2(self, x)`.
     fn atan2(self, x: Self) -> Self;
     /// `self^p` for a constant exponent `p` (`self > 0`).
-    fn powf(self, p: f64) -> Self;
+    fn powf(self, p: Self::Base) -> Self;
+    /// Multiply by a constant.
+    fn scale(self, k: f64) -> Self;
+    /// Multiply by a constant of the base type.
+    fn scale_by(self, k: Self::Base) -> Self;
+    /// `a` where `m` holds, else `b` (lane-wise).
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Value > `k`.
+    fn gt(self, k: Self::Base) -> Self::Mask;
+    /// Value < `k`.
+    fn lt(self, k: Self::Base) -> Self::Mask;
+    /// Value ≤ `k`.
+    fn le(self, k: Self::Base) -> Self::Mask;
+    /// Value ≥ `k`.
+    fn ge(self, k: Self::Base) -> Self::Mask;
+    /// Value finite.
+    fn finite(self) -> Self::Mask;
     /// Absolute value (derivative sign follows the value).
+    #[inline(always)]
     fn abs(self) -> Self {
-        if self.val() < 0.0 {
-            -self
-        } else {
-            self
-        }
+        Self::select(self.lt(Self::Base::cst(0.0)), -self, self)
     }
     /// The smaller of two, by value.
+    #[inline(always)]
     fn min(self, o: Self) -> Self {
-        if o.val() < self.val() {
-            o
-        } else {
-            self
-        }
+        Self::select(o.lt(self.value()), o, self)
     }
-    /// Multiply by a constant.
-    fn scale(self, k: f64) -> Self {
-        self * Self::cst(k)
+    /// `max(self, k)` with `f64::max`'s rule that a NaN gives `k`.
+    #[inline(always)]
+    fn max_cst(self, k: f64) -> Self {
+        let k = Self::Base::cst(k);
+        Self::select(self.lt(k) | !self.finite_or_inf(), Self::base(k), self)
+    }
+    /// Not NaN.
+    #[inline(always)]
+    fn finite_or_inf(self) -> Self::Mask {
+        self.le(Self::Base::cst(f64::INFINITY))
     }
 }
 
+/// A [`Real`] of one section: comparisons are plain `bool`s and the value is one `f64`.
+pub trait ScalarReal: Real<Base = f64, Mask = bool> {
+    /// The value part.
+    #[inline(always)]
+    fn val(self) -> f64 {
+        self.value()
+    }
+}
+
+impl<T: Real<Base = f64, Mask = bool>> ScalarReal for T {}
+
 impl Real for f64 {
+    type Base = f64;
+    type Mask = bool;
     #[inline(always)]
     fn cst(x: f64) -> Self {
         x
     }
     #[inline(always)]
-    fn val(self) -> f64 {
+    fn base(b: f64) -> Self {
+        b
+    }
+    #[inline(always)]
+    fn value(self) -> f64 {
         self
     }
     #[inline(always)]
@@ -106,57 +165,98 @@ impl Real for f64 {
     fn scale(self, k: f64) -> Self {
         self * k
     }
+    #[inline(always)]
+    fn scale_by(self, k: f64) -> Self {
+        self * k
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn gt(self, k: f64) -> bool {
+        self > k
+    }
+    #[inline(always)]
+    fn lt(self, k: f64) -> bool {
+        self < k
+    }
+    #[inline(always)]
+    fn le(self, k: f64) -> bool {
+        self <= k
+    }
+    #[inline(always)]
+    fn ge(self, k: f64) -> bool {
+        self >= k
+    }
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max_cst(self, k: f64) -> Self {
+        f64::max(self, k)
+    }
 }
 
-/// Forward-mode dual number with `N` derivative directions.
+/// Forward-mode dual number with `N` derivative directions over `f64` or [`F64x4`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Dual<const N: usize> {
+pub struct Dual<const N: usize, S = f64> {
     /// Value.
-    pub v: f64,
+    pub v: S,
     /// Partial derivatives, one per seeded direction.
-    pub d: [f64; N],
+    pub d: [S; N],
 }
 
-impl<const N: usize> Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Dual<N, S> {
     /// A variable seeded in direction `k`.
-    pub fn var(v: f64, k: usize) -> Self {
-        let mut d = [0.0; N];
-        d[k] = 1.0;
+    #[inline(always)]
+    pub fn var(v: S, k: usize) -> Self {
+        let mut d = [S::cst(0.0); N];
+        d[k] = S::cst(1.0);
         Dual { v, d }
     }
     #[inline(always)]
-    fn chain(self, v: f64, dv: f64) -> Self {
+    fn chain(self, v: S, dv: S) -> Self {
         let mut d = self.d;
         for x in d.iter_mut() {
-            *x *= dv;
+            *x = *x * dv;
         }
         Dual { v, d }
     }
 }
 
-impl<const N: usize> Add for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Add for Dual<N, S> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         let mut d = self.d;
         for (a, b) in d.iter_mut().zip(o.d) {
-            *a += b;
+            *a = *a + b;
         }
         Dual { v: self.v + o.v, d }
     }
 }
-impl<const N: usize> Sub for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Sub for Dual<N, S> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
         let mut d = self.d;
         for (a, b) in d.iter_mut().zip(o.d) {
-            *a -= b;
+            *a = *a - b;
         }
         Dual { v: self.v - o.v, d }
     }
 }
-impl<const N: usize> Mul for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Mul for Dual<N, S> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
@@ -167,11 +267,11 @@ impl<const N: usize> Mul for Dual<N> {
         Dual { v: self.v * o.v, d }
     }
 }
-impl<const N: usize> Div for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Div for Dual<N, S> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
-        let inv = 1.0 / o.v;
+        let inv = S::cst(1.0) / o.v;
         let v = self.v * inv;
         let mut d = self.d;
         for (a, b) in d.iter_mut().zip(o.d) {
@@ -180,7 +280,7 @@ impl<const N: usize> Div for Dual<N> {
         Dual { v, d }
     }
 }
-impl<const N: usize> Neg for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Neg for Dual<N, S> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -192,19 +292,31 @@ impl<const N: usize> Neg for Dual<N> {
     }
 }
 
-impl<const N: usize> Real for Dual<N> {
+impl<const N: usize, S: Real<Base = S>> Real for Dual<N, S> {
+    type Base = S;
+    type Mask = S::Mask;
     #[inline(always)]
     fn cst(x: f64) -> Self {
-        Dual { v: x, d: [0.0; N] }
+        Dual {
+            v: S::cst(x),
+            d: [S::cst(0.0); N],
+        }
     }
     #[inline(always)]
-    fn val(self) -> f64 {
+    fn base(b: S) -> Self {
+        Dual {
+            v: b,
+            d: [S::cst(0.0); N],
+        }
+    }
+    #[inline(always)]
+    fn value(self) -> S {
         self.v
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
         let s = self.v.sqrt();
-        self.chain(s, 0.5 / s)
+        self.chain(s, S::cst(0.5) / s)
     }
     #[inline(always)]
     fn sin(self) -> Self {
@@ -226,12 +338,12 @@ impl<const N: usize> Real for Dual<N> {
     }
     #[inline(always)]
     fn ln(self) -> Self {
-        self.chain(self.v.ln(), 1.0 / self.v)
+        self.chain(self.v.ln(), S::cst(1.0) / self.v)
     }
     #[inline(always)]
     fn acos(self) -> Self {
-        let den = (1.0 - self.v * self.v).max(1e-300).sqrt();
-        self.chain(self.v.acos(), -1.0 / den)
+        let den = (S::cst(1.0) - self.v * self.v).max_cst(1e-300).sqrt();
+        self.chain(self.v.acos(), S::cst(-1.0) / den)
     }
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
@@ -244,13 +356,103 @@ impl<const N: usize> Real for Dual<N> {
         Dual { v, d }
     }
     #[inline(always)]
-    fn powf(self, p: f64) -> Self {
+    fn powf(self, p: S) -> Self {
         let y = self.v.powf(p);
         self.chain(y, p * y / self.v)
     }
     #[inline(always)]
     fn scale(self, k: f64) -> Self {
+        self.chain(self.v.scale(k), S::cst(k))
+    }
+    #[inline(always)]
+    fn scale_by(self, k: S) -> Self {
         self.chain(self.v * k, k)
+    }
+    #[inline(always)]
+    fn select(m: S::Mask, a: Self, b: Self) -> Self {
+        let mut d = a.d;
+        for (x, y) in d.iter_mut().zip(b.d) {
+            *x = S::select(m, *x, y);
+        }
+        Dual {
+            v: S::select(m, a.v, b.v),
+            d,
+        }
+    }
+    #[inline(always)]
+    fn gt(self, k: S) -> S::Mask {
+        self.v.gt(k)
+    }
+    #[inline(always)]
+    fn lt(self, k: S) -> S::Mask {
+        self.v.lt(k)
+    }
+    #[inline(always)]
+    fn le(self, k: S) -> S::Mask {
+        self.v.le(k)
+    }
+    #[inline(always)]
+    fn ge(self, k: S) -> S::Mask {
+        self.v.ge(k)
+    }
+    #[inline(always)]
+    fn finite(self) -> S::Mask {
+        self.v.finite()
+    }
+}
+
+/// A value type of one or more lanes (`f64`: one; [`F64x4`]: four) and access to each lane.
+pub trait Lanes: Real<Base = Self> {
+    /// Number of lanes.
+    const COUNT: usize;
+    /// Lane `i`.
+    fn lane(self, i: usize) -> f64;
+    /// Lane `i` of a mask.
+    fn mask_lane(m: Self::Mask, i: usize) -> bool;
+    /// The same boolean in every lane.
+    fn mask_splat(b: bool) -> Self::Mask;
+}
+
+impl Lanes for f64 {
+    const COUNT: usize = 1;
+    #[inline(always)]
+    fn lane(self, _: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn mask_lane(m: bool, _: usize) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn mask_splat(b: bool) -> bool {
+        b
+    }
+}
+
+impl Lanes for F64x4 {
+    const COUNT: usize = LANES;
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn mask_lane(m: M4, i: usize) -> bool {
+        m.get(i)
+    }
+    #[inline(always)]
+    fn mask_splat(b: bool) -> M4 {
+        M4::splat(b)
+    }
+}
+
+impl<const N: usize, S: Lanes> Dual<N, S> {
+    /// Lane `i` as a scalar dual number.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> Dual<N> {
+        Dual {
+            v: self.v.lane(i),
+            d: std::array::from_fn(|k| self.d[k].lane(i)),
+        }
     }
 }
 

@@ -1,23 +1,37 @@
 //! The blade-element/vortex section solve of QPROP 1.22 (PHYSICS.md §1) and the per-span loads and
 //! pitching moment of one section (§3, §4). Pure functions of plain data; no I/O.
 
-use super::airfoil::SectionModel;
-use super::real::{Dual, Real};
+use super::airfoil::{LinearConsts, SectionLift, SectionModel};
+use super::lanes::{F64x4, M4};
+use super::real::{Dual, Lanes, Mask, Real};
 use std::f64::consts::PI;
 
-/// One integration panel of a blade (midpoint rule).
+/// One integration panel of a blade (midpoint rule); `B = F64x4` holds four panels, one per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Panel {
+pub struct Panel<B = f64> {
     /// Radius of the panel midpoint [m].
-    pub r: f64,
+    pub r: B,
     /// Panel width [m].
-    pub dr: f64,
+    pub dr: B,
     /// Chord [m].
-    pub chord: f64,
+    pub chord: B,
     /// Blade angle at rest (δβ = 0) [rad], from the plane of rotation.
-    pub beta: f64,
+    pub beta: B,
     /// Arm d(r) of the aerodynamic centre aft of the pivot axis [m] (positive: statically stable).
-    pub arm: f64,
+    pub arm: B,
+}
+
+impl Panel<F64x4> {
+    /// Four panels, one per lane.
+    pub fn gather(p: [&Panel; 4]) -> Self {
+        Panel {
+            r: F64x4(p.map(|p| p.r)),
+            dr: F64x4(p.map(|p| p.dr)),
+            chord: F64x4(p.map(|p| p.chord)),
+            beta: F64x4(p.map(|p| p.beta)),
+            arm: F64x4(p.map(|p| p.arm)),
+        }
+    }
 }
 
 /// The flow condition of a whole rotor.
@@ -41,7 +55,7 @@ pub struct Condition {
 
 /// Everything the section solve knows about one section at one ψ and δβ.
 #[derive(Clone, Copy, Debug)]
-pub struct SectionState<T> {
+pub struct SectionState<T: Real> {
     /// Γ − ½·c·cl·W [m²/s]: zero at the solution.
     pub residual: T,
     /// Axial velocity at the blade Wa [m/s].
@@ -69,9 +83,33 @@ pub struct SectionState<T> {
     /// Pitching moment about the pivot per unit span, one blade, nose-up positive [N·m/m].
     pub dm: T,
     /// Past CLmax/CLmin.
-    pub stalled: bool,
+    pub stalled: T::Mask,
     /// Reversed wake flow (λw ≤ 0): QPROP gives NaN here; we use |λw| in the tip factor.
-    pub reversed: bool,
+    pub reversed: T::Mask,
+}
+
+impl<const N: usize, B: Lanes> SectionState<Dual<N, B>> {
+    /// Lane `i` as the state of one section.
+    #[inline(always)]
+    fn lane(&self, i: usize) -> SectionState<Dual<N>> {
+        SectionState {
+            residual: self.residual.lane(i),
+            wa: self.wa.lane(i),
+            wt: self.wt.lane(i),
+            w: self.w.lane(i),
+            alpha: self.alpha.lane(i),
+            cl: self.cl.lane(i),
+            cd: self.cd.lane(i),
+            cm: self.cm.lane(i),
+            re: self.re.lane(i),
+            mach: self.mach.lane(i),
+            fa: self.fa.lane(i),
+            ft: self.ft.lane(i),
+            dm: self.dm.lane(i),
+            stalled: B::mask_lane(self.stalled, i),
+            reversed: B::mask_lane(self.reversed, i),
+        }
+    }
 }
 
 /// QPROP's Mach cap: M² ≤ 0.9.
@@ -83,7 +121,7 @@ const LAMBDA_FLOOR: f64 = 1e-12;
 
 /// The part of the section state the ψ iteration needs: the residual and what it was built from.
 #[derive(Clone, Copy, Debug)]
-pub struct Residual<T> {
+pub struct Residual<T: Real> {
     /// Γ − ½·c·cl·W [m²/s].
     pub residual: T,
     wa: T,
@@ -93,55 +131,81 @@ pub struct Residual<T> {
     mach: T,
     re: T,
     cl: T,
-    stalled: bool,
-    reversed: bool,
+    stalled: T::Mask,
+    reversed: T::Mask,
+}
+
+impl<T: Real> Residual<T> {
+    /// `a` in the lanes where `m` holds, else `b`.
+    #[inline(always)]
+    fn select(m: T::Mask, a: &Self, b: &Self) -> Self {
+        let mask = |x: T::Mask, y: T::Mask| (m & x) | (!m & y);
+        Residual {
+            residual: T::select(m, a.residual, b.residual),
+            wa: T::select(m, a.wa, b.wa),
+            wt: T::select(m, a.wt, b.wt),
+            w: T::select(m, a.w, b.w),
+            alpha: T::select(m, a.alpha, b.alpha),
+            mach: T::select(m, a.mach, b.mach),
+            re: T::select(m, a.re, b.re),
+            cl: T::select(m, a.cl, b.cl),
+            stalled: mask(a.stalled, b.stalled),
+            reversed: mask(a.reversed, b.reversed),
+        }
+    }
 }
 
 /// The residual of the section solve at ψ and blade rotation δβ (PHYSICS.md §1–2).
 #[inline(always)]
-pub fn section_residual<T: Real, A: SectionModel>(
+pub fn section_residual<T: Real, A: SectionLift<T>>(
     psi: T,
     dbeta: T,
-    p: &Panel,
+    p: &Panel<T::Base>,
     c: &Condition,
     af: &A,
 ) -> Residual<T> {
+    let k = |x: f64| <T::Base as Real>::cst(x);
     let ua = c.v_axial;
-    let ut = c.omega * p.r;
-    let u = (ua * ua + ut * ut).sqrt();
+    let ut = p.r.scale(c.omega);
+    let u = (k(ua * ua) + ut * ut).sqrt();
+    let half_u = u.scale(0.5);
     let (sin_psi, cos_psi) = psi.sin_cos();
-    let wa = T::cst(0.5 * ua) + sin_psi.scale(0.5 * u);
-    let wt = T::cst(0.5 * ut) + cos_psi.scale(0.5 * u);
-    let vt = T::cst(ut) - wt;
-    let r_over_tip = p.r / c.tip_radius;
-    let lambda = (wa / wt).scale(r_over_tip);
+    let wa = T::cst(0.5 * ua) + sin_psi.scale_by(half_u);
+    let wt = T::base(ut.scale(0.5)) + cos_psi.scale_by(half_u);
+    let vt = T::base(ut) - wt;
+    let r_over_tip = p.r / k(c.tip_radius);
+    let lambda = (wa / wt).scale_by(r_over_tip);
     // QPROP: f = (B/2)(1 − r/R)/λw gives f < 0 and a NaN arccos when the wake flow reverses. |λw| keeps
     // F even in λw (continuous through Wa = 0, where F → 1) and finite; the section is flagged.
-    let reversed = lambda.val() <= 0.0;
-    let mut lambda_abs = lambda.abs();
-    if lambda_abs.val() < LAMBDA_FLOOR {
-        lambda_abs = T::cst(LAMBDA_FLOOR);
-    }
-    let mut f = T::cst(0.5 * c.blades * (1.0 - r_over_tip)) / lambda_abs;
-    if f.val() > TIP_EXPONENT_CAP {
-        f = T::cst(TIP_EXPONENT_CAP);
-    }
+    let reversed = lambda.le(k(0.0));
+    let lambda_abs = lambda.abs();
+    let lambda_abs = T::select(
+        lambda_abs.lt(k(LAMBDA_FLOOR)),
+        T::cst(LAMBDA_FLOOR),
+        lambda_abs,
+    );
+    let f = T::base((k(1.0) - r_over_tip).scale(0.5 * c.blades)) / lambda_abs;
+    let f = T::select(f.gt(k(TIP_EXPONENT_CAP)), T::cst(TIP_EXPONENT_CAP), f);
     let tip_factor = (-f).exp().acos().scale(2.0 / PI);
-    let k = 4.0 * c.tip_radius / (PI * c.blades * p.r);
-    let lk = lambda.scale(k);
-    let gamma = (vt * tip_factor).scale(4.0 * PI * p.r / c.blades) * (T::cst(1.0) + lk * lk).sqrt();
+    let kk = k(4.0 * c.tip_radius) / p.r.scale(PI * c.blades);
+    let lk = lambda.scale_by(kk);
+    let gamma = (vt * tip_factor).scale_by(p.r.scale(4.0 * PI) / k(c.blades))
+        * (T::cst(1.0) + lk * lk).sqrt();
 
     let w = (wa * wa + wt * wt).sqrt();
     let phi = wa.atan2(wt);
-    let alpha = T::cst(p.beta) + dbeta - phi;
-    let mut mach = w.scale(1.0 / c.speed_of_sound);
-    if mach.val() * mach.val() > MACH_SQ_CAP {
-        mach = T::cst(MACH_SQ_CAP.sqrt());
-    }
-    let re = w.scale(c.rho * p.chord / c.mu);
+    let alpha = T::base(p.beta) + dbeta - phi;
+    let mach = w.scale(1.0 / c.speed_of_sound);
+    let mach_v = mach.value();
+    let mach = T::select(
+        (mach_v * mach_v).gt(k(MACH_SQ_CAP)),
+        T::cst(MACH_SQ_CAP.sqrt()),
+        mach,
+    );
+    let re = w.scale_by(p.chord.scale(c.rho) / k(c.mu));
     let (cl, stalled) = af.lift(alpha, re, mach);
     Residual {
-        residual: gamma - (cl * w).scale(0.5 * p.chord),
+        residual: gamma - (cl * w).scale_by(p.chord.scale(0.5)),
         wa,
         wt,
         w,
@@ -156,20 +220,20 @@ pub fn section_residual<T: Real, A: SectionModel>(
 
 /// Drag, loads and pivot moment from a residual state (PHYSICS.md §2–4).
 #[inline(always)]
-pub fn section_loads<T: Real, A: SectionModel>(
+pub fn section_loads<T: Real, A: SectionLift<T>>(
     r: &Residual<T>,
-    p: &Panel,
+    p: &Panel<T::Base>,
     c: &Condition,
     af: &A,
 ) -> SectionState<T> {
     let (cd, cm) = af.drag_moment(r.alpha, r.cl, r.stalled, r.re, r.mach);
-    let half_rho_c_w = r.w.scale(0.5 * c.rho * p.chord);
+    let half_rho_c_w = r.w.scale_by(p.chord.scale(0.5 * c.rho));
     let fa = half_rho_c_w * (r.cl * r.wt - cd * r.wa);
     let ft = half_rho_c_w * (r.cl * r.wa + cd * r.wt);
     let q = (r.w * r.w).scale(0.5 * c.rho);
     let (sin_a, cos_a) = r.alpha.sin_cos();
     let cn = r.cl * cos_a + cd * sin_a;
-    let dm = q.scale(p.chord * p.chord) * cm - (q * cn).scale(p.chord * p.arm);
+    let dm = q.scale_by(p.chord * p.chord) * cm - (q * cn).scale_by(p.chord * p.arm);
     SectionState {
         residual: r.residual,
         wa: r.wa,
@@ -191,10 +255,10 @@ pub fn section_loads<T: Real, A: SectionModel>(
 
 /// Full section state at ψ and blade rotation δβ (PHYSICS.md §1–4).
 #[inline(always)]
-pub fn section_state<T: Real, A: SectionModel>(
+pub fn section_state<T: Real, A: SectionLift<T>>(
     psi: T,
     dbeta: T,
-    p: &Panel,
+    p: &Panel<T::Base>,
     c: &Condition,
     af: &A,
 ) -> SectionState<T> {
@@ -255,6 +319,19 @@ pub fn qprop_psi_start<A: SectionModel>(dbeta: f64, p: &Panel, c: &Condition, af
     psi_u.max(p.beta + dbeta - af.alpha_zero_lift())
 }
 
+/// [`qprop_psi_start`] of four linear sections.
+#[inline(always)]
+pub fn qprop_psi_start4(
+    dbeta: f64,
+    p: &Panel<F64x4>,
+    c: &Condition,
+    af: &LinearConsts<F64x4>,
+) -> F64x4 {
+    let psi_u = F64x4::cst(c.v_axial).atan2(p.r.scale(c.omega));
+    let beta = p.beta + F64x4::cst(dbeta) - af.alpha_zero_lift();
+    F64x4::select(beta.gt(psi_u), beta, psi_u)
+}
+
 /// Outputs of a dual-number state, corrected by a ψ step `s` (direction 0 is ψ; direction 1, if
 /// present, δβ).
 #[inline(always)]
@@ -296,19 +373,19 @@ fn outputs<const N: usize>(
 }
 
 #[inline(always)]
-fn residual_n<const N: usize, A: SectionModel>(
-    psi: f64,
+fn residual_n<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
+    psi: B,
     dbeta: f64,
-    p: &Panel,
+    p: &Panel<B>,
     c: &Condition,
     af: &A,
-) -> Residual<Dual<N>> {
+) -> Residual<Dual<N, B>> {
     let db = if N > 1 {
-        Dual::var(dbeta, 1)
+        Dual::var(B::cst(dbeta), 1)
     } else {
         Dual::cst(dbeta)
     };
-    section_residual(Dual::<N>::var(psi, 0), db, p, c, af)
+    section_residual(Dual::<N, B>::var(psi, 0), db, p, c, af)
 }
 
 #[inline(always)]
@@ -319,7 +396,7 @@ fn state_n<const N: usize, A: SectionModel>(
     c: &Condition,
     af: &A,
 ) -> SectionState<Dual<N>> {
-    section_loads(&residual_n::<N, A>(psi, dbeta, p, c, af), p, c, af)
+    section_loads(&residual_n::<N, f64, A>(psi, dbeta, p, c, af), p, c, af)
 }
 
 /// Where a section solve starts.
@@ -368,11 +445,23 @@ pub fn solve_section<const N: usize, A: SectionModel>(
     if let Some(s) = newton::<N, A>(dbeta, p, c, af, q) {
         return s;
     }
-    let (psi, converged) = bracket_psi(dbeta, p, c, af, q);
-    eval(psi, converged)
+    bracket_section::<N, A>(dbeta, p, c, af)
 }
 
-/// Clipped Newton from `psi0`; `None` if it does not converge.
+/// The end of [`solve_section`] when Newton from QPROP's ψ₀ has failed: the scan-and-bisect over
+/// the circle (or the closest approach, not converged).
+pub fn bracket_section<const N: usize, A: SectionModel>(
+    dbeta: f64,
+    p: &Panel,
+    c: &Condition,
+    af: &A,
+) -> SectionSolution {
+    let q = qprop_psi_start(dbeta, p, c, af);
+    let (psi, converged) = bracket_psi(dbeta, p, c, af, q);
+    outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
+}
+
+/// Clipped Newton from `psi0` for one section; `None` if it does not converge.
 fn newton<const N: usize, A: SectionModel>(
     dbeta: f64,
     p: &Panel,
@@ -380,40 +469,100 @@ fn newton<const N: usize, A: SectionModel>(
     af: &A,
     psi0: f64,
 ) -> Option<SectionSolution> {
+    let mut out = [None];
+    newton_lanes::<N, f64, A>(dbeta, p, c, af, psi0, true, &mut out);
+    out[0]
+}
+
+/// Four sections' clipped Newton solves from `psi0`, each lane of `live` on its own (a lane stops
+/// iterating when its step is accepted); `out[i]` is `None` where lane `i` does not converge (or is
+/// not live). Lane for lane the same operations as the one-section solve.
+#[inline(always)]
+pub fn newton4<const N: usize>(
+    dbeta: f64,
+    p: &Panel<F64x4>,
+    c: &Condition,
+    af: &LinearConsts<F64x4>,
+    psi0: F64x4,
+    live: M4,
+    out: &mut [Option<SectionSolution>; 4],
+) {
+    newton_lanes::<N, _, _>(dbeta, p, c, af, psi0, live, out);
+}
+
+/// Clipped Newton in every lane of `live`.
+#[inline(always)]
+fn newton_lanes<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
+    dbeta: f64,
+    p: &Panel<B>,
+    c: &Condition,
+    af: &A,
+    psi0: B,
+    live: B::Mask,
+    out: &mut [Option<SectionSolution>],
+) {
+    let k = B::cst;
+    let none = B::mask_splat(false);
     let mut psi = psi0;
-    // The path's slopes (smallest by size, and whether both signs occurred) and stall states.
-    let (mut min_slope, mut pos, mut neg) = (f64::INFINITY, false, false);
-    let (mut any_stalled, mut any_attached) = (false, false);
-    let mut min_switch = f64::INFINITY;
+    let mut pending = live;
+    // Each lane's path: smallest slope by size, whether both signs occurred, stall states, and the
+    // closest approach to the lift model's jumps.
+    let mut min_slope = k(f64::INFINITY);
+    let (mut pos, mut neg, mut any_stalled, mut any_attached) = (none, none, none, none);
+    let mut min_switch = k(f64::INFINITY);
+    let (mut accepted, mut robust) = (none, none);
+    let mut saved: Option<(Residual<Dual<N, B>>, B)> = None;
     for _ in 0..PSI_NEWTON_ITERS {
-        let r = residual_n::<N, A>(psi, dbeta, p, c, af);
-        let (res, slope) = (r.residual.v, r.residual.d[0]);
-        if !res.is_finite() || !slope.is_finite() || slope == 0.0 {
-            return None;
+        if !pending.any() {
+            break;
         }
+        let r = residual_n::<N, B, A>(psi, dbeta, p, c, af);
+        let (res, slope) = (r.residual.v, r.residual.d[0]);
+        pending = pending & res.finite() & slope.finite() & (slope.lt(k(0.0)) | slope.gt(k(0.0)));
         // Only a solve with dψ/dδβ can become an anchor (PsiCache::cold): the fixed-pitch path
         // (N = 1) skips the bookkeeping.
         if N > 1 {
-            min_slope = min_slope.min(slope.abs());
-            pos |= slope > 0.0;
-            neg |= slope < 0.0;
-            any_stalled |= r.stalled;
-            any_attached |= !r.stalled;
-            min_switch = min_switch.min(af.switch_distance(r.alpha.v, r.mach.v));
+            let m = pending;
+            min_slope = B::select(m, min_slope.min(slope.abs()), min_slope);
+            pos = pos | (m & slope.gt(k(0.0)));
+            neg = neg | (m & slope.lt(k(0.0)));
+            any_stalled = any_stalled | (m & r.stalled);
+            any_attached = any_attached | (m & !r.stalled);
+            let d = af.switch_distance(r.alpha.v, r.mach.v);
+            min_switch = B::select(m, min_switch.min(d), min_switch);
         }
-        let step = (-res / slope).clamp(-PSI_STEP_LIMIT, PSI_STEP_LIMIT);
-        if step.abs() < PSI_ACCEPT {
-            let mut sol = outputs(&section_loads(&r, p, c, af), psi, step, true);
-            let mixed = (pos && neg) || (any_stalled && any_attached);
-            sol.robust = N > 1
-                && !mixed
-                && min_slope >= 0.25 * slope.abs()
-                && min_switch >= ROBUST_SWITCH_MARGIN;
-            return Some(sol);
+        let step = -res / slope;
+        let step = B::select(step.gt(k(PSI_STEP_LIMIT)), k(PSI_STEP_LIMIT), step);
+        let step = B::select(step.lt(k(-PSI_STEP_LIMIT)), k(-PSI_STEP_LIMIT), step);
+        let acc = pending & step.abs().lt(k(PSI_ACCEPT));
+        if acc.any() {
+            if N > 1 {
+                let mixed = (pos & neg) | (any_stalled & any_attached);
+                let ok = !mixed
+                    & min_slope.ge(slope.abs().scale(0.25))
+                    & min_switch.ge(k(ROBUST_SWITCH_MARGIN));
+                robust = (acc & ok) | (!acc & robust);
+            }
+            saved = Some(match saved {
+                None => (r, step),
+                Some((sr, ss)) => (Residual::select(acc, &r, &sr), B::select(acc, step, ss)),
+            });
+            accepted = accepted | acc;
+            pending = pending & !acc;
         }
-        psi += step;
+        psi = B::select(pending, psi + step, psi);
     }
-    None
+    let loads = saved.map(|(r, step)| (section_loads(&r, p, c, af), step));
+    for (i, o) in out.iter_mut().enumerate().take(B::COUNT) {
+        *o = match &loads {
+            Some((st, step)) if B::mask_lane(accepted, i) => {
+                let mut sol = outputs(&st.lane(i), psi.lane(i), step.lane(i), true);
+                sol.robust = N > 1 && B::mask_lane(robust, i);
+                Some(sol)
+            }
+            _ => None,
+        };
+    }
 }
 
 /// Around a previous closest approach `g`: a root if a sign change is within ±0.15 rad, else the
