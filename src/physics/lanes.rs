@@ -343,9 +343,12 @@ fn acos(x: F64x4) -> F64x4 {
     F64x4::select(above, twice, y)
 }
 
-/// Arc tangent (Cephes atan.c).
+/// atan2(y, x) (Cephes atan.c's reduction and polynomial, on the first-quadrant angle of (|x|, |y|),
+/// then moved to the quadrant of (x, y)): one division for the reduced argument (Cephes divides
+/// y/x first), one for the rational function. (±0, ±0) as IEEE: 0 or π with the sign of y.
 #[inline(always)]
-fn atan(x: F64x4) -> F64x4 {
+fn atan2(y: F64x4, x: F64x4) -> F64x4 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
     const T3P8: f64 = 2.414_213_562_373_095_048_80;
     const MOREBITS: f64 = 6.123_233_995_736_765_886_130e-17;
     const P: [f64; 5] = [
@@ -362,51 +365,42 @@ fn atan(x: F64x4) -> F64x4 {
         4.853_903_996_359_136_964_868e2,
         1.945_506_571_482_613_964_425e2,
     ];
-    let negative = x.lt(F64x4::cst(0.0));
-    let a = x.abs();
-    let big = a.gt(F64x4::cst(T3P8));
-    let mid = !big & a.gt(F64x4::cst(0.66));
-    let one = F64x4::cst(1.0);
-    let reduced = F64x4::select(
-        big,
-        -(one / a),
-        F64x4::select(mid, (a - one) / (a + one), a),
-    );
+    let zero = F64x4::cst(0.0);
+    let (ax, ay) = (x.abs(), y.abs());
+    // t = ay/ax above tan(3π/8): atan t = π/2 + atan(−ax/ay); above 0.66: π/4 + atan((t−1)/(t+1)).
+    let big = ay.gt(ax.scale(T3P8));
+    let mid = !big & ay.gt(ax.scale(0.66));
+    let num = F64x4::select(big, -ax, F64x4::select(mid, ay - ax, ay));
+    let den = F64x4::select(big, ay, F64x4::select(mid, ay + ax, ax));
+    let reduced = num / den;
     let offset = F64x4::select(
         big,
-        F64x4::cst(std::f64::consts::FRAC_PI_2),
-        F64x4::select(
-            mid,
-            F64x4::cst(std::f64::consts::FRAC_PI_4),
-            F64x4::cst(0.0),
-        ),
+        F64x4::cst(FRAC_PI_2),
+        F64x4::select(mid, F64x4::cst(FRAC_PI_4), zero),
     );
     let more = F64x4::select(
         big,
         F64x4::cst(MOREBITS),
-        F64x4::select(mid, F64x4::cst(0.5 * MOREBITS), F64x4::cst(0.0)),
+        F64x4::select(mid, F64x4::cst(0.5 * MOREBITS), zero),
     );
     let z = reduced * reduced;
     let z = z * poly(z, &P) / poly1(z, &Q);
-    let z = reduced * z + reduced + more;
-    let y = offset + z;
-    F64x4::select(negative, -y, y)
+    let first = offset + (reduced * z + reduced + more);
+    let x_neg = M4::from_fn(|i| x.0[i].is_sign_negative());
+    let angle = F64x4::select(x_neg, F64x4::cst(PI) - first, first);
+    let angle = F64x4::select(
+        ay.gt(zero) | ax.gt(zero),
+        angle,
+        F64x4::select(x_neg, F64x4::cst(PI), zero),
+    );
+    let y_neg = M4::from_fn(|i| y.0[i].is_sign_negative());
+    F64x4::select(y_neg, -angle, angle)
 }
 
-/// atan2(y, x) as atan(y/x) moved to the quadrant of (x, y) (Cephes atan.c's atan2); (±0, ±0) as
-/// IEEE: 0 or π with the sign of y.
-#[inline(always)]
-fn atan2(y: F64x4, x: F64x4) -> F64x4 {
-    use std::f64::consts::PI;
-    let zero = F64x4::cst(0.0);
-    let x_neg = M4::from_fn(|i| x.0[i].is_sign_negative());
-    let y_neg = M4::from_fn(|i| y.0[i].is_sign_negative());
-    let z = atan(y / x);
-    let turn = F64x4::select(y_neg, F64x4::cst(-PI), F64x4::cst(PI));
-    let z = F64x4::select(x.lt(zero), z + turn, z);
-    let both_zero = M4::from_fn(|i| x.0[i] == 0.0 && y.0[i] == 0.0);
-    let at_origin = F64x4::select(x_neg, turn, F64x4::select(y_neg, F64x4::cst(-0.0), zero));
-    F64x4::select(both_zero, at_origin, z)
+/// Arc tangent.
+#[cfg(test)]
+fn atan(x: F64x4) -> F64x4 {
+    atan2(x, F64x4::cst(1.0))
 }
 
 impl Real for F64x4 {
