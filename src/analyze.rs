@@ -4,7 +4,7 @@ use crate::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult
 use crate::design::{Design, Prepared};
 use crate::error::{Error, Result};
 use crate::metrics::{metrics, Metrics, DEFAULT_ENVELOPE_FRACTION};
-use crate::output::{fmt_f64, AtomicFile};
+use crate::output::{fmt_f64, push_f64, AtomicFile};
 use crate::physics::{PivotGeometry, SectionRecord};
 use std::path::Path;
 
@@ -107,24 +107,35 @@ pub const POINT_COLUMNS: &str = "J,V_mps,rpm,dbeta_deg,thrust_N,torque_Nm,power_
 
 /// One point as CSV fields in [`POINT_COLUMNS`] order.
 pub fn point_fields(p: &PointResult) -> String {
-    [
-        fmt_f64(p.j),
-        fmt_f64(p.v),
-        fmt_f64(p.rpm),
-        fmt_f64(crate::list::tidy(p.dbeta.to_degrees())),
-        fmt_f64(p.thrust),
-        fmt_f64(p.torque),
-        fmt_f64(p.power),
-        fmt_f64(p.ct),
-        fmt_f64(p.cp),
-        fmt_f64(p.eta),
-        fmt_f64(p.moment),
-        fmt_f64(p.dmoment_ddbeta),
-        p.status.as_str().to_string(),
-        p.reversed_sections.to_string(),
-        p.evaluations.to_string(),
-    ]
-    .join(",")
+    let mut s = String::with_capacity(256);
+    push_point_fields(p, &mut s);
+    s
+}
+
+/// Appends [`point_fields`]'s text of `p` to `out`.
+pub fn push_point_fields(p: &PointResult, out: &mut String) {
+    use std::fmt::Write;
+    let numbers = [
+        p.j,
+        p.v,
+        p.rpm,
+        crate::list::tidy(p.dbeta.to_degrees()),
+        p.thrust,
+        p.torque,
+        p.power,
+        p.ct,
+        p.cp,
+        p.eta,
+        p.moment,
+        p.dmoment_ddbeta,
+    ];
+    for x in numbers {
+        push_f64(out, x);
+        out.push(',');
+    }
+    out.push_str(p.status.as_str());
+    write!(out, ",{},{}", p.reversed_sections, p.evaluations)
+        .expect("writing into a String does not fail");
 }
 
 /// The radial-dump columns.

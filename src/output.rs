@@ -8,24 +8,36 @@ use std::path::{Path, PathBuf};
 
 /// Shortest text that reads back to the same `f64`; exponent form outside [1e-5, 1e15).
 pub fn fmt_f64(x: f64) -> String {
+    let mut s = String::new();
+    push_f64(&mut s, x);
+    s
+}
+
+/// Appends [`fmt_f64`]'s text of `x` to `out` (no allocation of its own: the sweep's rows are built
+/// this way, one number after another into one buffer).
+pub fn push_f64(out: &mut String, x: f64) {
+    use std::fmt::Write;
     if x == 0.0 {
-        return "0".into();
+        out.push('0');
+        return;
     }
     if !x.is_finite() {
-        return if x.is_nan() {
-            "nan".into()
+        out.push_str(if x.is_nan() {
+            "nan"
         } else if x > 0.0 {
-            "inf".into()
+            "inf"
         } else {
-            "-inf".into()
-        };
+            "-inf"
+        });
+        return;
     }
     let a = x.abs();
-    if (1e-5..1e15).contains(&a) {
-        format!("{x}")
+    let written = if (1e-5..1e15).contains(&a) {
+        write!(out, "{x}")
     } else {
-        format!("{x:e}")
-    }
+        write!(out, "{x:e}")
+    };
+    written.expect("writing into a String does not fail");
 }
 
 /// Makes sure `dir` is a directory we can write into (creating it); refuses a path that is a file.

@@ -283,6 +283,68 @@ fn read_rows(
     Ok((headers, rows))
 }
 
+/// [`read_rows`] keeping the rows whose `column` is one of `keys`. When `column` comes first (a
+/// sweep's points.csv, which can be a GB of which a figure wants a few designs) only the lines whose
+/// text up to the first comma is a key are parsed; a file with a quote anywhere is parsed whole.
+/// The rows are those of [`read_rows`] with that filter; a malformed row that is not kept goes
+/// unreported.
+fn read_rows_keyed(
+    path: &std::path::Path,
+    column: &str,
+    keys: &[String],
+) -> Result<(csv::StringRecord, Vec<csv::StringRecord>)> {
+    use std::io::BufRead;
+    let keep =
+        |h: &csv::StringRecord, r: &csv::StringRecord| keys.iter().any(|k| k == text(h, r, column));
+    let io = |e: std::io::Error| Error::file(path, e.to_string());
+    let mut lines =
+        std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path).map_err(io)?);
+    let mut header = Vec::new();
+    lines.read_until(b'\n', &mut header).map_err(io)?;
+    if header.contains(&b'"') || header.split(|&b| b == b',').next() != Some(column.as_bytes()) {
+        return read_rows(path, &keep);
+    }
+    // The candidate lines, after the header, as one small CSV; `line_of[k]` is the file line of its
+    // k-th record (for error messages).
+    let mut picked = header;
+    let mut line_of = Vec::new();
+    let mut line = Vec::new();
+    for number in 2.. {
+        line.clear();
+        if lines.read_until(b'\n', &mut line).map_err(io)? == 0 {
+            break;
+        }
+        let first = line
+            .split(|&b| b == b',' || b == b'\n' || b == b'\r')
+            .next()
+            .unwrap_or_default();
+        if line.contains(&b'"') {
+            return read_rows(path, &keep);
+        }
+        if keys.iter().any(|k| k.as_bytes() == first) {
+            if !picked.ends_with(b"\n") {
+                picked.push(b'\n');
+            }
+            picked.extend_from_slice(&line);
+            line_of.push(number);
+        }
+    }
+    let mut rdr = csv::Reader::from_reader(picked.as_slice());
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::file(path, e.to_string()))?
+        .clone();
+    let mut rows = Vec::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec
+            .map_err(|e| Error::parse(path, line_of.get(k).copied().unwrap_or(0), e.to_string()))?;
+        if keep(&headers, &rec) {
+            rows.push(rec);
+        }
+    }
+    Ok((headers, rows))
+}
+
 fn field(headers: &csv::StringRecord, rec: &csv::StringRecord, name: &str) -> f64 {
     headers
         .iter()
@@ -325,9 +387,7 @@ pub fn sweep_eta_svg(dir: &std::path::Path, title: &str) -> Result<String> {
         .collect();
     front.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let top: Vec<String> = front.iter().take(5).map(|f| f.1.clone()).collect();
-    let (ph, pts) = read_rows(&dir.join("points.csv"), &|h, r| {
-        top.iter().any(|t| t == text(h, r, "design_id"))
-    })?;
+    let (ph, pts) = read_rows_keyed(&dir.join("points.csv"), "design_id", &top)?;
     let (fh, fixed) = read_rows(&dir.join("fixed_points.csv"), &|_, _| true)?;
     let thrusting = |h: &csv::StringRecord, r: &csv::StringRecord| {
         field(h, r, "thrust_N") > 0.0
@@ -667,16 +727,52 @@ pub fn sections_svg(
 /// when points.csv is over 1 GB: it would be read whole), `sensitivity.svg`.
 pub fn write_sweep_figures(dir: &std::path::Path, title: &str) -> Result<bool> {
     use crate::output::write_atomic;
-    write_atomic(
-        &dir.join("pareto.svg"),
-        &sweep_svg(&dir.join("designs.csv"), title)?,
-    )?;
-    write_atomic(&dir.join("sensitivity.svg"), &sensitivity_svg(dir, title)?)?;
     let big = std::fs::metadata(dir.join("points.csv"))
         .map(|m| m.len() > 1 << 30)
         .unwrap_or(true);
-    if !big {
-        write_atomic(&dir.join("eta_j.svg"), &sweep_eta_svg(dir, title)?)?;
+    // Three independent figures, each reading the CSVs itself: drawn side by side.
+    let (pareto, (sensitivity, eta)) = rayon::join(
+        || sweep_svg(&dir.join("designs.csv"), title),
+        || {
+            rayon::join(
+                || sensitivity_svg(dir, title),
+                || (!big).then(|| sweep_eta_svg(dir, title)).transpose(),
+            )
+        },
+    );
+    write_atomic(&dir.join("pareto.svg"), &pareto?)?;
+    write_atomic(&dir.join("sensitivity.svg"), &sensitivity?)?;
+    if let Some(eta) = eta? {
+        write_atomic(&dir.join("eta_j.svg"), &eta)?;
     }
     Ok(!big)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The keyed reader returns exactly the rows of the full reader with the same filter.
+    #[test]
+    fn keyed_rows_equal_filtered_rows() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let keys = vec!["2".to_string(), "10".to_string()];
+        let cases = [
+            "design_id,J,eta\n1,0.1,0.5\n2,0.1,0.6\n2,0.2,0.7\n10,0.1,0.1\n100,0.1,0.2\n",
+            "design_id,J,eta\r\n2,0.1,0.6\r\n3,0.1,0.1\r\n10,0.3,0.2",
+            "design_id,J,note\n2,0.1,\"a, b\"\n10,0.2,x\n20,0.1,\"2,\"\n",
+            "J,design_id,eta\n0.1,2,0.5\n0.2,3,0.6\n",
+            "design_id,J,eta\n",
+        ];
+        for (i, content) in cases.iter().enumerate() {
+            let path = dir.path().join(format!("case{i}.csv"));
+            std::fs::write(&path, content).expect("write");
+            let keep = |h: &csv::StringRecord, r: &csv::StringRecord| {
+                keys.iter().any(|k| k == text(h, r, "design_id"))
+            };
+            let full = read_rows(&path, &keep).expect("read_rows");
+            let keyed = read_rows_keyed(&path, "design_id", &keys).expect("read_rows_keyed");
+            assert_eq!(full, keyed, "case {i}");
+        }
+    }
 }

@@ -11,14 +11,15 @@ pub mod merge;
 pub mod pareto;
 pub mod space;
 
-use crate::analyze::{point_fields, POINT_COLUMNS};
+use crate::analyze::{push_point_fields, POINT_COLUMNS};
 use crate::batch::{rotor_speeds, BladeMode, PointResult};
 use crate::error::{Error, Result};
 use crate::list::tidy;
 use crate::metrics::{metrics, Metrics, METRIC_NAMES};
-use crate::output::{fmt_f64, prepare_out_dir, write_atomic};
+use crate::output::{fmt_f64, prepare_out_dir, push_f64, write_atomic};
 use crate::physics::PivotGeometry;
 use backend::{Backend, Job};
+use rayon::prelude::*;
 use space::{DesignParams, Objective, Space, GAIN_NAMES};
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
@@ -180,36 +181,38 @@ pub const PARAM_COLUMNS: &str = "design_id,geometry_id,diameter_m,blades,chord_s
 /// Geometry columns of `fixed_points.csv`.
 pub const GEOMETRY_COLUMNS: &str = "geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg";
 
-fn param_fields(p: &DesignParams, pivot: &PivotGeometry) -> String {
+/// Appends the [`PARAM_COLUMNS`] fields of a design to `out`.
+fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
+    use std::fmt::Write;
     let v = &p.values;
-    [
-        p.design_id.to_string(),
-        p.geometry_id.to_string(),
-        fmt_f64(v[0]),
-        fmt_f64(v[1]),
-        fmt_f64(v[2]),
-        fmt_f64(v[3]),
-        fmt_f64(v[6]),
-        fmt_f64(tidy(pivot.static_margin)),
-        fmt_f64(tidy(pivot.pivot_x_over_c)),
-        fmt_f64(v[5]),
-        fmt_f64(v[7]),
-        fmt_f64(v[8]),
-        fmt_f64(v[9]),
-    ]
-    .join(",")
+    write!(out, "{},{}", p.design_id, p.geometry_id).expect("writing into a String does not fail");
+    for x in [
+        v[0],
+        v[1],
+        v[2],
+        v[3],
+        v[6],
+        tidy(pivot.static_margin),
+        tidy(pivot.pivot_x_over_c),
+        v[5],
+        v[7],
+        v[8],
+        v[9],
+    ] {
+        out.push(',');
+        push_f64(out, x);
+    }
 }
 
-fn geometry_fields(p: &DesignParams) -> String {
+/// Appends the [`GEOMETRY_COLUMNS`] fields of a design to `out`.
+fn push_geometry_fields(p: &DesignParams, out: &mut String) {
+    use std::fmt::Write;
     let v = &p.values;
-    [
-        p.geometry_id.to_string(),
-        fmt_f64(v[0]),
-        fmt_f64(v[1]),
-        fmt_f64(v[2]),
-        fmt_f64(v[3]),
-    ]
-    .join(",")
+    write!(out, "{}", p.geometry_id).expect("writing into a String does not fail");
+    for x in [v[0], v[1], v[2], v[3]] {
+        out.push(',');
+        push_f64(out, x);
+    }
 }
 
 /// Header of `designs.csv`.
@@ -239,10 +242,6 @@ pub struct DesignRecord {
     pub objectives: Vec<f64>,
 }
 
-fn metric_fields(m: &Metrics) -> Vec<String> {
-    m.values().iter().map(|&x| fmt_f64(x)).collect()
-}
-
 fn design_row(
     p: &DesignParams,
     pivot: &PivotGeometry,
@@ -250,18 +249,22 @@ fn design_row(
     free: &Metrics,
     fixed: &Metrics,
 ) -> String {
-    let mut f = vec![
-        param_fields(p, pivot),
-        fmt_f64(pivot.pivot_x_m),
-        fmt_f64(pivot.mean_chord_m),
-        fmt_f64(rpm),
-    ];
-    f.extend(metric_fields(free));
-    f.extend(metric_fields(fixed));
-    f.push(fmt_f64(free.envelope_width_j - fixed.envelope_width_j));
-    f.push(fmt_f64(free.eta_peak - fixed.eta_peak));
-    f.push(fmt_f64(free.j_windmill - fixed.j_windmill));
-    f.join(",")
+    let mut row = String::with_capacity(512);
+    push_param_fields(p, pivot, &mut row);
+    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm]
+        .into_iter()
+        .chain(free.values())
+        .chain(fixed.values())
+        .chain([
+            free.envelope_width_j - fixed.envelope_width_j,
+            free.eta_peak - fixed.eta_peak,
+            free.j_windmill - fixed.j_windmill,
+        ]);
+    for x in numbers {
+        row.push(',');
+        push_f64(&mut row, x);
+    }
+    row
 }
 
 /// Column indexes of the objectives in a `designs.csv` header.
@@ -415,11 +418,18 @@ pub fn design_point_rows(
     pts: &[PointResult],
     out: &mut String,
 ) {
-    let prefix = param_fields(p, pivot);
+    let mut prefix = String::with_capacity(160);
+    push_param_fields(p, pivot, &mut prefix);
+    prefix.push(',');
+    push_prefixed_rows(&prefix, pts, out);
+}
+
+/// One row per point: `prefix` (ending in a comma), then the point's [`POINT_COLUMNS`] fields.
+fn push_prefixed_rows(prefix: &str, pts: &[PointResult], out: &mut String) {
+    out.reserve(pts.len() * (prefix.len() + 200));
     for pt in pts {
-        out.push_str(&prefix);
-        out.push(',');
-        out.push_str(&point_fields(pt));
+        out.push_str(prefix);
+        push_point_fields(pt, out);
         out.push('\n');
     }
 }
@@ -509,7 +519,7 @@ pub fn run_sweep(
         .max(1);
     let n_chunks = (end - start).div_ceil(chunk);
     let progress_path = opts.out.join(PROGRESS_FILE);
-    let mut progress = Progress {
+    let progress = Progress {
         inputs_sha256: space.inputs_sha256.clone(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         range: (start, end),
@@ -538,7 +548,7 @@ pub fn run_sweep(
         .map(|p| (p.points_len, p.fixed_len, p.designs_len));
     let mut points = GrowingFile::open(&opts.out.join("points.csv"), lens.map(|l| l.0))?;
     let mut fixed = GrowingFile::open(&opts.out.join("fixed_points.csv"), lens.map(|l| l.1))?;
-    let mut designs = GrowingFile::open(&opts.out.join("designs.rows"), lens.map(|l| l.2))?;
+    let designs = GrowingFile::open(&opts.out.join("designs.rows"), lens.map(|l| l.2))?;
     let mut dist_files = Vec::new();
     if opts.distributions {
         let dir = opts.out.join("distributions");
@@ -578,138 +588,104 @@ pub fn run_sweep(
     let total_points = ((end - start) * space.j.len()) as u64;
     let mut fixed_cache: HashMap<usize, Metrics> = HashMap::new();
     let mut fixed_evaluated = 0u64;
-    let mut last_sync = Instant::now();
     let mut active: &dyn Backend = backend;
     let mut fallback: Option<String> = None;
     obs.progress(
         (first_chunk * chunk * space.j.len()).min(total_points as usize) as u64,
         total_points,
     );
-    for c in first_chunk..n_chunks {
-        let lo = start + c * chunk;
-        let hi = (lo + chunk).min(end);
-        let params: Vec<DesignParams> = (lo..hi).map(|id| space.params(id)).collect();
-        let mut jobs = Vec::with_capacity(2 * params.len());
-        let mut pivots = Vec::with_capacity(params.len());
-        let mut rpms = Vec::with_capacity(params.len());
-        for p in &params {
-            let (job, pivot) = design_job(space, p, false);
-            pivots.push(pivot);
-            rpms.push(job.rpm);
-            jobs.push(job);
-        }
-        // Fixed-pitch twins: one per geometry not yet known. Its rows are written by the chunk that
-        // holds the geometry's first design, so every geometry appears once in fixed_points.csv.
-        let mut twins: Vec<&DesignParams> = Vec::new();
-        for p in &params {
-            if !fixed_cache.contains_key(&p.geometry_id)
-                && !twins.iter().any(|t| t.geometry_id == p.geometry_id)
-            {
-                twins.push(p);
+    let mut writer = ChunkWriter {
+        points,
+        fixed,
+        designs,
+        distributions: dist_files,
+        progress,
+        progress_path: progress_path.clone(),
+        last_sync: Instant::now(),
+        n_chunks,
+    };
+    let ctx = ChunkContext {
+        space,
+        idx: &idx,
+        designs_csv: opts.out.join("designs.csv"),
+        distributions: opts.distributions,
+    };
+    // Pipelined: chunk c+1 is solved while chunk c's rows are formatted (both on the worker
+    // threads), and a thread of its own appends them to the files and syncs, so neither the
+    // formatting nor the disk holds up the backend.
+    let designs = std::thread::scope(|scope| -> Result<GrowingFile> {
+        let (to_writer, chunks) = std::sync::mpsc::sync_channel::<ChunkText>(1);
+        let writing = scope.spawn(move || -> Result<ChunkWriter> {
+            for text in chunks {
+                writer.append(text)?;
             }
-        }
-        for p in &twins {
-            jobs.push(design_job(space, p, true).0);
-        }
-        let mut results = match active.solve(&jobs) {
-            Ok(r) => r,
-            Err(e) => {
-                // A device lost or out of memory mid-sweep: finish on the CPU path.
-                let msg = format!(
-                    "{} failed at designs {lo}..{hi}: {e}; finishing the sweep on the CPU path",
-                    active.describe()
-                );
-                obs.notice(&msg);
-                fallback = Some(msg);
-                active = &backend::CpuBackend;
-                active.solve(&jobs).expect("the CPU path does not fail")
-            }
-        };
-        for r in results.iter_mut() {
-            fix_j(r, &space.j);
-        }
-        let mut text = String::with_capacity(params.len() * space.j.len() * 320);
-        let mut fixed_text = String::new();
-        for (k, p) in twins.iter().enumerate() {
-            let pts = &results[params.len() + k];
-            fixed_evaluated += pts.len() as u64;
-            fixed_cache.insert(p.geometry_id, metrics(pts, space.envelope_fraction));
-            if first_design_of_geometry(space, p) >= lo {
-                let prefix = geometry_fields(p);
-                for pt in pts {
-                    fixed_text.push_str(&prefix);
-                    fixed_text.push(',');
-                    fixed_text.push_str(&point_fields(pt));
-                    fixed_text.push('\n');
-                }
-            }
-        }
-        let mut design_text = String::new();
-        for (i, p) in params.iter().enumerate() {
-            let pts = &results[i];
-            design_point_rows(p, &pivots[i], pts, &mut text);
-            let m = metrics(pts, space.envelope_fraction);
-            let row = design_row(p, &pivots[i], rpms[i], &m, &fixed_cache[&p.geometry_id]);
-            design_text.push_str(&row);
-            design_text.push('\n');
-            records.push(record_from_row(
-                row,
-                &idx,
-                &opts.out.join("designs.csv"),
-                records.len() + 2,
-            )?);
-        }
-        if opts.distributions {
-            let rows = distribution_rows(
-                space,
-                &params,
-                &jobs[..params.len()],
-                &results[..params.len()],
+            Ok(writer)
+        });
+        let mut solved: Option<(ChunkJobs, Vec<Vec<PointResult>>)> = None;
+        for c in first_chunk..=n_chunks {
+            let next = (c < n_chunks).then(|| {
+                let lo = start + c * chunk;
+                let hi = (lo + chunk).min(end);
+                // The geometries whose twin is known once the chunk in flight is done: as
+                // `fixed_cache` will be after that chunk's twins and its bound below.
+                let in_flight = solved.as_ref().map(|(ch, _)| ch);
+                let twins_in_flight = in_flight.map_or(0, |ch| ch.twins.len());
+                let known = |g: usize| match in_flight {
+                    Some(ch) if fixed_cache.len() + twins_in_flight > 4 * chunk => {
+                        ch.params.iter().any(|p| p.geometry_id == g)
+                    }
+                    _ => {
+                        fixed_cache.contains_key(&g)
+                            || in_flight.is_some_and(|ch| {
+                                ch.twins.iter().any(|&t| ch.params[t].geometry_id == g)
+                            })
+                    }
+                };
+                chunk_jobs(space, c, lo, hi, known)
+            });
+            let (next, done) = rayon::join(
+                || {
+                    next.map(|ch| {
+                        let (results, failure) = solve_chunk(active, &ch, &space.j, obs);
+                        (ch, results, failure)
+                    })
+                },
+                || {
+                    solved.take().map(|(ch, results)| {
+                        ctx.format(ch, &results, &mut fixed_cache, records.len())
+                    })
+                },
             );
-            if first_chunk == 0 && c == 0 {
-                let header = distribution_header(space, &jobs[0].blade) + "\n";
-                for f in dist_files.iter_mut() {
-                    f.write(&header)?;
+            if let Some(done) = done {
+                let done = done?;
+                let ch = &done.chunk;
+                fixed_evaluated += done.fixed_points;
+                records.extend(done.records);
+                if opts.distributions && ch.c == 0 {
+                    write_panel_widths(space, &opts.out.join("distributions"), &ch.jobs[0].blade)?;
                 }
-                write_panel_widths(space, &opts.out.join("distributions"), &jobs[0].blade)?;
+                if fixed_cache.len() > 4 * chunk {
+                    // Sampled spaces have one geometry per design: keep the cache bounded by a chunk.
+                    fixed_cache.retain(|&g, _| ch.params.iter().any(|p| p.geometry_id == g));
+                }
+                let hi = ch.hi;
+                if to_writer.send(done.text).is_err() {
+                    break; // the writer stopped on an error, which its join below returns
+                }
+                obs.progress(((hi - start) * space.j.len()) as u64, total_points);
             }
-            for (f, text) in dist_files.iter_mut().zip(rows) {
-                f.write(&text)?;
+            if let Some((ch, results, failure)) = next {
+                if let Some(msg) = failure {
+                    fallback = Some(msg);
+                    active = &backend::CpuBackend;
+                }
+                solved = Some((ch, results));
             }
         }
-        points.write(&text)?;
-        fixed.write(&fixed_text)?;
-        designs.write(&design_text)?;
-        if fixed_cache.len() > 4 * chunk {
-            // Sampled spaces have one geometry per design: keep the cache bounded by a chunk.
-            fixed_cache.retain(|&g, _| params.iter().any(|p| p.geometry_id == g));
-        }
-        obs.progress(((hi - start) * space.j.len()) as u64, total_points);
-        // Progress (what --resume trusts) is written only after the data it counts is synced;
-        // throttled so small chunks do not turn the sweep into an fsync benchmark.
-        if last_sync.elapsed().as_secs_f64() > 0.2 || c + 1 == n_chunks {
-            points.sync()?;
-            fixed.sync()?;
-            designs.sync()?;
-            progress.chunks_done = c + 1;
-            progress.points_len = points.len;
-            progress.fixed_len = fixed.len;
-            progress.designs_len = designs.len;
-            for f in dist_files.iter_mut() {
-                f.sync()?;
-            }
-            progress.distribution_lens = dist_files.iter().map(|f| f.len).collect();
-            let json =
-                serde_json::to_string(&progress).map_err(|e| Error::invalid(e.to_string()))?;
-            write_atomic(&progress_path, &json)?;
-            last_sync = Instant::now();
-        }
-    }
-    points.commit()?;
-    fixed.commit()?;
-    for f in dist_files {
-        f.commit()?;
-    }
+        drop(to_writer);
+        let writer = writing.join().expect("the writer thread does not panic")?;
+        writer.commit()
+    })?;
     let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution)?;
     crate::plot::write_sweep_figures(&opts.out, &space.name)?;
     drop(designs);
@@ -765,6 +741,286 @@ pub fn run_sweep(
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
     Ok(summary)
+}
+
+/// One chunk's designs set up for the backend: the free jobs in design order, then one fixed-pitch
+/// twin job per geometry first met here.
+struct ChunkJobs {
+    /// Chunk index.
+    c: usize,
+    /// Design ids [lo, hi).
+    lo: usize,
+    hi: usize,
+    params: Vec<DesignParams>,
+    pivots: Vec<PivotGeometry>,
+    rpms: Vec<f64>,
+    /// Indexes into `params` of the designs whose geometry's twin is solved in this chunk.
+    twins: Vec<usize>,
+    jobs: Vec<Job>,
+}
+
+/// Sets up designs [lo, hi) (chunk `c`) in parallel; `known(g)` says geometry g's twin is solved.
+fn chunk_jobs(
+    space: &Space,
+    c: usize,
+    lo: usize,
+    hi: usize,
+    known: impl Fn(usize) -> bool,
+) -> ChunkJobs {
+    let (params, (mut jobs, (pivots, rpms))): (Vec<_>, (Vec<_>, (Vec<_>, Vec<_>))) = (lo..hi)
+        .into_par_iter()
+        .map(|id| {
+            let p = space.params(id);
+            let (job, pivot) = design_job(space, &p, false);
+            let rpm = job.rpm;
+            (p, (job, (pivot, rpm)))
+        })
+        .unzip();
+    // Fixed-pitch twins: one per geometry not yet known. Its rows are written by the chunk that
+    // holds the geometry's first design, so every geometry appears once in fixed_points.csv.
+    let mut twins: Vec<usize> = Vec::new();
+    for (i, p) in params.iter().enumerate() {
+        if !known(p.geometry_id)
+            && !twins
+                .iter()
+                .any(|&t| params[t].geometry_id == p.geometry_id)
+        {
+            twins.push(i);
+        }
+    }
+    jobs.par_extend(
+        twins
+            .par_iter()
+            .map(|&t| design_job(space, &params[t], true).0),
+    );
+    ChunkJobs {
+        c,
+        lo,
+        hi,
+        params,
+        pivots,
+        rpms,
+        twins,
+        jobs,
+    }
+}
+
+/// Solves a chunk on `active`, or on the CPU path when `active` fails (a device lost or out of
+/// memory mid-sweep): then the message saying so comes back too, and the sweep finishes on the CPU.
+fn solve_chunk(
+    active: &dyn Backend,
+    ch: &ChunkJobs,
+    js: &[f64],
+    obs: &dyn Observer,
+) -> (Vec<Vec<PointResult>>, Option<String>) {
+    let (mut results, failure) = match active.solve(&ch.jobs) {
+        Ok(r) => (r, None),
+        Err(e) => {
+            let msg = format!(
+                "{} failed at designs {}..{}: {e}; finishing the sweep on the CPU path",
+                active.describe(),
+                ch.lo,
+                ch.hi
+            );
+            obs.notice(&msg);
+            let r = backend::CpuBackend
+                .solve(&ch.jobs)
+                .expect("the CPU path does not fail");
+            (r, Some(msg))
+        }
+    };
+    for r in results.iter_mut() {
+        fix_j(r, js);
+    }
+    (results, failure)
+}
+
+/// What every chunk's formatting needs.
+struct ChunkContext<'a> {
+    space: &'a Space,
+    /// Objective columns of a design row.
+    idx: &'a [(usize, bool)],
+    /// For the line numbers of a design row that does not parse.
+    designs_csv: PathBuf,
+    distributions: bool,
+}
+
+/// A chunk's text for each output file, in row order.
+struct ChunkText {
+    /// Chunk index.
+    c: usize,
+    /// `points.csv` rows, one text per design.
+    points: Vec<String>,
+    /// `fixed_points.csv` rows, one text per twin written here.
+    fixed: Vec<String>,
+    /// `designs.rows` lines.
+    designs: String,
+    /// The distribution files' header (first chunk only) and rows, one text per quantity.
+    distribution_header: Option<String>,
+    distributions: Vec<String>,
+}
+
+/// A formatted chunk.
+struct FormattedChunk {
+    chunk: ChunkJobs,
+    text: ChunkText,
+    records: Vec<DesignRecord>,
+    /// Twin points evaluated.
+    fixed_points: u64,
+}
+
+impl ChunkContext<'_> {
+    /// The rows, metrics and records of a solved chunk, per design in parallel, collected in
+    /// design order (so the bytes do not depend on the thread count). The twins' metrics go into
+    /// `fixed_cache` first; `records_before` design rows precede this chunk's.
+    fn format(
+        &self,
+        ch: ChunkJobs,
+        results: &[Vec<PointResult>],
+        fixed_cache: &mut HashMap<usize, Metrics>,
+        records_before: usize,
+    ) -> Result<FormattedChunk> {
+        let space = self.space;
+        let n = ch.params.len();
+        let twin_out: Vec<(Metrics, String)> = ch
+            .twins
+            .par_iter()
+            .zip(results[n..].par_iter())
+            .map(|(&t, pts)| {
+                let p = &ch.params[t];
+                let mut text = String::new();
+                if first_design_of_geometry(space, p) >= ch.lo {
+                    let mut prefix = String::with_capacity(64);
+                    push_geometry_fields(p, &mut prefix);
+                    prefix.push(',');
+                    push_prefixed_rows(&prefix, pts, &mut text);
+                }
+                (metrics(pts, space.envelope_fraction), text)
+            })
+            .collect();
+        let mut fixed = Vec::with_capacity(twin_out.len());
+        let mut fixed_points = 0;
+        for ((&t, pts), (m, text)) in ch.twins.iter().zip(&results[n..]).zip(twin_out) {
+            fixed_points += pts.len() as u64;
+            fixed_cache.insert(ch.params[t].geometry_id, m);
+            fixed.push(text);
+        }
+        let cache = &*fixed_cache;
+        let design_out: Vec<(String, Result<DesignRecord>)> = ch
+            .params
+            .par_iter()
+            .zip(ch.pivots.par_iter().zip(ch.rpms.par_iter()))
+            .zip(results[..n].par_iter())
+            .enumerate()
+            .map(|(i, ((p, (pivot, &rpm)), pts))| {
+                let mut text = String::new();
+                design_point_rows(p, pivot, pts, &mut text);
+                let m = metrics(pts, space.envelope_fraction);
+                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id]);
+                let line = records_before + i + 2;
+                (
+                    text,
+                    record_from_row(row, self.idx, &self.designs_csv, line),
+                )
+            })
+            .collect();
+        let mut designs = String::new();
+        let mut points = Vec::with_capacity(n);
+        let mut records = Vec::with_capacity(n);
+        for (text, record) in design_out {
+            let record = record?;
+            designs.push_str(&record.row);
+            designs.push('\n');
+            records.push(record);
+            points.push(text);
+        }
+        let (distribution_header, distributions) = if self.distributions {
+            (
+                (ch.c == 0).then(|| distribution_header(space, &ch.jobs[0].blade) + "\n"),
+                distribution_rows(space, &ch.params, &ch.jobs[..n], &results[..n]),
+            )
+        } else {
+            (None, Vec::new())
+        };
+        Ok(FormattedChunk {
+            text: ChunkText {
+                c: ch.c,
+                points,
+                fixed,
+                designs,
+                distribution_header,
+                distributions,
+            },
+            chunk: ch,
+            records,
+            fixed_points,
+        })
+    }
+}
+
+/// The growing outputs of a sweep and the progress record that `--resume` trusts, appended chunk
+/// by chunk (on a thread of its own, so the solve never waits on the disk).
+struct ChunkWriter {
+    points: GrowingFile,
+    fixed: GrowingFile,
+    designs: GrowingFile,
+    distributions: Vec<GrowingFile>,
+    progress: Progress,
+    progress_path: PathBuf,
+    last_sync: Instant,
+    n_chunks: usize,
+}
+
+impl ChunkWriter {
+    /// Appends a chunk's rows; syncs and records the progress now and then and after the last chunk.
+    fn append(&mut self, t: ChunkText) -> Result<()> {
+        if let Some(header) = &t.distribution_header {
+            for f in self.distributions.iter_mut() {
+                f.write(header)?;
+            }
+        }
+        for (f, text) in self.distributions.iter_mut().zip(&t.distributions) {
+            f.write(text)?;
+        }
+        for text in &t.points {
+            self.points.write(text)?;
+        }
+        for text in &t.fixed {
+            self.fixed.write(text)?;
+        }
+        self.designs.write(&t.designs)?;
+        // Progress is written only after the data it counts is synced; throttled so small chunks
+        // do not turn the sweep into an fsync benchmark.
+        if self.last_sync.elapsed().as_secs_f64() > 0.2 || t.c + 1 == self.n_chunks {
+            self.points.sync()?;
+            self.fixed.sync()?;
+            self.designs.sync()?;
+            for f in self.distributions.iter_mut() {
+                f.sync()?;
+            }
+            let p = &mut self.progress;
+            p.chunks_done = t.c + 1;
+            p.points_len = self.points.len;
+            p.fixed_len = self.fixed.len;
+            p.designs_len = self.designs.len;
+            p.distribution_lens = self.distributions.iter().map(|f| f.len).collect();
+            let json = serde_json::to_string(p).map_err(|e| Error::invalid(e.to_string()))?;
+            write_atomic(&self.progress_path, &json)?;
+            self.last_sync = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Renames the finished CSVs into place; returns `designs.rows`, still partial (the ranked
+    /// `designs.csv` is written from the records).
+    fn commit(self) -> Result<GrowingFile> {
+        self.points.commit()?;
+        self.fixed.commit()?;
+        for f in self.distributions {
+            f.commit()?;
+        }
+        Ok(self.designs)
+    }
 }
 
 /// The distribution rows of one chunk's free points, one text per quantity of [`DISTRIBUTIONS`]: each
