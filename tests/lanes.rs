@@ -1,4 +1,4 @@
-//! The four-lane section solve (src/physics/lanes.rs, `Blade::loads` on a cold cache of linear
+//! The eight-lane section solve (src/physics/lanes.rs, `Blade::loads` on a cold cache of linear
 //! sections) against the one-section solve, and its SSE2 build against its AVX2 build.
 
 mod cli_common;
@@ -9,13 +9,13 @@ use freepitch::design::load_design;
 use freepitch::physics::PsiCache;
 use std::path::Path;
 
-/// Blade loads four sections at a time equal those one section at a time, to round-off: the two
+/// Blade loads eight sections at a time equal those one section at a time, to round-off: the two
 /// paths run the same operations except sin, cos, atan2, acos, exp and pow (the lanes' own
 /// polynomials, within a few ulp of libm). Shipped CAM 10x8 with a pivot (so the moment and its
 /// derivative are nonzero), 5000 rpm, J 0.05–2 and blade rotations from −20° to +30°: attached,
 /// stalled, windmilling and no-root (not converged) sections all occur.
 #[test]
-fn four_lane_solve_equals_one_section_solve() {
+fn eight_lane_solve_equals_one_section_solve() {
     let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
     let design = load_design(&path).unwrap();
     let blade = design.prepare().blade;
@@ -33,9 +33,9 @@ fn four_lane_solve_equals_one_section_solve() {
             let dbeta = f64::to_radians(dbeta_deg);
             for with_derivative in [false, true] {
                 // A fresh warm cache solves every panel from QPROP's ψ₀ one by one; a strictly
-                // cold one does the same four at a time.
+                // cold one does the same eight at a time.
                 let one = blade.loads(&c, dbeta, Some(&mut PsiCache::new()), with_derivative, None);
-                let four = blade.loads(
+                let batch = blade.loads(
                     &c,
                     dbeta,
                     Some(&mut PsiCache::strictly_cold()),
@@ -43,18 +43,18 @@ fn four_lane_solve_equals_one_section_solve() {
                     None,
                 );
                 let at = format!("J {j:.2} dbeta {dbeta_deg} deg derivative {with_derivative}");
-                assert_eq!(one.unconverged_sections, four.unconverged_sections, "{at}");
-                assert_eq!(one.reversed_sections, four.reversed_sections, "{at}");
+                assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
+                assert_eq!(one.reversed_sections, batch.reversed_sections, "{at}");
                 unconverged += one.unconverged_sections;
                 let scale_q = one.torque.abs().max(1e-3);
                 let scale_m = one.moment.abs().max(1e-4);
                 let d = [
-                    (one.thrust - four.thrust).abs() / scale_t,
-                    (one.torque - four.torque).abs() / scale_q,
-                    (one.moment - four.moment).abs() / scale_m,
-                    (one.dmoment_ddbeta - four.dmoment_ddbeta).abs()
+                    (one.thrust - batch.thrust).abs() / scale_t,
+                    (one.torque - batch.torque).abs() / scale_q,
+                    (one.moment - batch.moment).abs() / scale_m,
+                    (one.dmoment_ddbeta - batch.dmoment_ddbeta).abs()
                         / one.dmoment_ddbeta.abs().max(1e-4),
-                    (one.dthrust_ddbeta - four.dthrust_ddbeta).abs()
+                    (one.dthrust_ddbeta - batch.dthrust_ddbeta).abs()
                         / one.dthrust_ddbeta.abs().max(1.0),
                 ];
                 let m = d.iter().cloned().fold(0.0, f64::max);

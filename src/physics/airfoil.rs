@@ -2,7 +2,7 @@
 //! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre; the tabulated one
 //! reads polars ([`super::polar`]); [`Airfoil`] is either, per panel.
 
-use super::lanes::{F64x4, M4};
+use super::lanes::{F64x8, Kernel, LANES, M8};
 use super::polar::Polar;
 use super::real::{Mask, Real, ScalarReal};
 use serde::{Deserialize, Serialize};
@@ -25,15 +25,15 @@ pub trait SectionModel: Sync + Send {
     fn switch_distance(&self, _alpha: f64, _mach: f64) -> f64 {
         f64::INFINITY
     }
-    /// QPROP's linear constants, when this is that model (the batched four-section solve takes
+    /// QPROP's linear constants, when this is that model (the batched eight-section solve takes
     /// those).
     fn linear(&self) -> Option<&LinearAirfoil> {
         None
     }
 }
 
-/// What the section solve asks of a section model, for one section ([`SectionModel`]s) or four
-/// ([`LinearConsts`] of four linear sections).
+/// What the section solve asks of a section model, for one section ([`SectionModel`]s) or eight
+/// ([`LinearConsts`] of eight linear sections).
 pub trait SectionLift<T: Real> {
     /// Lift coefficient and stall flags (see [`SectionModel::lift`]).
     fn lift(&self, alpha: T, re: T, mach: T) -> (T, T::Mask);
@@ -163,7 +163,7 @@ const MACH_CRIT: f64 = 0.70;
 /// QPROP's drag-rise factor: cd += 10 (M − Mcrit)³.
 const MACH_DRAG_FACTOR: f64 = 10.0;
 
-/// QPROP's linear constants in the value type of a solve: `f64` for one section, [`F64x4`] for four
+/// QPROP's linear constants in the value type of a solve: `f64` for one section, [`F64x8`] for eight
 /// (each lane its own section's constants). The one implementation of the linear model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearConsts<B> {
@@ -199,10 +199,10 @@ impl LinearConsts<f64> {
     }
 }
 
-impl LinearConsts<F64x4> {
-    /// The constants of four sections, one per lane.
-    pub fn gather(a: [&LinearAirfoil; 4]) -> Self {
-        let lanes = |f: fn(&LinearAirfoil) -> f64| F64x4(a.map(f));
+impl<K: Kernel> LinearConsts<F64x8<K>> {
+    /// The constants of eight sections, one per lane.
+    pub fn gather(a: [&LinearAirfoil; LANES]) -> Self {
+        let lanes = |f: fn(&LinearAirfoil) -> f64| F64x8::from_fn(|l| f(a[l]));
         LinearConsts {
             cl0: lanes(|a| a.cl0),
             cla: lanes(|a| a.cla),
@@ -279,17 +279,17 @@ impl<B: Real<Base = B>> LinearConsts<B> {
     }
 }
 
-impl<T: Real<Base = F64x4, Mask = M4>> SectionLift<T> for LinearConsts<F64x4> {
+impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for LinearConsts<F64x8<K>> {
     #[inline(always)]
-    fn lift(&self, alpha: T, _re: T, mach: T) -> (T, M4) {
+    fn lift(&self, alpha: T, _re: T, mach: T) -> (T, M8<K>) {
         LinearConsts::lift(self, alpha, mach)
     }
     #[inline(always)]
-    fn drag_moment(&self, alpha: T, cl: T, stalled: M4, re: T, mach: T) -> (T, T) {
+    fn drag_moment(&self, alpha: T, cl: T, stalled: M8<K>, re: T, mach: T) -> (T, T) {
         LinearConsts::drag_moment(self, alpha, cl, stalled, re, mach)
     }
     #[inline(always)]
-    fn switch_distance(&self, alpha: F64x4, mach: F64x4) -> F64x4 {
+    fn switch_distance(&self, alpha: F64x8<K>, mach: F64x8<K>) -> F64x8<K> {
         LinearConsts::switch_distance(self, alpha, mach)
     }
 }

@@ -3,10 +3,10 @@
 
 use super::airfoil::LinearConsts;
 use super::airfoil::SectionModel;
-use super::lanes::{F64x4, LANES, M4};
+use super::lanes::{F64x8, Kernel, Portable, LANES, M8};
 use super::real::Mask;
 use super::section::{
-    bracket_section, newton4, qprop_psi_start4, section_state, solve_section, Condition, Panel,
+    bracket_section, newton8, qprop_psi_start8, section_state, solve_section, Condition, Panel,
     PsiStart, SectionSolution,
 };
 
@@ -172,23 +172,24 @@ impl PsiCache {
 }
 
 impl<A: SectionModel> Blade<A> {
-    /// [`Blade::solve_lanes`] compiled for AVX2 where the CPU has it (four lanes per instruction
-    /// instead of SSE2's two). The same operations in the same order, none fused, so the results
+    /// [`Blade::solve_lanes`] compiled for AVX2 where the CPU has it (the AVX2 kernel: two 256-bit
+    /// instructions per eight-lane operation). The same operations in the same order, none fused, so the results
     /// are bit for bit those of the SSE2 build.
     fn solve_lanes_fastest<const N: usize>(
         &self,
         c: &Condition,
         dbeta: f64,
         cache: &mut PsiCache,
+        count: usize,
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
         #[cfg(target_arch = "x86_64")]
         if super::lanes::avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.solve_lanes_avx2::<N>(c, dbeta, cache, add) };
+            unsafe { self.solve_lanes_avx2::<N>(c, dbeta, cache, count, add) };
             return;
         }
-        self.solve_lanes::<N>(c, dbeta, cache, add)
+        self.solve_lanes::<N, Portable>(c, dbeta, cache, count, add)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -198,37 +199,39 @@ impl<A: SectionModel> Blade<A> {
         c: &Condition,
         dbeta: f64,
         cache: &mut PsiCache,
+        count: usize,
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
-        self.solve_lanes::<N>(c, dbeta, cache, add)
+        self.solve_lanes::<N, super::lanes::Avx2>(c, dbeta, cache, count, add)
     }
 
-    /// A cold cache's evaluation of a blade of linear sections, four panels at a time (the last
+    /// A cold cache's evaluation of a blade of linear sections, eight panels at a time (the last
     /// group padded with copies of the last panel, whose results are dropped): anchored lanes first
     /// (see [`PsiCache::cold`]), then every other lane from QPROP's ψ₀, a lane whose Newton fails
     /// falling back to the one-section solve. `add` receives each panel's solution in panel order.
     #[inline(always)]
-    fn solve_lanes<const N: usize>(
+    fn solve_lanes<const N: usize, K: Kernel>(
         &self,
         c: &Condition,
         dbeta: f64,
         cache: &mut PsiCache,
+        count: usize,
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
-        let n = self.panels.len();
+        let n = count;
         for i0 in (0..n).step_by(LANES) {
             let used = (n - i0).min(LANES);
             let idx: [usize; LANES] = std::array::from_fn(|l| i0 + l.min(used - 1));
-            let panels = Panel::gather(idx.map(|i| &self.panels[i]));
-            let linear = LinearConsts::gather(idx.map(|i| {
-                self.airfoils[i]
+            let panels = Panel::<F64x8<K>>::gather(std::array::from_fn(|l| &self.panels[idx[l]]));
+            let linear = LinearConsts::gather(std::array::from_fn(|l| {
+                self.airfoils[idx[l]]
                     .linear()
                     .expect("solve_lanes is called for linear sections only")
             }));
             let mut found: [Option<SectionSolution>; LANES] = [None; LANES];
             let mut out = [None; LANES];
             if cache.mode == CacheMode::Cold {
-                let mut anchored = M4::splat(false);
+                let mut anchored = M8::<K>::splat(false);
                 let mut pred = [0.0; LANES];
                 let mut stall = [false; LANES];
                 for l in 0..used {
@@ -248,7 +251,15 @@ impl<A: SectionModel> Blade<A> {
                     }
                 }
                 if anchored.any() {
-                    newton4::<N>(dbeta, &panels, c, &linear, F64x4(pred), anchored, &mut out);
+                    newton8::<N, K>(
+                        dbeta,
+                        &panels,
+                        c,
+                        &linear,
+                        F64x8::new(pred),
+                        anchored,
+                        &mut out,
+                    );
                     for l in 0..used {
                         found[l] = out[l].filter(|s| {
                             anchored.get(l)
@@ -260,10 +271,10 @@ impl<A: SectionModel> Blade<A> {
                     }
                 }
             }
-            let cold = M4::from_fn(|l| l < used && found[l].is_none());
+            let cold = M8::from_fn(|l| l < used && found[l].is_none());
             if cold.any() {
-                let start = qprop_psi_start4(dbeta, &panels, c, &linear);
-                newton4::<N>(dbeta, &panels, c, &linear, start, cold, &mut out);
+                let start = qprop_psi_start8(dbeta, &panels, c, &linear);
+                newton8::<N, K>(dbeta, &panels, c, &linear, start, cold, &mut out);
                 for l in (0..used).filter(|&l| cold.get(l)) {
                     let i = i0 + l;
                     let s = out[l].unwrap_or_else(|| {
@@ -355,16 +366,25 @@ impl<A: SectionModel> Blade<A> {
                 });
             }
         };
-        // Cold evaluations of linear sections go four at a time; tables and warm starts one by one.
+        // Cold evaluations of linear sections go eight at a time; tables and warm starts one by one,
+        // and so does a lone leftover panel (cheaper than a group padded to eight lanes).
+        let mut first_single = 0;
         if cache.mode != CacheMode::Warm && self.airfoils.iter().all(|a| a.linear().is_some()) {
+            let count = if n % LANES == 1 { n - 1 } else { n };
             if with_derivative {
-                self.solve_lanes_fastest::<2>(c, dbeta, cache, &mut add);
+                self.solve_lanes_fastest::<2>(c, dbeta, cache, count, &mut add);
             } else {
-                self.solve_lanes_fastest::<1>(c, dbeta, cache, &mut add);
+                self.solve_lanes_fastest::<1>(c, dbeta, cache, count, &mut add);
             }
-            return out;
+            first_single = count;
         }
-        for (i, (p, af)) in self.panels.iter().zip(&self.airfoils).enumerate() {
+        for (i, (p, af)) in self
+            .panels
+            .iter()
+            .zip(&self.airfoils)
+            .enumerate()
+            .skip(first_single)
+        {
             let prev = cache.roots[i];
             let solve = |start| {
                 if with_derivative {

@@ -1,17 +1,23 @@
-//! Four sections at once: [`F64x4`], a value per lane, with lane-wise arithmetic the compiler turns
-//! into vector instructions (SSE2 pairs everywhere, AVX2 where the CPU has it: see
-//! [`super::blade`]). No fused multiply-add anywhere, so every lane rounds exactly as scalar `f64`
-//! code doing the same operations would, on any x86-64 or other IEEE machine.
+//! Eight sections at once: [`F64x8`], a value per lane, with lane-wise arithmetic. The operations
+//! come from a [`Kernel`]: [`Portable`] (plain arrays, which the compiler vectorises as it can: SSE2
+//! pairs on baseline x86-64) or, inside code compiled for AVX2 after the CPU was checked, `Avx2`
+//! (two 256-bit instructions per operation; see [`super::blade`]). Eight lanes rather than four:
+//! the Newton iterations are one long dependent chain, and two independent four-lane chains
+//! interleaved keep the CPU busy (a blade evaluation of 25 panels took 5.9 µs with four lanes,
+//! 4.8 µs with eight, on the 2.6 GHz Xeon this was measured on). Both do the same IEEE operations
+//! in the same order and nothing is fused, so every lane rounds exactly as scalar `f64` code doing
+//! the same operations would: the two kernels give the same bits.
 
 // Cephes' constants are quoted as published, with more digits than an f64 holds (the compiler rounds
 // them to the nearest f64), so they can be checked against the source.
 #![allow(clippy::excessive_precision)]
 
 use super::real::{Mask, Real};
+use std::marker::PhantomData;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// Lanes of a batched section solve.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// Whether the batched solve runs its AVX2 build: when the CPU has AVX2, unless the environment
 /// sets `FREEPITCH_SIMD=sse2` (a diagnostic switch: both builds give the same bits, which
@@ -25,51 +31,365 @@ pub fn avx2() -> bool {
     })
 }
 
-/// Four `f64` lanes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
-pub struct F64x4(pub [f64; LANES]);
+type V = [f64; LANES];
+type U = [u64; LANES];
 
-/// Four lane booleans, each all ones or all zeros (the form vector compares produce and blends take).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(32))]
-pub struct M4([u64; LANES]);
+/// The lane-wise primitives of [`F64x8`]: f64 arithmetic, ordered compares giving all-ones masks,
+/// blends, and the few integer operations on the bits that exp and ln need.
+pub trait Kernel: Copy + std::fmt::Debug + PartialEq + Send + Sync + 'static {
+    /// a + b.
+    fn add(a: V, b: V) -> V;
+    /// a − b.
+    fn sub(a: V, b: V) -> V;
+    /// a · b.
+    fn mul(a: V, b: V) -> V;
+    /// a / b.
+    fn div(a: V, b: V) -> V;
+    /// √a.
+    fn sqrt(a: V) -> V;
+    /// a < b (false with a NaN).
+    fn lt(a: V, b: V) -> U;
+    /// a ≤ b.
+    fn le(a: V, b: V) -> U;
+    /// a > b.
+    fn gt(a: V, b: V) -> U;
+    /// a ≥ b.
+    fn ge(a: V, b: V) -> U;
+    /// a where m, else b.
+    fn blend(m: U, a: V, b: V) -> V;
+    /// Bitwise and.
+    fn and(a: U, b: U) -> U;
+    /// Bitwise or.
+    fn or(a: U, b: U) -> U;
+    /// Bitwise exclusive or.
+    fn xor(a: U, b: U) -> U;
+    /// Some lane nonzero.
+    fn any(m: U) -> bool;
+    /// Wrapping a − b.
+    fn sub_u(a: U, b: U) -> U;
+    /// a << 52.
+    fn shl52(a: U) -> U;
+    /// a >> 52 (logical).
+    fn shr52(a: U) -> U;
+    /// All ones where the sign bit of a is set.
+    fn sign_set(a: U) -> U;
+}
 
-impl F64x4 {
-    /// Lanes from a function of the lane index.
-    #[inline(always)]
-    pub fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        F64x4(std::array::from_fn(f))
-    }
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        F64x4([f(self.0[0]), f(self.0[1]), f(self.0[2]), f(self.0[3])])
-    }
-    #[inline(always)]
-    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        F64x4([
-            f(self.0[0], o.0[0]),
-            f(self.0[1], o.0[1]),
-            f(self.0[2], o.0[2]),
-            f(self.0[3], o.0[3]),
-        ])
-    }
-    #[inline(always)]
-    fn cmp(self, o: Self, f: impl Fn(f64, f64) -> bool) -> M4 {
-        M4::from_fn(|i| f(self.0[i], o.0[i]))
+#[inline(always)]
+fn to_mask(b: bool) -> u64 {
+    if b {
+        !0
+    } else {
+        0
     }
 }
 
-impl M4 {
+/// Plain arrays: correct everywhere, vectorised as far as the compiler manages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Portable;
+
+impl Kernel for Portable {
+    #[inline(always)]
+    fn add(a: V, b: V) -> V {
+        std::array::from_fn(|i| a[i] + b[i])
+    }
+    #[inline(always)]
+    fn sub(a: V, b: V) -> V {
+        std::array::from_fn(|i| a[i] - b[i])
+    }
+    #[inline(always)]
+    fn mul(a: V, b: V) -> V {
+        std::array::from_fn(|i| a[i] * b[i])
+    }
+    #[inline(always)]
+    fn div(a: V, b: V) -> V {
+        std::array::from_fn(|i| a[i] / b[i])
+    }
+    #[inline(always)]
+    fn sqrt(a: V) -> V {
+        std::array::from_fn(|i| a[i].sqrt())
+    }
+    #[inline(always)]
+    fn lt(a: V, b: V) -> U {
+        std::array::from_fn(|i| to_mask(a[i] < b[i]))
+    }
+    #[inline(always)]
+    fn le(a: V, b: V) -> U {
+        std::array::from_fn(|i| to_mask(a[i] <= b[i]))
+    }
+    #[inline(always)]
+    fn gt(a: V, b: V) -> U {
+        std::array::from_fn(|i| to_mask(a[i] > b[i]))
+    }
+    #[inline(always)]
+    fn ge(a: V, b: V) -> U {
+        std::array::from_fn(|i| to_mask(a[i] >= b[i]))
+    }
+    #[inline(always)]
+    fn blend(m: U, a: V, b: V) -> V {
+        std::array::from_fn(|i| f64::from_bits((a[i].to_bits() & m[i]) | (b[i].to_bits() & !m[i])))
+    }
+    #[inline(always)]
+    fn and(a: U, b: U) -> U {
+        std::array::from_fn(|i| a[i] & b[i])
+    }
+    #[inline(always)]
+    fn or(a: U, b: U) -> U {
+        std::array::from_fn(|i| a[i] | b[i])
+    }
+    #[inline(always)]
+    fn xor(a: U, b: U) -> U {
+        std::array::from_fn(|i| a[i] ^ b[i])
+    }
+    #[inline(always)]
+    fn any(m: U) -> bool {
+        m.iter().fold(0, |a, &b| a | b) != 0
+    }
+    #[inline(always)]
+    fn sub_u(a: U, b: U) -> U {
+        std::array::from_fn(|i| a[i].wrapping_sub(b[i]))
+    }
+    #[inline(always)]
+    fn shl52(a: U) -> U {
+        std::array::from_fn(|i| a[i] << 52)
+    }
+    #[inline(always)]
+    fn shr52(a: U) -> U {
+        std::array::from_fn(|i| a[i] >> 52)
+    }
+    #[inline(always)]
+    fn sign_set(a: U) -> U {
+        std::array::from_fn(|i| to_mask(a[i] >> 63 == 1))
+    }
+}
+
+/// AVX2 instructions on 256-bit registers, two per eight-lane operation. Only for code compiled with AVX2 enabled
+/// (`#[target_feature(enable = "avx2")]`) and entered after checking the CPU ([`avx2`]): the crate
+/// instantiates it in exactly one place, `Blade::solve_lanes_avx2`.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Avx2;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2_kernel {
+    use super::{Avx2, Kernel, U, V};
+    use std::arch::x86_64::*;
+    use std::mem::transmute;
+
+    // SAFETY (every function below): the arrays and the registers are 32 bytes of plain bits, so the
+    // transmutes are sound; the intrinsics need AVX/AVX2, which the only caller's
+    // `#[target_feature(enable = "avx2")]` guarantees (see `Avx2`).
+    type P = [__m256d; 2];
+    type I = [__m256i; 2];
+    #[inline(always)]
+    fn pd(a: V) -> P {
+        unsafe { transmute::<V, P>(a) }
+    }
+    #[inline(always)]
+    fn si(a: U) -> I {
+        unsafe { transmute::<U, I>(a) }
+    }
+    #[inline(always)]
+    fn v(a: P) -> V {
+        unsafe { transmute::<P, V>(a) }
+    }
+    #[inline(always)]
+    fn u(a: I) -> U {
+        unsafe { transmute::<I, U>(a) }
+    }
+    #[inline(always)]
+    fn m(a: P) -> U {
+        unsafe { transmute::<P, U>(a) }
+    }
+    macro_rules! two {
+        ($f:path, $($x:expr),*) => {
+            [unsafe { $f($($x[0]),*) }, unsafe { $f($($x[1]),*) }]
+        };
+    }
+
+    impl Kernel for Avx2 {
+        #[inline(always)]
+        fn add(a: V, b: V) -> V {
+            {
+                let (a, b) = (pd(a), pd(b));
+                v(two!(_mm256_add_pd, a, b))
+            }
+        }
+        #[inline(always)]
+        fn sub(a: V, b: V) -> V {
+            {
+                let (a, b) = (pd(a), pd(b));
+                v(two!(_mm256_sub_pd, a, b))
+            }
+        }
+        #[inline(always)]
+        fn mul(a: V, b: V) -> V {
+            {
+                let (a, b) = (pd(a), pd(b));
+                v(two!(_mm256_mul_pd, a, b))
+            }
+        }
+        #[inline(always)]
+        fn div(a: V, b: V) -> V {
+            {
+                let (a, b) = (pd(a), pd(b));
+                v(two!(_mm256_div_pd, a, b))
+            }
+        }
+        #[inline(always)]
+        fn sqrt(a: V) -> V {
+            {
+                let a = pd(a);
+                v(two!(_mm256_sqrt_pd, a))
+            }
+        }
+        #[inline(always)]
+        fn lt(a: V, b: V) -> U {
+            {
+                let (a, b) = (pd(a), pd(b));
+                m(two!(_mm256_cmp_pd::<_CMP_LT_OQ>, a, b))
+            }
+        }
+        #[inline(always)]
+        fn le(a: V, b: V) -> U {
+            {
+                let (a, b) = (pd(a), pd(b));
+                m(two!(_mm256_cmp_pd::<_CMP_LE_OQ>, a, b))
+            }
+        }
+        #[inline(always)]
+        fn gt(a: V, b: V) -> U {
+            {
+                let (a, b) = (pd(a), pd(b));
+                m(two!(_mm256_cmp_pd::<_CMP_GT_OQ>, a, b))
+            }
+        }
+        #[inline(always)]
+        fn ge(a: V, b: V) -> U {
+            {
+                let (a, b) = (pd(a), pd(b));
+                m(two!(_mm256_cmp_pd::<_CMP_GE_OQ>, a, b))
+            }
+        }
+        #[inline(always)]
+        fn blend(mask: U, a: V, b: V) -> V {
+            let mask = si(mask);
+            let mask = [unsafe { _mm256_castsi256_pd(mask[0]) }, unsafe {
+                _mm256_castsi256_pd(mask[1])
+            }];
+            let (a, b) = (pd(a), pd(b));
+            v(two!(_mm256_blendv_pd, b, a, mask))
+        }
+        #[inline(always)]
+        fn and(a: U, b: U) -> U {
+            {
+                let (a, b) = (si(a), si(b));
+                u(two!(_mm256_and_si256, a, b))
+            }
+        }
+        #[inline(always)]
+        fn or(a: U, b: U) -> U {
+            {
+                let (a, b) = (si(a), si(b));
+                u(two!(_mm256_or_si256, a, b))
+            }
+        }
+        #[inline(always)]
+        fn xor(a: U, b: U) -> U {
+            {
+                let (a, b) = (si(a), si(b));
+                u(two!(_mm256_xor_si256, a, b))
+            }
+        }
+        #[inline(always)]
+        fn any(mask: U) -> bool {
+            let m = si(mask);
+            unsafe { _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_or_si256(m[0], m[1]))) != 0 }
+        }
+        #[inline(always)]
+        fn sub_u(a: U, b: U) -> U {
+            {
+                let (a, b) = (si(a), si(b));
+                u(two!(_mm256_sub_epi64, a, b))
+            }
+        }
+        #[inline(always)]
+        fn shl52(a: U) -> U {
+            {
+                let a = si(a);
+                u(two!(_mm256_slli_epi64::<52>, a))
+            }
+        }
+        #[inline(always)]
+        fn shr52(a: U) -> U {
+            {
+                let a = si(a);
+                u(two!(_mm256_srli_epi64::<52>, a))
+            }
+        }
+        #[inline(always)]
+        fn sign_set(a: U) -> U {
+            {
+                let a = si(a);
+                let z = [unsafe { _mm256_setzero_si256() }; 2];
+                u(two!(_mm256_cmpgt_epi64, z, a))
+            }
+        }
+    }
+}
+
+/// Eight `f64` lanes, operated on by the kernel `K`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct F64x8<K = Portable>(pub [f64; LANES], PhantomData<K>);
+
+/// Eight lane booleans, each all ones or all zeros (the form vector compares produce and blends take).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct M8<K = Portable>([u64; LANES], PhantomData<K>);
+
+impl<K: Kernel> F64x8<K> {
+    /// These eight values.
+    #[inline(always)]
+    pub fn new(v: [f64; LANES]) -> Self {
+        F64x8(v, PhantomData)
+    }
+    /// Lanes from a function of the lane index.
+    #[inline(always)]
+    pub fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        F64x8::new(std::array::from_fn(f))
+    }
+    /// The bits of each lane.
+    #[inline(always)]
+    fn bits(self) -> U {
+        bytemuck::cast(self.0)
+    }
+    /// Lanes from their bits.
+    #[inline(always)]
+    fn from_bits(b: U) -> Self {
+        F64x8::new(bytemuck::cast(b))
+    }
+    /// Lanes whose sign bit is set (−0.0 included).
+    #[inline(always)]
+    fn sign_negative(self) -> M8<K> {
+        M8::new(K::sign_set(self.bits()))
+    }
+}
+
+impl<K: Kernel> M8<K> {
+    #[inline(always)]
+    fn new(m: U) -> Self {
+        M8(m, PhantomData)
+    }
     /// The same in every lane.
     #[inline(always)]
     pub fn splat(b: bool) -> Self {
-        M4([if b { !0 } else { 0 }; LANES])
+        M8::new([to_mask(b); LANES])
     }
     /// Lanes from a function of the lane index.
     #[inline(always)]
     pub fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        M4(std::array::from_fn(|i| if f(i) { !0 } else { 0 }))
+        M8::new(std::array::from_fn(|i| to_mask(f(i))))
     }
     /// Lane `i`.
     #[inline(always)]
@@ -79,66 +399,68 @@ impl M4 {
     /// Sets lane `i`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, b: bool) {
-        self.0[i] = if b { !0 } else { 0 };
+        self.0[i] = to_mask(b);
     }
 }
 
-impl Mask for M4 {
+impl<K: Kernel> Mask for M8<K> {
     #[inline(always)]
     fn any(self) -> bool {
-        (self.0[0] | self.0[1] | self.0[2] | self.0[3]) != 0
+        K::any(self.0)
     }
 }
 
-impl BitAnd for M4 {
+impl<K: Kernel> BitAnd for M8<K> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
-        M4(std::array::from_fn(|i| self.0[i] & o.0[i]))
+        M8::new(K::and(self.0, o.0))
     }
 }
-impl BitOr for M4 {
+impl<K: Kernel> BitOr for M8<K> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
-        M4(std::array::from_fn(|i| self.0[i] | o.0[i]))
+        M8::new(K::or(self.0, o.0))
     }
 }
-impl Not for M4 {
+impl<K: Kernel> Not for M8<K> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        M4(self.0.map(|m| !m))
+        M8::new(K::xor(self.0, [!0; LANES]))
     }
 }
 
 macro_rules! lane_op {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for F64x4 {
+    ($tr:ident, $f:ident) => {
+        impl<K: Kernel> $tr for F64x8<K> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                self.zip(o, |a, b| a $op b)
+                F64x8::new(K::$f(self.0, o.0))
             }
         }
     };
 }
-lane_op!(Add, add, +);
-lane_op!(Sub, sub, -);
-lane_op!(Mul, mul, *);
-lane_op!(Div, div, /);
+lane_op!(Add, add);
+lane_op!(Sub, sub);
+lane_op!(Mul, mul);
+lane_op!(Div, div);
 
-impl Neg for F64x4 {
+const SIGN: u64 = 1 << 63;
+
+impl<K: Kernel> Neg for F64x8<K> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        self.map(|a| -a)
+        F64x8::from_bits(K::xor(self.bits(), [SIGN; LANES]))
     }
 }
 
 // Lane-wise sin, cos, exp, acos and atan2 after Cephes (S. L. Moshier, Cephes Math Library 2.8:
 // sin.c, exp.c, asin.c, atan.c): Cody–Waite range reduction and the same minimax polynomials, every
-// branch a lane-wise select, so four lanes cost one evaluation. Within 2 ulp of the correctly rounded
+// branch a lane-wise select, so eight lanes cost one evaluation. Within 2 ulp of the correctly rounded
 // value on the tested ranges (`tests` below, against the platform libm); the one-section path keeps
 // the platform libm.
 
@@ -147,33 +469,40 @@ const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 /// Nearest integer of each lane (|x| < 2⁵¹), without SSE4.1's `round`.
 #[inline(always)]
-fn round(x: F64x4) -> F64x4 {
-    x.map(|a| (a + ROUNDER) - ROUNDER)
+fn round<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
+    let r = F64x8::cst(ROUNDER);
+    (x + r) - r
+}
+
+/// Largest integer ≤ each lane (|x| < 2⁵¹).
+#[inline(always)]
+fn floor<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
+    let r = round(x);
+    F64x8::select(r.gt(x), r - F64x8::cst(1.0), r)
 }
 
 /// Lane-wise integer of an integer-valued lane (|x| < 2⁵¹), as u64 bits of the two's complement.
 #[inline(always)]
-fn int_bits(x: F64x4) -> [u64; LANES] {
-    let r = ROUNDER.to_bits();
-    std::array::from_fn(|i| (x.0[i] + ROUNDER).to_bits().wrapping_sub(r))
+fn int_bits<K: Kernel>(x: F64x8<K>) -> [u64; LANES] {
+    K::sub_u((x + F64x8::cst(ROUNDER)).bits(), [ROUNDER.to_bits(); LANES])
 }
 
 /// Horner's rule, highest coefficient first (Cephes' `polevl`).
 #[inline(always)]
-fn poly(x: F64x4, c: &[f64]) -> F64x4 {
-    let mut y = F64x4::cst(c[0]);
+fn poly<K: Kernel>(x: F64x8<K>, c: &[f64]) -> F64x8<K> {
+    let mut y = F64x8::cst(c[0]);
     for &k in &c[1..] {
-        y = y * x + F64x4::cst(k);
+        y = y * x + F64x8::cst(k);
     }
     y
 }
 
 /// Horner's rule with an implicit leading 1 (Cephes' `p1evl`).
 #[inline(always)]
-fn poly1(x: F64x4, c: &[f64]) -> F64x4 {
-    let mut y = x + F64x4::cst(c[0]);
+fn poly1<K: Kernel>(x: F64x8<K>, c: &[f64]) -> F64x8<K> {
+    let mut y = x + F64x8::cst(c[0]);
     for &k in &c[1..] {
-        y = y * x + F64x4::cst(k);
+        y = y * x + F64x8::cst(k);
     }
     y
 }
@@ -181,7 +510,7 @@ fn poly1(x: F64x4, c: &[f64]) -> F64x4 {
 /// Sine and cosine (Cephes sin.c, cos.c): reduction by π/4 in three parts, valid for |x| up to
 /// about 1e9.
 #[inline(always)]
-fn sin_cos(x: F64x4) -> (F64x4, F64x4) {
+fn sin_cos<K: Kernel>(x: F64x8<K>) -> (F64x8<K>, F64x8<K>) {
     const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_7;
     const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
     const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
@@ -202,34 +531,34 @@ fn sin_cos(x: F64x4) -> (F64x4, F64x4) {
         -1.388_888_888_887_305_641_16e-3,
         4.166_666_666_666_659_292_18e-2,
     ];
-    let negative = x.lt(F64x4::cst(0.0));
+    let negative = x.lt(F64x8::cst(0.0));
     let a = x.abs();
-    // y = floor(a·4/π), made even.
-    let t = a.scale(FOUR_OVER_PI);
-    let r = round(t);
-    let y = F64x4::select(r.gt(t), r - F64x4::cst(1.0), r);
-    let j = int_bits(y);
-    let odd = M4::from_fn(|i| j[i] & 1 == 1);
-    let y = F64x4::select(odd, y + F64x4::cst(1.0), y);
-    let j: [u64; LANES] = std::array::from_fn(|i| (j[i] + (j[i] & 1)) & 7);
+    // y = floor(a·4/π), made even; j = y mod 8. All in f64 (exact: y < 2⁵¹), so every lane-wise
+    // step stays a vector operation.
+    let y = floor(a.scale(FOUR_OVER_PI));
+    let odd = y.gt(floor(y.scale(0.5)).scale(2.0));
+    let y = F64x8::select(odd, y + F64x8::cst(1.0), y);
+    let j = y - floor(y.scale(0.125)).scale(8.0);
     let z = ((a - y.scale(DP1)) - y.scale(DP2)) - y.scale(DP3);
     let zz = z * z;
     let sin_poly = z + z * zz * poly(zz, &SIN);
-    let cos_poly = F64x4::cst(1.0) - zz.scale(0.5) + zz * zz * poly(zz, &COS);
-    // Octants 2 and 6 (after making j even) swap the polynomials; j > 3 flips the sine, and the
-    // cosine's sign flips for j in 2..=5.
-    let swap = M4::from_fn(|i| j[i] == 2 || j[i] == 6);
-    let sin_neg = M4::from_fn(|i| (j[i] > 3) != negative.get(i));
-    let cos_neg = M4::from_fn(|i| j[i] == 2 || j[i] == 4);
-    let s = F64x4::select(swap, cos_poly, sin_poly);
-    let c = F64x4::select(swap, sin_poly, cos_poly);
-    (F64x4::select(sin_neg, -s, s), F64x4::select(cos_neg, -c, c))
+    let cos_poly = F64x8::cst(1.0) - zz.scale(0.5) + zz * zz * poly(zz, &COS);
+    // Octants 2 and 6 swap the polynomials; j > 3 flips the sine, and the cosine's sign flips for
+    // j = 2 and 4.
+    let is = |k: f64| j.ge(F64x8::cst(k)) & j.le(F64x8::cst(k));
+    let swap = is(2.0) | is(6.0);
+    let upper = j.gt(F64x8::cst(3.0));
+    let sin_neg = (upper & !negative) | (!upper & negative);
+    let cos_neg = is(2.0) | is(4.0);
+    let s = F64x8::select(swap, cos_poly, sin_poly);
+    let c = F64x8::select(swap, sin_poly, cos_poly);
+    (F64x8::select(sin_neg, -s, s), F64x8::select(cos_neg, -c, c))
 }
 
 /// eˣ (Cephes exp.c): x = n·ln2 + r, a rational approximation of eʳ, scaled by 2ⁿ. Returns 0 below
 /// −708 (the true value is below 3.3e-308) and +∞ above 709.78.
 #[inline(always)]
-fn exp(x: F64x4) -> F64x4 {
+fn exp<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     const C1: f64 = 6.931_457_519_531_25e-1;
     const C2: f64 = 1.428_606_820_309_417_232_12e-6;
@@ -244,26 +573,25 @@ fn exp(x: F64x4) -> F64x4 {
         2.272_655_482_081_550_287_66e-1,
         2.000_000_000_000_000_000_09e0,
     ];
-    let low = x.lt(F64x4::cst(-708.0));
-    let high = x.gt(F64x4::cst(709.78));
-    let xc = F64x4::select(low | high, F64x4::cst(0.0), x);
+    let low = x.lt(F64x8::cst(-708.0));
+    let high = x.gt(F64x8::cst(709.78));
+    let xc = F64x8::select(low | high, F64x8::cst(0.0), x);
     let n = round(xc.scale(LOG2E));
     let r = (xc - n.scale(C1)) - n.scale(C2);
     let rr = r * r;
     let px = r * poly(rr, &P);
     let e = px / (poly(rr, &Q) - px);
-    let e = F64x4::cst(1.0) + e.scale(2.0);
-    let k = int_bits(n + F64x4::cst(1023.0));
-    let scale = F64x4(k.map(|b| f64::from_bits(b << 52)));
+    let e = F64x8::cst(1.0) + e.scale(2.0);
+    let scale = F64x8::from_bits(K::shl52(int_bits(n + F64x8::cst(1023.0))));
     let y = e * scale;
-    let y = F64x4::select(low, F64x4::cst(0.0), y);
-    F64x4::select(high, F64x4::cst(f64::INFINITY), y)
+    let y = F64x8::select(low, F64x8::cst(0.0), y);
+    F64x8::select(high, F64x8::cst(f64::INFINITY), y)
 }
 
 /// Natural logarithm (Cephes log.c): x = m·2ᵉ with m in [√½, √2), a rational approximation of
 /// ln m, e·ln 2 added in two parts. ln 0 = −∞, ln of a negative number or NaN is NaN, ln ∞ = ∞.
 #[inline(always)]
-fn ln(x: F64x4) -> F64x4 {
+fn ln<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     const P: [f64; 6] = [
         1.018_756_638_045_809_317_96e-4,
         4.974_949_949_767_470_014_25e-1,
@@ -281,32 +609,35 @@ fn ln(x: F64x4) -> F64x4 {
     ];
     const MANTISSA: u64 = (1 << 52) - 1;
     const SUBNORMAL_SCALE: f64 = 18_014_398_509_481_984.0; // 2⁵⁴
-    let one = F64x4::cst(1.0);
+    let one = F64x8::cst(1.0);
     // Subnormals: scale into the normal range first.
-    let tiny = x.lt(F64x4::cst(f64::MIN_POSITIVE));
-    let xs = F64x4::select(tiny, x * F64x4::cst(SUBNORMAL_SCALE), x);
-    let bits = xs.0.map(f64::to_bits);
+    let tiny = x.lt(F64x8::cst(f64::MIN_POSITIVE));
+    let xs = F64x8::select(tiny, x * F64x8::cst(SUBNORMAL_SCALE), x);
+    let bits = xs.bits();
     // m in [0.5, 1), e the matching exponent.
-    let m = F64x4(bits.map(|b| f64::from_bits((b & MANTISSA) | (1022 << 52))));
-    let e = F64x4(bits.map(|b| ((b >> 52) & 0x7ff) as f64 - 1022.0));
-    let e = F64x4::select(tiny, e - F64x4::cst(54.0), e);
-    let small = m.lt(F64x4::cst(std::f64::consts::FRAC_1_SQRT_2));
-    let e = F64x4::select(small, e - one, e);
-    let r = F64x4::select(small, m + m, m) - one;
+    let m = F64x8::from_bits(K::or(K::and(bits, [MANTISSA; LANES]), [1022 << 52; LANES]));
+    // The biased exponent as an f64: OR'd into the mantissa of 2⁵², minus 2⁵² (vector ops only).
+    let two52 = 4_503_599_627_370_496.0f64;
+    let biased = K::and(K::shr52(bits), [0x7ff; LANES]);
+    let e = F64x8::from_bits(K::or(biased, [two52.to_bits(); LANES])) - F64x8::cst(two52 + 1022.0);
+    let e = F64x8::select(tiny, e - F64x8::cst(54.0), e);
+    let small = m.lt(F64x8::cst(std::f64::consts::FRAC_1_SQRT_2));
+    let e = F64x8::select(small, e - one, e);
+    let r = F64x8::select(small, m + m, m) - one;
     let z = r * r;
     let y = r * (z * poly(r, &P) / poly1(r, &Q));
     let y = y - e.scale(2.121_944_400_546_905_827_679e-4);
     let y = y - z.scale(0.5);
     let y = r + y + e.scale(0.693_359_375);
-    let zero = F64x4::cst(0.0);
-    let y = F64x4::select(x.le(zero) | !x.ge(zero), F64x4::cst(f64::NAN), y);
-    let y = F64x4::select(x.gt(F64x4::cst(f64::MAX)), x, y);
-    F64x4::select(x.ge(zero) & x.le(zero), F64x4::cst(f64::NEG_INFINITY), y)
+    let zero = F64x8::cst(0.0);
+    let y = F64x8::select(x.le(zero) | !x.ge(zero), F64x8::cst(f64::NAN), y);
+    let y = F64x8::select(x.gt(F64x8::cst(f64::MAX)), x, y);
+    F64x8::select(x.ge(zero) & x.le(zero), F64x8::cst(f64::NEG_INFINITY), y)
 }
 
 /// asin on |x| ≤ 0.5 (Cephes asin.c's rational approximation on [0, 0.625]).
 #[inline(always)]
-fn asin_small(x: F64x4) -> F64x4 {
+fn asin_small<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     const P: [f64; 6] = [
         4.253_011_369_004_428_248_960e-3,
         -6.019_598_008_014_123_785_661e-1,
@@ -329,25 +660,25 @@ fn asin_small(x: F64x4) -> F64x4 {
 
 /// Arc cosine (Cephes asin.c's acos): every branch reduces to asin on |x| ≤ 0.5.
 #[inline(always)]
-fn acos(x: F64x4) -> F64x4 {
+fn acos<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     const PIO4: f64 = std::f64::consts::FRAC_PI_4;
     const MOREBITS: f64 = 6.123_233_995_736_765_886_130e-17;
-    let above = x.gt(F64x4::cst(0.5));
-    let below = x.lt(F64x4::cst(-0.5));
+    let above = x.gt(F64x8::cst(0.5));
+    let below = x.lt(F64x8::cst(-0.5));
     let outer = above | below;
-    let half_gap = (F64x4::cst(1.0) - x.abs()).scale(0.5).sqrt();
-    let a = asin_small(F64x4::select(outer, half_gap, x));
-    let middle = ((F64x4::cst(PIO4) - a) + F64x4::cst(MOREBITS)) + F64x4::cst(PIO4);
+    let half_gap = (F64x8::cst(1.0) - x.abs()).scale(0.5).sqrt();
+    let a = asin_small(F64x8::select(outer, half_gap, x));
+    let middle = ((F64x8::cst(PIO4) - a) + F64x8::cst(MOREBITS)) + F64x8::cst(PIO4);
     let twice = a.scale(2.0);
-    let y = F64x4::select(below, F64x4::cst(std::f64::consts::PI) - twice, middle);
-    F64x4::select(above, twice, y)
+    let y = F64x8::select(below, F64x8::cst(std::f64::consts::PI) - twice, middle);
+    F64x8::select(above, twice, y)
 }
 
 /// atan2(y, x) (Cephes atan.c's reduction and polynomial, on the first-quadrant angle of (|x|, |y|),
 /// then moved to the quadrant of (x, y)): one division for the reduced argument (Cephes divides
 /// y/x first), one for the rational function. (±0, ±0) as IEEE: 0 or π with the sign of y.
 #[inline(always)]
-fn atan2(y: F64x4, x: F64x4) -> F64x4 {
+fn atan2<K: Kernel>(y: F64x8<K>, x: F64x8<K>) -> F64x8<K> {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
     const T3P8: f64 = 2.414_213_562_373_095_048_80;
     const MOREBITS: f64 = 6.123_233_995_736_765_886_130e-17;
@@ -365,50 +696,50 @@ fn atan2(y: F64x4, x: F64x4) -> F64x4 {
         4.853_903_996_359_136_964_868e2,
         1.945_506_571_482_613_964_425e2,
     ];
-    let zero = F64x4::cst(0.0);
+    let zero = F64x8::cst(0.0);
     let (ax, ay) = (x.abs(), y.abs());
     // t = ay/ax above tan(3π/8): atan t = π/2 + atan(−ax/ay); above 0.66: π/4 + atan((t−1)/(t+1)).
     let big = ay.gt(ax.scale(T3P8));
     let mid = !big & ay.gt(ax.scale(0.66));
-    let num = F64x4::select(big, -ax, F64x4::select(mid, ay - ax, ay));
-    let den = F64x4::select(big, ay, F64x4::select(mid, ay + ax, ax));
+    let num = F64x8::select(big, -ax, F64x8::select(mid, ay - ax, ay));
+    let den = F64x8::select(big, ay, F64x8::select(mid, ay + ax, ax));
     let reduced = num / den;
-    let offset = F64x4::select(
+    let offset = F64x8::select(
         big,
-        F64x4::cst(FRAC_PI_2),
-        F64x4::select(mid, F64x4::cst(FRAC_PI_4), zero),
+        F64x8::cst(FRAC_PI_2),
+        F64x8::select(mid, F64x8::cst(FRAC_PI_4), zero),
     );
-    let more = F64x4::select(
+    let more = F64x8::select(
         big,
-        F64x4::cst(MOREBITS),
-        F64x4::select(mid, F64x4::cst(0.5 * MOREBITS), zero),
+        F64x8::cst(MOREBITS),
+        F64x8::select(mid, F64x8::cst(0.5 * MOREBITS), zero),
     );
     let z = reduced * reduced;
     let z = z * poly(z, &P) / poly1(z, &Q);
     let first = offset + (reduced * z + reduced + more);
-    let x_neg = M4::from_fn(|i| x.0[i].is_sign_negative());
-    let angle = F64x4::select(x_neg, F64x4::cst(PI) - first, first);
-    let angle = F64x4::select(
+    let x_neg = x.sign_negative();
+    let angle = F64x8::select(x_neg, F64x8::cst(PI) - first, first);
+    let angle = F64x8::select(
         ay.gt(zero) | ax.gt(zero),
         angle,
-        F64x4::select(x_neg, F64x4::cst(PI), zero),
+        F64x8::select(x_neg, F64x8::cst(PI), zero),
     );
-    let y_neg = M4::from_fn(|i| y.0[i].is_sign_negative());
-    F64x4::select(y_neg, -angle, angle)
+    let y_neg = y.sign_negative();
+    F64x8::select(y_neg, -angle, angle)
 }
 
 /// Arc tangent.
 #[cfg(test)]
-fn atan(x: F64x4) -> F64x4 {
-    atan2(x, F64x4::cst(1.0))
+fn atan(x: F64x8) -> F64x8 {
+    atan2(x, F64x8::cst(1.0))
 }
 
-impl Real for F64x4 {
-    type Base = F64x4;
-    type Mask = M4;
+impl<K: Kernel> Real for F64x8<K> {
+    type Base = F64x8<K>;
+    type Mask = M8<K>;
     #[inline(always)]
     fn cst(x: f64) -> Self {
-        F64x4([x; LANES])
+        F64x8::new([x; LANES])
     }
     #[inline(always)]
     fn base(b: Self) -> Self {
@@ -420,7 +751,7 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        self.map(f64::sqrt)
+        F64x8::new(K::sqrt(self.0))
     }
     #[inline(always)]
     fn sin(self) -> Self {
@@ -457,45 +788,45 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn scale(self, k: f64) -> Self {
-        self.map(|a| a * k)
+        self * F64x8::cst(k)
     }
     #[inline(always)]
     fn scale_by(self, k: Self) -> Self {
         self * k
     }
     #[inline(always)]
-    fn select(m: M4, a: Self, b: Self) -> Self {
-        F64x4(std::array::from_fn(|i| {
-            f64::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]))
-        }))
+    fn select(m: M8<K>, a: Self, b: Self) -> Self {
+        F64x8::new(K::blend(m.0, a.0, b.0))
     }
     #[inline(always)]
-    fn gt(self, k: Self) -> M4 {
-        self.cmp(k, |a, b| a > b)
+    fn gt(self, k: Self) -> M8<K> {
+        M8::new(K::gt(self.0, k.0))
     }
     #[inline(always)]
-    fn lt(self, k: Self) -> M4 {
-        self.cmp(k, |a, b| a < b)
+    fn lt(self, k: Self) -> M8<K> {
+        M8::new(K::lt(self.0, k.0))
     }
     #[inline(always)]
-    fn le(self, k: Self) -> M4 {
-        self.cmp(k, |a, b| a <= b)
+    fn le(self, k: Self) -> M8<K> {
+        M8::new(K::le(self.0, k.0))
     }
     #[inline(always)]
-    fn ge(self, k: Self) -> M4 {
-        self.cmp(k, |a, b| a >= b)
+    fn ge(self, k: Self) -> M8<K> {
+        M8::new(K::ge(self.0, k.0))
     }
     #[inline(always)]
-    fn finite(self) -> M4 {
-        self.cmp(self, |a, _| a.is_finite())
+    fn finite(self) -> M8<K> {
+        self.abs().lt(F64x8::cst(f64::INFINITY))
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        self.map(f64::abs)
+        F64x8::from_bits(K::and(self.bits(), [!SIGN; LANES]))
     }
     #[inline(always)]
     fn max_cst(self, k: f64) -> Self {
-        self.map(|a| a.max(k))
+        // f64::max: the larger, and k for a NaN.
+        let k = F64x8::cst(k);
+        F64x8::select(self.ge(k), self, k)
     }
 }
 
@@ -522,12 +853,12 @@ mod tests {
     /// Worst ulp distance of a lane-wise function from the platform's over `xs`.
     fn worst(
         xs: impl Iterator<Item = f64>,
-        lanes: impl Fn(F64x4) -> F64x4,
+        lanes: impl Fn(F64x8) -> F64x8,
         libm: impl Fn(f64) -> f64,
     ) -> (u64, f64) {
         let mut w = (0, 0.0);
         for x in xs {
-            let got = lanes(F64x4::cst(x)).0[0];
+            let got = lanes(F64x8::cst(x)).0[0];
             let want = libm(x);
             let u = ulps(got, want);
             if u > w.0 {
@@ -565,47 +896,96 @@ mod tests {
         assert!(u <= 2, "ln: {u} ulp at {x}");
         let (u, x) = worst(
             (0..=200_000).map(|i| 10f64.powf(-3.0 + 6.0 * i as f64 / 2e5)),
-            |v| v.powf(F64x4::cst(-0.7)),
+            |v| v.powf(F64x8::cst(-0.7)),
             |v| v.powf(-0.7),
         );
         assert!(u <= 8, "powf: {u} ulp at {x}");
         for &wt in &[-3.0, -0.5, -1e-3, 1e-3, 0.7, 40.0] {
             let (u, y) = worst(
                 grid(-60.0, 60.0, 20_000),
-                |v| atan2(v, F64x4::cst(wt)),
+                |v| atan2(v, F64x8::cst(wt)),
                 |v| v.atan2(wt),
             );
             assert!(u <= 2, "atan2(y, {wt}): {u} ulp at y = {y}");
         }
     }
 
+    /// Four values, each in two lanes (lane i holds value i mod 4).
+    fn spread(v: [f64; 4]) -> [f64; LANES] {
+        std::array::from_fn(|i| v[i % 4])
+    }
+
+    /// The AVX2 kernel gives the portable kernel's bits, function by function (where the CPU has
+    /// AVX2; the batched solve runs only then).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_kernel_equals_portable_kernel() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let inputs =
+            |i: usize| F64x8::<Portable>::from_fn(|l| -9.0 + 1e-4 * (LANES * i + l) as f64);
+        let to_avx = |x: F64x8<Portable>| F64x8::<Avx2>::new(x.0);
+        for i in 0..25_000 {
+            let x = inputs(i);
+            let (xa, ya) = (to_avx(x), to_avx(x.scale(0.37) + F64x8::cst(0.2)));
+            let y = x.scale(0.37) + F64x8::cst(0.2);
+            let pairs = [
+                (sin_cos(x).0 .0, sin_cos(xa).0 .0),
+                (sin_cos(x).1 .0, sin_cos(xa).1 .0),
+                (exp(x).0, exp(xa).0),
+                (ln(x.abs()).0, ln(xa.abs()).0),
+                (acos(x.scale(0.11)).0, acos(xa.scale(0.11)).0),
+                (atan2(x, y).0, atan2(xa, ya).0),
+                (x.abs().powf(y).0, xa.abs().powf(ya).0),
+            ];
+            for (k, (p, a)) in pairs.iter().enumerate() {
+                let same = p.iter().zip(a).all(|(p, a)| p.to_bits() == a.to_bits());
+                assert!(same, "function {k} at {:?}: {p:?} vs {a:?}", x.0);
+            }
+        }
+    }
+
     #[test]
     fn lane_functions_edge_values() {
-        let e = exp(F64x4([-800.0, 800.0, f64::NAN, 0.0]));
+        let e = exp(F64x8::<Portable>::new(spread([
+            -800.0,
+            800.0,
+            f64::NAN,
+            0.0,
+        ])));
         assert_eq!(e.0[0], 0.0);
         assert_eq!(e.0[1], f64::INFINITY);
         assert!(e.0[2].is_nan());
         assert_eq!(e.0[3], 1.0);
-        let a = acos(F64x4([1.0, -1.0, 0.0, 1.5]));
+        let a = acos(F64x8::<Portable>::new(spread([1.0, -1.0, 0.0, 1.5])));
         assert_eq!(a.0[0], 0.0);
         assert_eq!(a.0[1], std::f64::consts::PI);
         assert_eq!(a.0[2], std::f64::consts::FRAC_PI_2);
         assert!(a.0[3].is_nan());
-        let l = ln(F64x4([0.0, -1.0, f64::INFINITY, 1e-310]));
+        let l = ln(F64x8::<Portable>::new(spread([
+            0.0,
+            -1.0,
+            f64::INFINITY,
+            1e-310,
+        ])));
         assert_eq!(l.0[0], f64::NEG_INFINITY);
         assert!(l.0[1].is_nan());
         assert_eq!(l.0[2], f64::INFINITY);
         assert!(ulps(l.0[3], 1e-310f64.ln()) <= 2);
-        assert!(ln(F64x4::cst(f64::NAN)).0[0].is_nan());
-        let t = atan2(F64x4([0.0, 1.0, -1.0, 0.0]), F64x4([0.0, 0.0, 0.0, -1.0]));
+        assert!(ln(F64x8::<Portable>::cst(f64::NAN)).0[0].is_nan());
+        let t = atan2(
+            F64x8::<Portable>::new(spread([0.0, 1.0, -1.0, 0.0])),
+            F64x8::new(spread([0.0, 0.0, 0.0, -1.0])),
+        );
         assert_eq!(
             t.0,
-            [
+            spread([
                 0.0,
                 std::f64::consts::FRAC_PI_2,
                 -std::f64::consts::FRAC_PI_2,
                 std::f64::consts::PI
-            ]
+            ])
         );
     }
 }

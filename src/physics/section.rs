@@ -2,11 +2,11 @@
 //! pitching moment of one section (§3, §4). Pure functions of plain data; no I/O.
 
 use super::airfoil::{LinearConsts, SectionLift, SectionModel};
-use super::lanes::{F64x4, M4};
+use super::lanes::{F64x8, Kernel, LANES, M8};
 use super::real::{Dual, Lanes, Mask, Real};
 use std::f64::consts::PI;
 
-/// One integration panel of a blade (midpoint rule); `B = F64x4` holds four panels, one per lane.
+/// One integration panel of a blade (midpoint rule); `B = F64x8` holds eight panels, one per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Panel<B = f64> {
     /// Radius of the panel midpoint [m].
@@ -21,15 +21,15 @@ pub struct Panel<B = f64> {
     pub arm: B,
 }
 
-impl Panel<F64x4> {
-    /// Four panels, one per lane.
-    pub fn gather(p: [&Panel; 4]) -> Self {
+impl<K: Kernel> Panel<F64x8<K>> {
+    /// Eight panels, one per lane.
+    pub fn gather(p: [&Panel; LANES]) -> Self {
         Panel {
-            r: F64x4(p.map(|p| p.r)),
-            dr: F64x4(p.map(|p| p.dr)),
-            chord: F64x4(p.map(|p| p.chord)),
-            beta: F64x4(p.map(|p| p.beta)),
-            arm: F64x4(p.map(|p| p.arm)),
+            r: F64x8::from_fn(|l| p[l].r),
+            dr: F64x8::from_fn(|l| p[l].dr),
+            chord: F64x8::from_fn(|l| p[l].chord),
+            beta: F64x8::from_fn(|l| p[l].beta),
+            arm: F64x8::from_fn(|l| p[l].arm),
         }
     }
 }
@@ -319,17 +319,17 @@ pub fn qprop_psi_start<A: SectionModel>(dbeta: f64, p: &Panel, c: &Condition, af
     psi_u.max(p.beta + dbeta - af.alpha_zero_lift())
 }
 
-/// [`qprop_psi_start`] of four linear sections.
+/// [`qprop_psi_start`] of eight linear sections.
 #[inline(always)]
-pub fn qprop_psi_start4(
+pub fn qprop_psi_start8<K: Kernel>(
     dbeta: f64,
-    p: &Panel<F64x4>,
+    p: &Panel<F64x8<K>>,
     c: &Condition,
-    af: &LinearConsts<F64x4>,
-) -> F64x4 {
-    let psi_u = F64x4::cst(c.v_axial).atan2(p.r.scale(c.omega));
-    let beta = p.beta + F64x4::cst(dbeta) - af.alpha_zero_lift();
-    F64x4::select(beta.gt(psi_u), beta, psi_u)
+    af: &LinearConsts<F64x8<K>>,
+) -> F64x8<K> {
+    let psi_u = F64x8::cst(c.v_axial).atan2(p.r.scale(c.omega));
+    let beta = p.beta + F64x8::cst(dbeta) - af.alpha_zero_lift();
+    F64x8::select(beta.gt(psi_u), beta, psi_u)
 }
 
 /// Outputs of a dual-number state, corrected by a ψ step `s` (direction 0 is ψ; direction 1, if
@@ -474,18 +474,18 @@ fn newton<const N: usize, A: SectionModel>(
     out[0]
 }
 
-/// Four sections' clipped Newton solves from `psi0`, each lane of `live` on its own (a lane stops
+/// Eight sections' clipped Newton solves from `psi0`, each lane of `live` on its own (a lane stops
 /// iterating when its step is accepted); `out[i]` is `None` where lane `i` does not converge (or is
 /// not live). Lane for lane the same operations as the one-section solve.
 #[inline(always)]
-pub fn newton4<const N: usize>(
+pub fn newton8<const N: usize, K: Kernel>(
     dbeta: f64,
-    p: &Panel<F64x4>,
+    p: &Panel<F64x8<K>>,
     c: &Condition,
-    af: &LinearConsts<F64x4>,
-    psi0: F64x4,
-    live: M4,
-    out: &mut [Option<SectionSolution>; 4],
+    af: &LinearConsts<F64x8<K>>,
+    psi0: F64x8<K>,
+    live: M8<K>,
+    out: &mut [Option<SectionSolution>; LANES],
 ) {
     newton_lanes::<N, _, _>(dbeta, p, c, af, psi0, live, out);
 }
