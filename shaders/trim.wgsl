@@ -153,11 +153,11 @@ fn dpow(a: D, p: f32) -> D { let y = pow(a.x, p); return dchain(a, y, p * y / a.
 fn dabs(a: D) -> D { if (a.x < 0.0) { return -a; } return a; }
 fn dln(a: D) -> D { return dchain(a, log(a.x), 1.0 / a.x); }
 
-// ---- airfoil — mirrors LinearAirfoil::{lift, drag_moment} ----------------------------------------
+// ---- airfoil — mirrors LinearConsts::{lift, drag_moment} (LinearAirfoil's model) --------------
 
 struct Lift { cl: D, stalled: bool }
 
-// mirrors LinearAirfoil::lift
+// mirrors LinearConsts::lift
 fn linear_lift(p: Panel, alpha: D, mach: D) -> Lift {
     let pg = dsqrt(dc(1.0) - dmul(mach, mach));
     let cl = ddiv(dc(p.cl0) + alpha * p.cla, pg);
@@ -167,7 +167,7 @@ fn linear_lift(p: Panel, alpha: D, mach: D) -> Lift {
     return Lift(cl, false);
 }
 
-// mirrors LinearAirfoil::drag_moment (the drag; its cm is the constant cm0)
+// mirrors LinearConsts::drag_moment (the drag; its cm is the constant cm0)
 fn drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
     var cd2 = p.cd2l;
     if (cl.x > p.clcd0) { cd2 = p.cd2u; }
@@ -420,7 +420,7 @@ fn eval_at(psi: f32, dbeta: f32, p: Panel, d: Design, v: f32, converged: bool) -
 
 struct NewtonOut { ok: bool, sol: Solution }
 
-// mirrors newton()
+// mirrors newton_lanes() (one lane)
 fn newton(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> NewtonOut {
     var psi = psi0;
     for (var i = 0; i < PSI_NEWTON_ITERS; i++) {
@@ -513,7 +513,7 @@ fn solve_section(dbeta: f32, p: Panel, d: Design, v: f32) -> Solution {
     return eval_at(r.psi, dbeta, p, d, v, r.converged);
 }
 
-// ---- blade — mirrors Blade::loads with a cold PsiCache -------------------------------------------
+// ---- blade — mirrors Blade::loads with a cold PsiCache (Blade::solve_lanes) ------------------
 
 struct Loads {
     thrust: f32, torque: f32, moment: f32, dmoment: f32, dthrust: f32, dtorque: f32,

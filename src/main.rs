@@ -609,7 +609,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         space.j.len(),
         space.len() * space.j.len()
     );
-    println!("  CPU path ({threads} threads, {cpu}):");
+    println!(
+        "  CPU path ({threads} threads, {cpu}, {} kernel):",
+        freepitch::physics::lanes::kernel_name()
+    );
     println!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
     println!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
     println!(
@@ -667,6 +670,7 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         "space": a.space.display().to_string(),
         "cpu_model": cpu,
         "threads": threads,
+        "simd_kernel": freepitch::physics::lanes::kernel_name(),
         "cpu_trimmed_points_per_s": trim_pps,
         "cpu_fixed_points_per_s": fixed_pps,
         "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
@@ -899,6 +903,15 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // A diagnostic switch (README, "Eight sections at a time"): the portable kernel on any CPU.
+    match std::env::var("FREEPITCH_SIMD").as_deref() {
+        Err(_) | Ok("auto") => {}
+        Ok("portable") => freepitch::physics::lanes::use_portable_kernel(true),
+        Ok(other) => {
+            eprintln!("error: FREEPITCH_SIMD={other:?}: expected \"auto\" or \"portable\"");
+            return ExitCode::from(2);
+        }
+    }
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
         Command::Sweep(a) => run_sweep_cmd(a),

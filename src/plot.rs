@@ -730,20 +730,16 @@ pub fn write_sweep_figures(dir: &std::path::Path, title: &str) -> Result<bool> {
     let big = std::fs::metadata(dir.join("points.csv"))
         .map(|m| m.len() > 1 << 30)
         .unwrap_or(true);
-    // Three independent figures, each reading the CSVs itself: drawn side by side.
-    let (pareto, (sensitivity, eta)) = rayon::join(
-        || sweep_svg(&dir.join("designs.csv"), title),
-        || {
-            rayon::join(
-                || sensitivity_svg(dir, title),
-                || (!big).then(|| sweep_eta_svg(dir, title)).transpose(),
-            )
-        },
-    );
-    write_atomic(&dir.join("pareto.svg"), &pareto?)?;
-    write_atomic(&dir.join("sensitivity.svg"), &sensitivity?)?;
-    if let Some(eta) = eta? {
-        write_atomic(&dir.join("eta_j.svg"), &eta)?;
+    // One figure at a time, each written before the next is drawn: a sweep of many designs holds
+    // one figure's data and SVG text at a time (drawn side by side they saved ~8 ms on the shipped
+    // space and tripled the end-of-sweep memory peak).
+    write_atomic(
+        &dir.join("pareto.svg"),
+        &sweep_svg(&dir.join("designs.csv"), title)?,
+    )?;
+    write_atomic(&dir.join("sensitivity.svg"), &sensitivity_svg(dir, title)?)?;
+    if !big {
+        write_atomic(&dir.join("eta_j.svg"), &sweep_eta_svg(dir, title)?)?;
     }
     Ok(!big)
 }

@@ -6,79 +6,132 @@ mod cli_common;
 use cli_common::{ok, ROOT};
 use freepitch::batch::{condition, rotor_speeds};
 use freepitch::design::load_design;
-use freepitch::physics::PsiCache;
+use freepitch::physics::{Loads, PsiCache};
 use std::path::Path;
+
+/// Relative differences of two blade evaluations: thrust, torque, moment and their δβ derivatives.
+fn differences(one: &Loads, batch: &Loads, scale_t: f64) -> [f64; 6] {
+    let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / a.abs().max(floor);
+    [
+        (one.thrust - batch.thrust).abs() / scale_t,
+        rel(one.torque, batch.torque, 1e-3),
+        rel(one.moment, batch.moment, 1e-4),
+        rel(one.dmoment_ddbeta, batch.dmoment_ddbeta, 1e-4),
+        rel(one.dthrust_ddbeta, batch.dthrust_ddbeta, 1.0),
+        rel(one.dtorque_ddbeta, batch.dtorque_ddbeta, 1e-2),
+    ]
+}
 
 /// Blade loads eight sections at a time equal those one section at a time, to round-off: the two
 /// paths run the same operations except sin, cos, atan2, acos, exp and pow (the lanes' own
 /// polynomials, within a few ulp of libm). Shipped CAM 10x8 with a pivot (so the moment and its
 /// derivative are nonzero), 5000 rpm, J 0.05–2 and blade rotations from −20° to +30°: attached,
-/// stalled, windmilling and no-root (not converged) sections all occur.
+/// stalled, windmilling and no-root (not converged) sections all occur; 2 to 31 panels, so full
+/// groups, padded last groups and a lone leftover panel all occur. The results must also differ
+/// somewhere in the last bits: identical bits everywhere would mean the batched path never ran.
 #[test]
 fn eight_lane_solve_equals_one_section_solve() {
     let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
-    let design = load_design(&path).unwrap();
-    let blade = design.prepare().blade;
+    let mut design = load_design(&path).unwrap();
     let rpm = 5000.0;
-    let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
     let (mut compared, mut unconverged, mut worst) = (0, 0, 0.0f64);
-    for j in (1..=40).map(|k| 0.05 * k as f64) {
-        let c = condition(&blade, &design.fluid, rpm, j * nd);
-        let scale_t = blade
-            .loads(&c, 0.0, None, false, None)
-            .thrust
-            .abs()
-            .max(1.0);
-        for dbeta_deg in [-20.0, -10.0, -3.0, 0.0, 4.0, 12.0, 30.0] {
-            let dbeta = f64::to_radians(dbeta_deg);
-            for with_derivative in [false, true] {
-                // A fresh warm cache solves every panel from QPROP's ψ₀ one by one; a strictly
-                // cold one does the same eight at a time.
-                let one = blade.loads(&c, dbeta, Some(&mut PsiCache::new()), with_derivative, None);
-                let batch = blade.loads(
-                    &c,
-                    dbeta,
-                    Some(&mut PsiCache::strictly_cold()),
-                    with_derivative,
-                    None,
-                );
-                let at = format!("J {j:.2} dbeta {dbeta_deg} deg derivative {with_derivative}");
-                assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
-                assert_eq!(one.reversed_sections, batch.reversed_sections, "{at}");
-                unconverged += one.unconverged_sections;
-                let scale_q = one.torque.abs().max(1e-3);
-                let scale_m = one.moment.abs().max(1e-4);
-                let d = [
-                    (one.thrust - batch.thrust).abs() / scale_t,
-                    (one.torque - batch.torque).abs() / scale_q,
-                    (one.moment - batch.moment).abs() / scale_m,
-                    (one.dmoment_ddbeta - batch.dmoment_ddbeta).abs()
-                        / one.dmoment_ddbeta.abs().max(1e-4),
-                    (one.dthrust_ddbeta - batch.dthrust_ddbeta).abs()
-                        / one.dthrust_ddbeta.abs().max(1.0),
-                ];
-                let m = d.iter().cloned().fold(0.0, f64::max);
-                // Measured: worst 3.7e-14 (x86-64, glibc 2.36).
-                assert!(m < 1e-11, "{at}: relative differences {d:?}");
-                worst = worst.max(m);
-                compared += 1;
+    for panels in [2, 7, 8, 9, 12, 20, 25, 31] {
+        design.panels = panels;
+        let blade = design.prepare().blade;
+        let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
+        for j in (1..=40).map(|k| 0.05 * k as f64) {
+            let c = condition(&blade, &design.fluid, rpm, j * nd);
+            let scale_t = blade
+                .loads(&c, 0.0, None, false, None)
+                .thrust
+                .abs()
+                .max(1.0);
+            for dbeta_deg in [-20.0, -10.0, -3.0, 0.0, 4.0, 12.0, 30.0] {
+                let dbeta = f64::to_radians(dbeta_deg);
+                for with_derivative in [false, true] {
+                    // A fresh warm cache solves every panel from QPROP's ψ₀ one by one; a strictly
+                    // cold one does the same eight at a time.
+                    let mut single = PsiCache::new();
+                    let one = blade.loads(&c, dbeta, Some(&mut single), with_derivative, None);
+                    let mut lanes = PsiCache::strictly_cold();
+                    let batch = blade.loads(&c, dbeta, Some(&mut lanes), with_derivative, None);
+                    let at = format!(
+                        "{panels} panels, J {j:.2}, dbeta {dbeta_deg} deg, derivative {with_derivative}"
+                    );
+                    assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
+                    assert_eq!(one.reversed_sections, batch.reversed_sections, "{at}");
+                    unconverged += one.unconverged_sections;
+                    let d = differences(&one, &batch, scale_t);
+                    let m = d.iter().cloned().fold(0.0, f64::max);
+                    // Measured: worst 3.7e-14 (x86-64, glibc 2.36).
+                    assert!(m < 1e-11, "{at}: relative differences {d:?}");
+                    worst = worst.max(m);
+                    compared += 1;
+                }
             }
         }
     }
     println!("{compared} blade evaluations, {unconverged} unconverged sections, worst {worst:.1e}");
     assert!(unconverged > 0, "the no-root fallback was not exercised");
+    assert!(
+        worst > 0.0,
+        "no evaluation differed in any bit: the batched path did not run"
+    );
 }
 
-/// `FREEPITCH_SIMD=sse2` runs the lanes' SSE2 build on a CPU with AVX2: the sweep's files are the
-/// same bytes (no fused multiply-add anywhere, the same operations in the same order). On a CPU
-/// without AVX2 both runs take the SSE2 build and the comparison is trivially equal.
+/// Anchored starts in the batched path: a trim-like sequence of evaluations at one J, δβ moving in
+/// 0.004 rad steps (within the 0.02 rad anchor window), on a cold cache (anchors on) gives at every
+/// step the loads of a fresh one-section solve from QPROP's ψ₀. The loads carry a first-order
+/// correction to the root (error O(step²)); the derivatives are taken at the accepted iterate, which
+/// lies up to the 1e-6 rad acceptance step from the root, so they agree only to that order.
 #[test]
-fn sse2_and_avx2_builds_give_the_same_bytes() {
+fn anchored_lanes_equal_fresh_one_section_solves() {
+    let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
+    let mut design = load_design(&path).unwrap();
+    let rpm = 5000.0;
+    let (mut worst, mut worst_slope) = (0.0f64, 0.0f64);
+    for panels in [12, 25] {
+        design.panels = panels;
+        let blade = design.prepare().blade;
+        let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
+        for j in [0.1, 0.4, 0.7, 1.0, 1.3] {
+            let c = condition(&blade, &design.fluid, rpm, j * nd);
+            let scale_t = blade
+                .loads(&c, 0.0, None, false, None)
+                .thrust
+                .abs()
+                .max(1.0);
+            let mut anchored = PsiCache::cold();
+            for step in 0..60 {
+                let dbeta = -0.2 + 0.004 * step as f64;
+                let batch = blade.loads(&c, dbeta, Some(&mut anchored), true, None);
+                let one = blade.loads(&c, dbeta, Some(&mut PsiCache::new()), true, None);
+                let at = format!("{panels} panels, J {j}, dbeta {dbeta:.3} rad");
+                assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
+                let d = differences(&one, &batch, scale_t);
+                let loads = d[..3].iter().cloned().fold(0.0, f64::max);
+                let slopes = d[3..].iter().cloned().fold(0.0, f64::max);
+                // Measured: loads 4.1e-11, derivatives 5.0e-6.
+                assert!(loads < 1e-9, "{at}: relative differences {d:?}");
+                assert!(slopes < 2e-5, "{at}: relative differences {d:?}");
+                worst = worst.max(loads);
+                worst_slope = worst_slope.max(slopes);
+            }
+        }
+    }
+    println!("worst loads {worst:.1e}, derivatives {worst_slope:.1e}");
+}
+
+/// `FREEPITCH_SIMD=portable` keeps the lanes on the portable kernel on a CPU with AVX2: the sweep's
+/// files are the same bytes (no fused multiply-add anywhere, the same operations in the same order),
+/// and each run.json records the kernel it ran. On a CPU without AVX2 both runs are portable.
+#[test]
+fn portable_and_avx2_kernels_give_the_same_bytes() {
     let dir = std::env::temp_dir().join(format!("freepitch-lanes-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let space = Path::new(ROOT).join("designs/heinzen-graupner-10x8.space.toml");
     let space = space.to_str().unwrap();
-    let (a, b) = (dir.join("default"), dir.join("sse2"));
+    let (a, b) = (dir.join("default"), dir.join("portable"));
     ok(&[
         "sweep",
         space,
@@ -98,10 +151,25 @@ fn sse2_and_avx2_builds_give_the_same_bytes() {
             "--out",
             b.to_str().unwrap(),
         ])
-        .env("FREEPITCH_SIMD", "sse2")
+        .env("FREEPITCH_SIMD", "portable")
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let kernel = |d: &Path| {
+        let run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("run.json")).unwrap()).unwrap();
+        run["simd_kernel"].as_str().unwrap().to_string()
+    };
+    #[cfg(target_arch = "x86_64")]
+    let expected = if std::arch::is_x86_feature_detected!("avx2") {
+        "avx2"
+    } else {
+        "portable"
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let expected = "portable";
+    assert_eq!(kernel(&a), expected);
+    assert_eq!(kernel(&b), "portable");
     for f in [
         "points.csv",
         "fixed_points.csv",
@@ -110,7 +178,15 @@ fn sse2_and_avx2_builds_give_the_same_bytes() {
     ] {
         let x = std::fs::read(a.join(f)).unwrap();
         let y = std::fs::read(b.join(f)).unwrap();
-        assert!(x == y, "{f} differs between the AVX2 and SSE2 builds");
+        assert!(x == y, "{f} differs between the AVX2 and portable kernels");
     }
+    let bad = std::process::Command::new(cli_common::BIN)
+        .args(["sweep", space, "--out", b.to_str().unwrap()])
+        .env("FREEPITCH_SIMD", "sse9")
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("FREEPITCH_SIMD"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -306,7 +306,7 @@ impl SectionModel for LinearAirfoil {
     }
 
     fn alpha_zero_lift(&self) -> f64 {
-        -self.cl0 / self.cla
+        LinearConsts::of(self).alpha_zero_lift()
     }
 
     fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {

@@ -6,8 +6,8 @@ use super::airfoil::SectionModel;
 use super::lanes::{F64x8, Kernel, Portable, LANES, M8};
 use super::real::Mask;
 use super::section::{
-    bracket_section, newton8, qprop_psi_start8, section_state, solve_section, Condition, Panel,
-    PsiStart, SectionSolution,
+    bracket_section, newton8, newton_section, qprop_psi_start8, section_state, solve_section,
+    Condition, Panel, PsiStart, SectionSolution,
 };
 
 /// A blade on its integration panels, with the section model of each panel.
@@ -137,6 +137,49 @@ const ANCHOR_WINDOW: f64 = 0.02;
 /// Largest distance [rad] of the root found from an anchor to its first-order prediction.
 const ANCHOR_TOL: f64 = 1e-3;
 
+/// The start a cold cache's entry gives a section at (δβ, condition), if it is an anchor within
+/// reach (see [`PsiCache::cold`]): the predicted root and the anchor's stall state.
+fn anchored_start(
+    root: CachedRoot,
+    mode: CacheMode,
+    c: &Condition,
+    dbeta: f64,
+) -> Option<(f64, bool)> {
+    match root {
+        CachedRoot::Anchor {
+            psi,
+            dpsi_ddbeta,
+            dbeta: at,
+            v,
+            stalled,
+        } if mode == CacheMode::Cold && v == c.v_axial && (dbeta - at).abs() <= ANCHOR_WINDOW => {
+            Some((psi + dpsi_ddbeta * (dbeta - at), stalled))
+        }
+        _ => None,
+    }
+}
+
+/// Whether the root Newton found from an anchored start is the anchor's continuation.
+fn continues_anchor(s: &SectionSolution, pred: f64, stalled: bool) -> bool {
+    s.converged && !s.reversed && s.stalled == stalled && (s.psi - pred).abs() <= ANCHOR_TOL
+}
+
+/// A cold cache's entry after a solve from QPROP's ψ₀: an anchor where Newton's path was robust
+/// (only solves with dψ/dδβ can be), else nothing.
+fn cold_entry(s: &SectionSolution, dbeta: f64, v: f64) -> CachedRoot {
+    if s.robust && s.converged && !s.reversed {
+        CachedRoot::Anchor {
+            psi: s.psi,
+            dpsi_ddbeta: s.dpsi_ddbeta,
+            dbeta,
+            v,
+            stalled: s.stalled,
+        }
+    } else {
+        CachedRoot::Cold
+    }
+}
+
 impl PsiCache {
     /// An empty cache: the next evaluation starts every panel from QPROP's own ψ₀.
     pub fn new() -> Self {
@@ -150,7 +193,8 @@ impl PsiCache {
     /// iterate on one side of the stall switch and every slope of the root's sign and at least a
     /// quarter of its size, so the path moves continuously with δβ — and the root found is the
     /// continuation (same stall state, within 1e-3 rad of the prediction); otherwise it solves from ψ₀
-    /// again. tests/sweep.rs checks that this gives the pure cold results on the shipped spaces.
+    /// again. tests/anchored_starts.rs checks that this gives the pure cold results on the shipped
+    /// spaces, tests/lanes.rs that it gives fresh one-section solves along a trim-like sequence.
     pub fn cold() -> Self {
         PsiCache {
             roots: Vec::new(),
@@ -230,45 +274,20 @@ impl<A: SectionModel> Blade<A> {
             }));
             let mut found: [Option<SectionSolution>; LANES] = [None; LANES];
             let mut out = [None; LANES];
-            if cache.mode == CacheMode::Cold {
-                let mut anchored = M8::<K>::splat(false);
-                let mut pred = [0.0; LANES];
-                let mut stall = [false; LANES];
-                for l in 0..used {
-                    if let CachedRoot::Anchor {
-                        psi,
-                        dpsi_ddbeta,
-                        dbeta: at,
-                        v,
-                        stalled,
-                    } = cache.roots[i0 + l]
-                    {
-                        if v == c.v_axial && (dbeta - at).abs() <= ANCHOR_WINDOW {
-                            anchored.set(l, true);
-                            pred[l] = psi + dpsi_ddbeta * (dbeta - at);
-                            stall[l] = stalled;
-                        }
-                    }
+            let mut anchored = M8::<K>::splat(false);
+            let mut starts = [(0.0, false); LANES];
+            for (l, start) in starts.iter_mut().enumerate().take(used) {
+                if let Some(s) = anchored_start(cache.roots[i0 + l], cache.mode, c, dbeta) {
+                    anchored.set(l, true);
+                    *start = s;
                 }
-                if anchored.any() {
-                    newton8::<N, K>(
-                        dbeta,
-                        &panels,
-                        c,
-                        &linear,
-                        F64x8::new(pred),
-                        anchored,
-                        &mut out,
-                    );
-                    for l in 0..used {
-                        found[l] = out[l].filter(|s| {
-                            anchored.get(l)
-                                && s.converged
-                                && !s.reversed
-                                && s.stalled == stall[l]
-                                && (s.psi - pred[l]).abs() <= ANCHOR_TOL
-                        });
-                    }
+            }
+            if anchored.any() {
+                let pred = F64x8::from_fn(|l| starts[l].0);
+                newton8::<N, K>(dbeta, &panels, c, &linear, pred, anchored, &mut out);
+                for l in (0..used).filter(|&l| anchored.get(l)) {
+                    let (pred, stalled) = starts[l];
+                    found[l] = out[l].filter(|s| continues_anchor(s, pred, stalled));
                 }
             }
             let cold = M8::from_fn(|l| l < used && found[l].is_none());
@@ -280,17 +299,7 @@ impl<A: SectionModel> Blade<A> {
                     let s = out[l].unwrap_or_else(|| {
                         bracket_section::<N, A>(dbeta, &self.panels[i], c, &self.airfoils[i])
                     });
-                    cache.roots[i] = if N > 1 && s.robust && s.converged && !s.reversed {
-                        CachedRoot::Anchor {
-                            psi: s.psi,
-                            dpsi_ddbeta: s.dpsi_ddbeta,
-                            dbeta,
-                            v: c.v_axial,
-                            stalled: s.stalled,
-                        }
-                    } else {
-                        CachedRoot::Cold
-                    };
+                    cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
                     found[l] = Some(s);
                 }
             }
@@ -394,43 +403,21 @@ impl<A: SectionModel> Blade<A> {
                 }
             };
             let sol = if cache.mode != CacheMode::Warm {
-                let anchored = match prev {
-                    CachedRoot::Anchor {
-                        psi,
-                        dpsi_ddbeta,
-                        dbeta: at,
-                        v,
-                        stalled,
-                    } if cache.mode == CacheMode::Cold
-                        && v == c.v_axial
-                        && (dbeta - at).abs() <= ANCHOR_WINDOW =>
-                    {
-                        let pred = psi + dpsi_ddbeta * (dbeta - at);
-                        let s = solve(PsiStart::Warm(pred));
-                        (s.converged
-                            && !s.reversed
-                            && s.stalled == stalled
-                            && (s.psi - pred).abs() <= ANCHOR_TOL)
-                            .then_some(s)
-                    }
-                    _ => None,
-                };
+                // Newton alone from an anchor: a failed or foreign root goes to the cold solve.
+                let anchored =
+                    anchored_start(prev, cache.mode, c, dbeta).and_then(|(pred, stalled)| {
+                        let s = if with_derivative {
+                            newton_section::<2, A>(dbeta, p, c, af, pred)
+                        } else {
+                            newton_section::<1, A>(dbeta, p, c, af, pred)
+                        };
+                        s.filter(|s| continues_anchor(s, pred, stalled))
+                    });
                 match anchored {
                     Some(s) => s,
                     None => {
                         let s = solve(PsiStart::Qprop);
-                        cache.roots[i] =
-                            if s.robust && s.converged && !s.reversed && with_derivative {
-                                CachedRoot::Anchor {
-                                    psi: s.psi,
-                                    dpsi_ddbeta: s.dpsi_ddbeta,
-                                    dbeta,
-                                    v: c.v_axial,
-                                    stalled: s.stalled,
-                                }
-                            } else {
-                                CachedRoot::Cold
-                            };
+                        cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
                         s
                     }
                 }

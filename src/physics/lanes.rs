@@ -3,10 +3,10 @@
 //! pairs on baseline x86-64) or, inside code compiled for AVX2 after the CPU was checked, `Avx2`
 //! (two 256-bit instructions per operation; see [`super::blade`]). Eight lanes rather than four:
 //! the Newton iterations are one long dependent chain, and two independent four-lane chains
-//! interleaved keep the CPU busy (a blade evaluation of 25 panels took 5.9 µs with four lanes,
-//! 4.8 µs with eight, on the 2.6 GHz Xeon this was measured on). Both do the same IEEE operations
-//! in the same order and nothing is fused, so every lane rounds exactly as scalar `f64` code doing
-//! the same operations would: the two kernels give the same bits.
+//! interleaved keep the CPU busy (a blade evaluation of 25 panels, on the 2.6 GHz Xeon this was
+//! measured on: 12.7 µs one section at a time, 5.9 µs four lanes on these kernels, 4.8 µs eight).
+//! Both kernels do the same IEEE operations in the same order and nothing is fused, so every lane
+//! rounds exactly as scalar `f64` code doing the same operations would: they give the same bits.
 
 // Cephes' constants are quoted as published, with more digits than an f64 holds (the compiler rounds
 // them to the nearest f64), so they can be checked against the source.
@@ -19,16 +19,37 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 /// Lanes of a batched section solve.
 pub const LANES: usize = 8;
 
-/// Whether the batched solve runs its AVX2 build: when the CPU has AVX2, unless the environment
-/// sets `FREEPITCH_SIMD=sse2` (a diagnostic switch: both builds give the same bits, which
+/// Set by [`use_portable_kernel`]: the batched solve stays on the portable kernel.
+static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Keeps the batched solve on the portable kernel even where the CPU has AVX2 (a diagnostic
+/// switch, `FREEPITCH_SIMD=portable` on the command line: both kernels give the same bits, which
 /// tests/lanes.rs checks through it).
-#[cfg(target_arch = "x86_64")]
+pub fn use_portable_kernel(yes: bool) {
+    PORTABLE_ONLY.store(yes, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether the batched solve runs on the AVX2 kernel: the CPU has AVX2 and the portable kernel
+/// was not asked for.
 pub fn avx2() -> bool {
-    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *AVX2.get_or_init(|| {
-        std::env::var_os("FREEPITCH_SIMD").is_none_or(|v| v != "sse2")
+    #[cfg(target_arch = "x86_64")]
+    {
+        !PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
             && std::arch::is_x86_feature_detected!("avx2")
-    })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The kernel the batched solve runs on, for provenance: "avx2" or "portable".
+pub fn kernel_name() -> &'static str {
+    if avx2() {
+        "avx2"
+    } else {
+        "portable"
+    }
 }
 
 type V = [f64; LANES];
@@ -163,9 +184,10 @@ impl Kernel for Portable {
     }
 }
 
-/// AVX2 instructions on 256-bit registers, two per eight-lane operation. Only for code compiled with AVX2 enabled
-/// (`#[target_feature(enable = "avx2")]`) and entered after checking the CPU ([`avx2`]): the crate
-/// instantiates it in exactly one place, `Blade::solve_lanes_avx2`.
+/// AVX2 instructions on 256-bit registers, two per eight-lane operation. Only for code entered after
+/// checking the CPU (`is_x86_feature_detected!("avx2")`), and fast only where compiled with AVX2
+/// enabled (`#[target_feature(enable = "avx2")]`): the solve uses it in `Blade::solve_lanes_avx2`
+/// alone, and the kernel-equality unit test behind the same check.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Avx2;
@@ -176,9 +198,9 @@ mod avx2_kernel {
     use std::arch::x86_64::*;
     use std::mem::transmute;
 
-    // SAFETY (every function below): the arrays and the registers are 32 bytes of plain bits, so the
-    // transmutes are sound; the intrinsics need AVX/AVX2, which the only caller's
-    // `#[target_feature(enable = "avx2")]` guarantees (see `Avx2`).
+    // SAFETY (every function below): the arrays and the register pairs are 64 bytes of plain bits,
+    // so the by-value transmutes are sound; the intrinsics need AVX/AVX2, and every use of this
+    // kernel is reached only after `is_x86_feature_detected!("avx2")` (see `Avx2`).
     type P = [__m256d; 2];
     type I = [__m256i; 2];
     #[inline(always)]
@@ -343,7 +365,8 @@ mod avx2_kernel {
 #[repr(C, align(32))]
 pub struct F64x8<K = Portable>(pub [f64; LANES], PhantomData<K>);
 
-/// Eight lane booleans, each all ones or all zeros (the form vector compares produce and blends take).
+/// Eight lane booleans, each all ones or all zeros (the form vector compares produce and blends take;
+/// the field is private and every constructor keeps that form, which the kernels' blends rely on).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(32))]
 pub struct M8<K = Portable>([u64; LANES], PhantomData<K>);
@@ -458,8 +481,8 @@ impl<K: Kernel> Neg for F64x8<K> {
     }
 }
 
-// Lane-wise sin, cos, exp, acos and atan2 after Cephes (S. L. Moshier, Cephes Math Library 2.8:
-// sin.c, exp.c, asin.c, atan.c): Cody–Waite range reduction and the same minimax polynomials, every
+// Lane-wise sin, cos, exp, ln, acos and atan2 after Cephes (S. L. Moshier, Cephes Math Library
+// 2.8: sin.c, exp.c, log.c, asin.c, atan.c): Cody–Waite range reduction and the same minimax polynomials, every
 // branch a lane-wise select, so eight lanes cost one evaluation. Within 2 ulp of the correctly rounded
 // value on the tested ranges (`tests` below, against the platform libm); the one-section path keeps
 // the platform libm.
@@ -582,8 +605,9 @@ fn exp<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     let px = r * poly(rr, &P);
     let e = px / (poly(rr, &Q) - px);
     let e = F64x8::cst(1.0) + e.scale(2.0);
-    let scale = F64x8::from_bits(K::shl52(int_bits(n + F64x8::cst(1023.0))));
-    let y = e * scale;
+    // 2ⁿ⁻¹·2 rather than 2ⁿ: n reaches 1024 below the overflow threshold (both factors exact).
+    let scale = F64x8::from_bits(K::shl52(int_bits(n + F64x8::cst(1022.0))));
+    let y = (e * scale).scale(2.0);
     let y = F64x8::select(low, F64x8::cst(0.0), y);
     F64x8::select(high, F64x8::cst(f64::INFINITY), y)
 }
@@ -676,7 +700,8 @@ fn acos<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
 
 /// atan2(y, x) (Cephes atan.c's reduction and polynomial, on the first-quadrant angle of (|x|, |y|),
 /// then moved to the quadrant of (x, y)): one division for the reduced argument (Cephes divides
-/// y/x first), one for the rational function. (±0, ±0) as IEEE: 0 or π with the sign of y.
+/// y/x first), one for the rational function. (±0, ±0) as IEEE: 0 or π with the sign of y; a NaN
+/// gives NaN; (±∞, ±∞) gives NaN (IEEE: odd multiples of π/4; the physics never meets it).
 #[inline(always)]
 fn atan2<K: Kernel>(y: F64x8<K>, x: F64x8<K>) -> F64x8<K> {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -719,11 +744,9 @@ fn atan2<K: Kernel>(y: F64x8<K>, x: F64x8<K>) -> F64x8<K> {
     let first = offset + (reduced * z + reduced + more);
     let x_neg = x.sign_negative();
     let angle = F64x8::select(x_neg, F64x8::cst(PI) - first, first);
-    let angle = F64x8::select(
-        ay.gt(zero) | ax.gt(zero),
-        angle,
-        F64x8::select(x_neg, F64x8::cst(PI), zero),
-    );
+    // (±0, ±0): 0 or π (a NaN fails both compares and stays NaN).
+    let origin = ay.le(zero) & ax.le(zero);
+    let angle = F64x8::select(origin, F64x8::select(x_neg, F64x8::cst(PI), zero), angle);
     let y_neg = y.sign_negative();
     F64x8::select(y_neg, -angle, angle)
 }
@@ -940,7 +963,11 @@ mod tests {
                 (x.abs().powf(y).0, xa.abs().powf(ya).0),
             ];
             for (k, (p, a)) in pairs.iter().enumerate() {
-                let same = p.iter().zip(a).all(|(p, a)| p.to_bits() == a.to_bits());
+                // NaN payloads may differ (operand order of commutative instructions).
+                let same = p
+                    .iter()
+                    .zip(a)
+                    .all(|(p, a)| p.to_bits() == a.to_bits() || (p.is_nan() && a.is_nan()));
                 assert!(same, "function {k} at {:?}: {p:?} vs {a:?}", x.0);
             }
         }

@@ -48,7 +48,7 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
-    /// Sine and cosine together (one libm call).
+    /// Sine and cosine together (for f64 one libm call).
     fn sin_cos(self) -> (Self, Self);
     /// Natural exponential.
     fn exp(self) -> Self;

@@ -329,7 +329,8 @@ pub fn qprop_psi_start8<K: Kernel>(
 ) -> F64x8<K> {
     let psi_u = F64x8::cst(c.v_axial).atan2(p.r.scale(c.omega));
     let beta = p.beta + F64x8::cst(dbeta) - af.alpha_zero_lift();
-    F64x8::select(beta.gt(psi_u), beta, psi_u)
+    // f64::max: the larger, and the other one where one is NaN.
+    F64x8::select(beta.gt(psi_u) | !psi_u.finite_or_inf(), beta, psi_u)
 }
 
 /// Outputs of a dual-number state, corrected by a ψ step `s` (direction 0 is ψ; direction 1, if
@@ -429,20 +430,22 @@ pub fn solve_section<const N: usize, A: SectionModel>(
     };
     match start {
         PsiStart::Warm(w) if w.is_finite() => {
-            if let Some(s) = newton::<N, A>(dbeta, p, c, af, w).filter(|s| !s.reversed) {
+            if let Some(s) = newton_section::<N, A>(dbeta, p, c, af, w).filter(|s| !s.reversed) {
                 return s;
             }
         }
         PsiStart::NoRoot(g) if g.is_finite() => {
             let (psi, converged) = local_search(dbeta, p, c, af, g);
             return match converged {
-                true => newton::<N, A>(dbeta, p, c, af, psi).unwrap_or_else(|| eval(psi, true)),
+                true => {
+                    newton_section::<N, A>(dbeta, p, c, af, psi).unwrap_or_else(|| eval(psi, true))
+                }
                 false => eval(psi, false),
             };
         }
         _ => {}
     }
-    if let Some(s) = newton::<N, A>(dbeta, p, c, af, q) {
+    if let Some(s) = newton_section::<N, A>(dbeta, p, c, af, q) {
         return s;
     }
     bracket_section::<N, A>(dbeta, p, c, af)
@@ -462,7 +465,7 @@ pub fn bracket_section<const N: usize, A: SectionModel>(
 }
 
 /// Clipped Newton from `psi0` for one section; `None` if it does not converge.
-fn newton<const N: usize, A: SectionModel>(
+pub fn newton_section<const N: usize, A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,

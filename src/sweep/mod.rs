@@ -631,7 +631,9 @@ pub fn run_sweep(
                 let in_flight = solved.as_ref().map(|(ch, _)| ch);
                 let twins_in_flight = in_flight.map_or(0, |ch| ch.twins.len());
                 let known = |g: usize| match in_flight {
-                    Some(ch) if fixed_cache.len() + twins_in_flight > 4 * chunk => {
+                    Some(ch)
+                        if twin_cache_over_bound(fixed_cache.len() + twins_in_flight, chunk) =>
+                    {
                         ch.params.iter().any(|p| p.geometry_id == g)
                     }
                     _ => {
@@ -664,7 +666,7 @@ pub fn run_sweep(
                 if opts.distributions && ch.c == 0 {
                     write_panel_widths(space, &opts.out.join("distributions"), &ch.jobs[0].blade)?;
                 }
-                if fixed_cache.len() > 4 * chunk {
+                if twin_cache_over_bound(fixed_cache.len(), chunk) {
                     // Sampled spaces have one geometry per design: keep the cache bounded by a chunk.
                     fixed_cache.retain(|&g, _| ch.params.iter().any(|p| p.geometry_id == g));
                 }
@@ -723,6 +725,7 @@ pub fn run_sweep(
             })
         }),
         "threads": rayon::current_num_threads(),
+        "simd_kernel": crate::physics::lanes::kernel_name(),
         "designs_total": space.len(),
         "shard": opts.shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
         "design_range": [start, end],
@@ -757,6 +760,13 @@ struct ChunkJobs {
     /// Indexes into `params` of the designs whose geometry's twin is solved in this chunk.
     twins: Vec<usize>,
     jobs: Vec<Job>,
+}
+
+/// Whether the fixed-twin cache, at `len` geometries, is trimmed to the last chunk's geometries: one
+/// rule for the trimming and for predicting it while the next chunk is set up (they must agree, or a
+/// design's twin metrics would be missing when its rows are formatted).
+fn twin_cache_over_bound(len: usize, chunk: usize) -> bool {
+    len > 4 * chunk
 }
 
 /// Sets up designs [lo, hi) (chunk `c`) in parallel; `known(g)` says geometry g's twin is solved.
