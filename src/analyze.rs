@@ -66,10 +66,7 @@ pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
     };
     let mode = match req.fixed_dbeta {
         Some(dbeta) => BladeMode::Fixed { dbeta },
-        None => BladeMode::Free {
-            stop_min: design.stops_deg.0.to_radians(),
-            stop_max: design.stops_deg.1.to_radians(),
-        },
+        None => BladeMode::free_between(design.stops_deg),
     };
     let mut points = solve_speeds(blade, &design.fluid, req.rpm, &speeds, mode);
     // Keep the J the user typed (V/(nD) can differ from it in the last bit).

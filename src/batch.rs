@@ -25,6 +25,16 @@ pub enum BladeMode {
     },
 }
 
+impl BladeMode {
+    /// Free between a design's stops, given in degrees (`Design::stops_deg`).
+    pub fn free_between(stops_deg: (f64, f64)) -> Self {
+        BladeMode::Free {
+            stop_min: stops_deg.0.to_radians(),
+            stop_max: stops_deg.1.to_radians(),
+        }
+    }
+}
+
 /// One solved operating point with its coefficients (UIUC convention, PHYSICS.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointResult {

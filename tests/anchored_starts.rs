@@ -18,10 +18,7 @@ fn check(space_file: &str) {
         let rpm = space.rpm_of(&p);
         let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
         let speeds: Vec<f64> = space.j.iter().map(|j| j * nd).collect();
-        let mode = BladeMode::Free {
-            stop_min: d.stops_deg.0.to_radians(),
-            stop_max: d.stops_deg.1.to_radians(),
-        };
+        let mode = BladeMode::free_between(d.stops_deg);
         let a = solve_speeds_with(&blade, &d.fluid, rpm, &speeds, mode, PsiCache::cold());
         let b = solve_speeds_with(
             &blade,

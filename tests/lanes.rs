@@ -1,13 +1,36 @@
 //! The eight-lane section solve (src/physics/lanes.rs, `Blade::loads` on a cold cache of linear
-//! sections) against the one-section solve, and its SSE2 build against its AVX2 build.
+//! sections) against the one-section solve, and its portable kernel against its AVX2 kernel.
 
 mod cli_common;
 
 use cli_common::{ok, ROOT};
 use freepitch::batch::{condition, rotor_speeds};
 use freepitch::design::load_design;
-use freepitch::physics::{Loads, PsiCache};
+use freepitch::physics::section::Condition;
+use freepitch::physics::{Airfoil, Blade, Loads, PsiCache};
 use std::path::Path;
+
+/// Rotation rate of every comparison [rpm].
+const RPM: f64 = 5000.0;
+
+/// The shipped CAM 10x8 (with a pivot, so the moment and its derivative are nonzero) on `panels`
+/// panels, and its condition at each J of `js`.
+fn cam_blade(panels: usize, js: &[f64]) -> (Blade<Airfoil>, Vec<Condition>) {
+    let mut design = load_design(&Path::new(ROOT).join("designs/graupner-cam-10x8.toml")).unwrap();
+    design.panels = panels;
+    let blade = design.prepare().blade;
+    let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
+    let conditions = js
+        .iter()
+        .map(|j| condition(&blade, &design.fluid, RPM, j * nd))
+        .collect();
+    (blade, conditions)
+}
+
+/// The scale of thrust differences at `c`: the thrust at rest pitch, at least 1 N.
+fn thrust_scale(blade: &Blade<Airfoil>, c: &Condition) -> f64 {
+    blade.loads(c, 0.0, None, false, None).thrust.abs().max(1.0)
+}
 
 /// Relative differences of two blade evaluations: thrust, torque, moment and their δβ derivatives.
 fn differences(one: &Loads, batch: &Loads, scale_t: f64) -> [f64; 6] {
@@ -31,30 +54,21 @@ fn differences(one: &Loads, batch: &Loads, scale_t: f64) -> [f64; 6] {
 /// somewhere in the last bits: identical bits everywhere would mean the batched path never ran.
 #[test]
 fn eight_lane_solve_equals_one_section_solve() {
-    let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
-    let mut design = load_design(&path).unwrap();
-    let rpm = 5000.0;
     let (mut compared, mut unconverged, mut worst) = (0, 0, 0.0f64);
+    let js: Vec<f64> = (1..=40).map(|k| 0.05 * k as f64).collect();
     for panels in [2, 7, 8, 9, 12, 20, 25, 31] {
-        design.panels = panels;
-        let blade = design.prepare().blade;
-        let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-        for j in (1..=40).map(|k| 0.05 * k as f64) {
-            let c = condition(&blade, &design.fluid, rpm, j * nd);
-            let scale_t = blade
-                .loads(&c, 0.0, None, false, None)
-                .thrust
-                .abs()
-                .max(1.0);
+        let (blade, conditions) = cam_blade(panels, &js);
+        for (j, c) in js.iter().zip(&conditions) {
+            let scale_t = thrust_scale(&blade, c);
             for dbeta_deg in [-20.0, -10.0, -3.0, 0.0, 4.0, 12.0, 30.0] {
                 let dbeta = f64::to_radians(dbeta_deg);
                 for with_derivative in [false, true] {
                     // A fresh warm cache solves every panel from QPROP's ψ₀ one by one; a strictly
                     // cold one does the same eight at a time.
                     let mut single = PsiCache::new();
-                    let one = blade.loads(&c, dbeta, Some(&mut single), with_derivative, None);
+                    let one = blade.loads(c, dbeta, Some(&mut single), with_derivative, None);
                     let mut lanes = PsiCache::strictly_cold();
-                    let batch = blade.loads(&c, dbeta, Some(&mut lanes), with_derivative, None);
+                    let batch = blade.loads(c, dbeta, Some(&mut lanes), with_derivative, None);
                     let at = format!(
                         "{panels} panels, J {j:.2}, dbeta {dbeta_deg} deg, derivative {with_derivative}"
                     );
@@ -63,8 +77,8 @@ fn eight_lane_solve_equals_one_section_solve() {
                     unconverged += one.unconverged_sections;
                     let d = differences(&one, &batch, scale_t);
                     let m = d.iter().cloned().fold(0.0, f64::max);
-                    // Measured: worst 3.7e-14 (x86-64, glibc 2.36).
-                    assert!(m < 1e-11, "{at}: relative differences {d:?}");
+                    // Measured: worst 4.1e-13 (x86-64, glibc 2.36).
+                    assert!(m < 2e-12, "{at}: relative differences {d:?}");
                     worst = worst.max(m);
                     compared += 1;
                 }
@@ -86,33 +100,24 @@ fn eight_lane_solve_equals_one_section_solve() {
 /// lies up to the 1e-6 rad acceptance step from the root, so they agree only to that order.
 #[test]
 fn anchored_lanes_equal_fresh_one_section_solves() {
-    let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
-    let mut design = load_design(&path).unwrap();
-    let rpm = 5000.0;
     let (mut worst, mut worst_slope) = (0.0f64, 0.0f64);
+    let js = [0.1, 0.4, 0.7, 1.0, 1.3];
     for panels in [12, 25] {
-        design.panels = panels;
-        let blade = design.prepare().blade;
-        let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-        for j in [0.1, 0.4, 0.7, 1.0, 1.3] {
-            let c = condition(&blade, &design.fluid, rpm, j * nd);
-            let scale_t = blade
-                .loads(&c, 0.0, None, false, None)
-                .thrust
-                .abs()
-                .max(1.0);
+        let (blade, conditions) = cam_blade(panels, &js);
+        for (j, c) in js.iter().zip(&conditions) {
+            let scale_t = thrust_scale(&blade, c);
             let mut anchored = PsiCache::cold();
             for step in 0..60 {
                 let dbeta = -0.2 + 0.004 * step as f64;
-                let batch = blade.loads(&c, dbeta, Some(&mut anchored), true, None);
-                let one = blade.loads(&c, dbeta, Some(&mut PsiCache::new()), true, None);
+                let batch = blade.loads(c, dbeta, Some(&mut anchored), true, None);
+                let one = blade.loads(c, dbeta, Some(&mut PsiCache::new()), true, None);
                 let at = format!("{panels} panels, J {j}, dbeta {dbeta:.3} rad");
                 assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
                 let d = differences(&one, &batch, scale_t);
                 let loads = d[..3].iter().cloned().fold(0.0, f64::max);
                 let slopes = d[3..].iter().cloned().fold(0.0, f64::max);
                 // Measured: loads 4.1e-11, derivatives 5.0e-6.
-                assert!(loads < 1e-9, "{at}: relative differences {d:?}");
+                assert!(loads < 2e-10, "{at}: relative differences {d:?}");
                 assert!(slopes < 2e-5, "{at}: relative differences {d:?}");
                 worst = worst.max(loads);
                 worst_slope = worst_slope.max(slopes);

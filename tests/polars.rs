@@ -38,13 +38,6 @@ fn run(d: &Design, rpm: f64, js: &[f64], mode: BladeMode) -> Vec<PointResult> {
     solve_speeds(&blade, &d.fluid, rpm, &speeds, mode)
 }
 
-fn free(d: &Design) -> BladeMode {
-    BladeMode::Free {
-        stop_min: d.stops_deg.0.to_radians(),
-        stop_max: d.stops_deg.1.to_radians(),
-    }
-}
-
 #[test]
 fn shipped_xfoil_files_parse_with_their_reynolds_numbers() {
     for (name, re, n) in [
@@ -242,7 +235,12 @@ fn table_sampled_from_the_linear_model_reproduces_it() {
     for (what, design) in [("M real", &d), ("M = 0", &incompressible)] {
         let (w, _) = show(
             &format!("free, all J, {what}"),
-            round_trip(design, &js, free(design), false),
+            round_trip(
+                design,
+                &js,
+                BladeMode::free_between(design.stops_deg),
+                false,
+            ),
         );
         assert!(w[0] < 1e-3 && w[1] < 1e-3 && w[2] < 0.01, "{what}: {w:?}");
     }
@@ -412,7 +410,7 @@ fn free_blade_trims_on_tables_with_reynolds_dependent_cm() {
     // The Clark Y CAM design: every point solved, trimmed points have a stable zero moment.
     let d = load_design(&root().join("designs/graupner-cam-10x8-polar.toml")).unwrap();
     let js: Vec<f64> = (1..=40).map(|i| 0.05 * i as f64).collect();
-    let pts = run(&d, 5000.0, &js, free(&d));
+    let pts = run(&d, 5000.0, &js, BladeMode::free_between(d.stops_deg));
     let ok = pts.iter().filter(|p| p.status == PointStatus::Ok).count();
     assert!(ok >= 38, "{ok} of 40 ok");
     for p in pts.iter().filter(|p| p.status == PointStatus::Ok) {
@@ -424,7 +422,12 @@ fn free_blade_trims_on_tables_with_reynolds_dependent_cm() {
     // cm about c/4 is about -0.08, nose down) trims to a finer pitch.
     let mut plain = d.clone();
     plain.cm0 = Some(0.0);
-    let q = run(&plain, 5000.0, &[0.6], free(&plain));
+    let q = run(
+        &plain,
+        5000.0,
+        &[0.6],
+        BladeMode::free_between(plain.stops_deg),
+    );
     assert!(
         q[0].dbeta < pts[11].dbeta - 1f64.to_radians(),
         "{} vs {}",

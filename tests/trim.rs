@@ -21,18 +21,11 @@ fn run(d: &Design, mode: BladeMode) -> Vec<PointResult> {
     solve_speeds(&blade, &d.fluid, RPM, &speeds, mode)
 }
 
-fn free(d: &Design) -> BladeMode {
-    BladeMode::Free {
-        stop_min: d.stops_deg.0.to_radians(),
-        stop_max: d.stops_deg.1.to_radians(),
-    }
-}
-
 #[test]
 fn trimmed_points_have_zero_moment_and_are_stable() {
     let d = graupner();
     let prepared = d.prepare();
-    let pts = run(&d, free(&d));
+    let pts = run(&d, BladeMode::free_between(d.stops_deg));
     for p in &pts {
         assert_eq!(p.status, PointStatus::Ok, "J {}", p.j);
         let c = condition(&prepared.blade, &d.fluid, RPM, p.v);
@@ -79,7 +72,7 @@ fn analytic_moment_derivative_matches_finite_difference() {
 #[test]
 fn seed_result_blade_rotation_and_envelope() {
     let d = graupner();
-    let free_pts = run(&d, free(&d));
+    let free_pts = run(&d, BladeMode::free_between(d.stops_deg));
     let fixed_pts = run(&d, BladeMode::Fixed { dbeta: 0.0 });
     // Seed (Heinzen et al., §II): δβ rises with J from about −0.25 rad at J = 0 to +0.42 rad at J = 2.
     for w in free_pts.windows(2) {
@@ -144,7 +137,7 @@ fn trim_does_not_depend_on_the_start() {
     // Warm start (the J sweep) and a cold start from either stop land on the same root.
     let d = graupner();
     let blade = d.prepare().blade;
-    let swept = run(&d, free(&d));
+    let swept = run(&d, BladeMode::free_between(d.stops_deg));
     let p = &swept[20];
     for start in [-0.5, 0.0, 0.6] {
         let c = condition(&blade, &d.fluid, RPM, p.v);

@@ -126,10 +126,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
     let blade = &prepared.blade;
     let fluid = aircraft.fluid;
     let mode = match hold {
-        Hold::Free => BladeMode::Free {
-            stop_min: c.design.stops_deg.0.to_radians(),
-            stop_max: c.design.stops_deg.1.to_radians(),
-        },
+        Hold::Free => BladeMode::free_between(c.design.stops_deg),
         Hold::Fixed => BladeMode::Fixed { dbeta: 0.0 },
     };
     let n = aircraft.n_props as f64;

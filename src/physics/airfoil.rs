@@ -41,6 +41,8 @@ pub trait SectionLift<T: Real> {
     fn drag_moment(&self, alpha: T, cl: T, stalled: T::Mask, re: T, mach: T) -> (T, T);
     /// Distance to the nearest lift jump (see [`SectionModel::switch_distance`]).
     fn switch_distance(&self, alpha: T::Base, mach: T::Base) -> T::Base;
+    /// Zero-lift angle of attack [rad] (see [`SectionModel::alpha_zero_lift`]).
+    fn alpha_zero_lift(&self) -> T::Base;
 }
 
 impl<T: ScalarReal, A: SectionModel> SectionLift<T> for A {
@@ -55,6 +57,10 @@ impl<T: ScalarReal, A: SectionModel> SectionLift<T> for A {
     #[inline(always)]
     fn switch_distance(&self, alpha: f64, mach: f64) -> f64 {
         SectionModel::switch_distance(self, alpha, mach)
+    }
+    #[inline(always)]
+    fn alpha_zero_lift(&self) -> f64 {
+        SectionModel::alpha_zero_lift(self)
     }
 }
 
@@ -292,6 +298,10 @@ impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for Linea
     fn switch_distance(&self, alpha: F64x8<K>, mach: F64x8<K>) -> F64x8<K> {
         LinearConsts::switch_distance(self, alpha, mach)
     }
+    #[inline(always)]
+    fn alpha_zero_lift(&self) -> F64x8<K> {
+        LinearConsts::alpha_zero_lift(self)
+    }
 }
 
 impl SectionModel for LinearAirfoil {
@@ -375,7 +385,7 @@ impl SectionModel for TableSection {
         mach: T,
     ) -> (T, T) {
         let mut cd = self.blended(alpha, re, 1);
-        if mach.val() > MACH_CRIT {
+        if mach.value() > MACH_CRIT {
             let dm = mach - T::cst(MACH_CRIT);
             cd = cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR);
         }
@@ -439,8 +449,8 @@ impl SectionModel for Airfoil {
 
     fn alpha_zero_lift(&self) -> f64 {
         match self {
-            Airfoil::Linear(a) => a.alpha_zero_lift(),
-            Airfoil::Table(t) => t.alpha_zero_lift(),
+            Airfoil::Linear(a) => SectionModel::alpha_zero_lift(a),
+            Airfoil::Table(t) => SectionModel::alpha_zero_lift(t),
         }
     }
 

@@ -6,7 +6,7 @@ use super::airfoil::SectionModel;
 use super::lanes::{F64x8, Kernel, Portable, LANES, M8};
 use super::real::Mask;
 use super::section::{
-    bracket_section, newton8, newton_section, qprop_psi_start8, section_state, solve_section,
+    bracket_section, newton_lanes, newton_section, qprop_psi_start, section_state, solve_section,
     Condition, Panel, PsiStart, SectionSolution,
 };
 
@@ -164,6 +164,51 @@ fn continues_anchor(s: &SectionSolution, pred: f64, stalled: bool) -> bool {
     s.converged && !s.reversed && s.stalled == stalled && (s.psi - pred).abs() <= ANCHOR_TOL
 }
 
+/// A warm cache's start from its entry at (δβ, V): the root predicted to first order in δβ and V,
+/// QPROP's ψ₀, or the last closest approach.
+fn warm_start(root: CachedRoot, dbeta: f64, v_now: f64) -> PsiStart {
+    match root {
+        CachedRoot::Cold | CachedRoot::Anchor { .. } => PsiStart::Qprop,
+        CachedRoot::Root {
+            psi,
+            dpsi_ddbeta,
+            dbeta: at,
+            v,
+            dpsi_dv,
+        } => PsiStart::Warm(psi + dpsi_ddbeta * (dbeta - at) + dpsi_dv * (v_now - v)),
+        CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
+    }
+}
+
+/// A warm cache's entry after solve `sol` from entry `prev`: the root with dψ/dV from the last root
+/// at another speed (corrected for the change of δβ), or the closest approach.
+fn warm_entry(prev: CachedRoot, sol: &SectionSolution, dbeta: f64, v_now: f64) -> CachedRoot {
+    match (sol.converged, sol.reversed) {
+        (true, false) => {
+            let dpsi_dv = match prev {
+                CachedRoot::Root { v, dpsi_dv, .. } if v == v_now => dpsi_dv,
+                CachedRoot::Root {
+                    psi,
+                    dpsi_ddbeta,
+                    dbeta: at,
+                    v,
+                    ..
+                } => (sol.psi - psi - dpsi_ddbeta * (dbeta - at)) / (v_now - v),
+                _ => 0.0,
+            };
+            CachedRoot::Root {
+                psi: sol.psi,
+                dpsi_ddbeta: sol.dpsi_ddbeta,
+                dbeta,
+                v: v_now,
+                dpsi_dv: if dpsi_dv.is_finite() { dpsi_dv } else { 0.0 },
+            }
+        }
+        (true, true) => CachedRoot::Cold,
+        (false, _) => CachedRoot::NoRoot(sol.psi),
+    }
+}
+
 /// A cold cache's entry after a solve from QPROP's ψ₀: an anchor where Newton's path was robust
 /// (only solves with dψ/dδβ can be), else nothing.
 fn cold_entry(s: &SectionSolution, dbeta: f64, v: f64) -> CachedRoot {
@@ -219,7 +264,7 @@ impl<A: SectionModel> Blade<A> {
     /// [`Blade::solve_lanes`] compiled for AVX2 where the CPU has it (the AVX2 kernel: two 256-bit
     /// instructions per eight-lane operation). The same operations in the same order, none fused, so the results
     /// are bit for bit those of the SSE2 build.
-    fn solve_lanes_fastest<const N: usize>(
+    fn solve_lanes_on_best_kernel<const N: usize>(
         &self,
         c: &Condition,
         dbeta: f64,
@@ -284,7 +329,7 @@ impl<A: SectionModel> Blade<A> {
             }
             if anchored.any() {
                 let pred = F64x8::from_fn(|l| starts[l].0);
-                newton8::<N, K>(dbeta, &panels, c, &linear, pred, anchored, &mut out);
+                newton_lanes::<N, _, _>(dbeta, &panels, c, &linear, pred, anchored, &mut out);
                 for l in (0..used).filter(|&l| anchored.get(l)) {
                     let (pred, stalled) = starts[l];
                     found[l] = out[l].filter(|s| continues_anchor(s, pred, stalled));
@@ -292,8 +337,8 @@ impl<A: SectionModel> Blade<A> {
             }
             let cold = M8::from_fn(|l| l < used && found[l].is_none());
             if cold.any() {
-                let start = qprop_psi_start8(dbeta, &panels, c, &linear);
-                newton8::<N, K>(dbeta, &panels, c, &linear, start, cold, &mut out);
+                let start = qprop_psi_start(dbeta, &panels, c, &linear);
+                newton_lanes::<N, _, _>(dbeta, &panels, c, &linear, start, cold, &mut out);
                 for l in (0..used).filter(|&l| cold.get(l)) {
                     let i = i0 + l;
                     let s = out[l].unwrap_or_else(|| {
@@ -307,6 +352,34 @@ impl<A: SectionModel> Blade<A> {
                 add(i0 + l, s.expect("every used lane is solved"));
             }
         }
+    }
+
+    /// Panel `i` on its own: from an anchor or QPROP's ψ₀ (cold caches), or from the cache's last
+    /// root (warm), the cache refreshed.
+    fn solve_one<const N: usize>(
+        &self,
+        i: usize,
+        c: &Condition,
+        dbeta: f64,
+        cache: &mut PsiCache,
+    ) -> SectionSolution {
+        let (p, af) = (&self.panels[i], &self.airfoils[i]);
+        let prev = cache.roots[i];
+        if cache.mode == CacheMode::Warm {
+            let sol = solve_section::<N, A>(dbeta, p, c, af, warm_start(prev, dbeta, c.v_axial));
+            cache.roots[i] = warm_entry(prev, &sol, dbeta, c.v_axial);
+            return sol;
+        }
+        // Newton alone from an anchor: a failed or foreign root goes to the cold solve.
+        if let Some((pred, stalled)) = anchored_start(prev, cache.mode, c, dbeta) {
+            let s = newton_section::<N, A>(dbeta, p, c, af, pred);
+            if let Some(s) = s.filter(|s| continues_anchor(s, pred, stalled)) {
+                return s;
+            }
+        }
+        let s = solve_section::<N, A>(dbeta, p, c, af, PsiStart::Qprop);
+        cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
+        s
     }
 
     /// Sum of q·c²·dr over the panels with q at the tip [N·m]: the scale of the pivot moment.
@@ -381,92 +454,17 @@ impl<A: SectionModel> Blade<A> {
         if cache.mode != CacheMode::Warm && self.airfoils.iter().all(|a| a.linear().is_some()) {
             let count = if n % LANES == 1 { n - 1 } else { n };
             if with_derivative {
-                self.solve_lanes_fastest::<2>(c, dbeta, cache, count, &mut add);
+                self.solve_lanes_on_best_kernel::<2>(c, dbeta, cache, count, &mut add);
             } else {
-                self.solve_lanes_fastest::<1>(c, dbeta, cache, count, &mut add);
+                self.solve_lanes_on_best_kernel::<1>(c, dbeta, cache, count, &mut add);
             }
             first_single = count;
         }
-        for (i, (p, af)) in self
-            .panels
-            .iter()
-            .zip(&self.airfoils)
-            .enumerate()
-            .skip(first_single)
-        {
-            let prev = cache.roots[i];
-            let solve = |start| {
-                if with_derivative {
-                    solve_section::<2, A>(dbeta, p, c, af, start)
-                } else {
-                    solve_section::<1, A>(dbeta, p, c, af, start)
-                }
-            };
-            let sol = if cache.mode != CacheMode::Warm {
-                // Newton alone from an anchor: a failed or foreign root goes to the cold solve.
-                let anchored =
-                    anchored_start(prev, cache.mode, c, dbeta).and_then(|(pred, stalled)| {
-                        let s = if with_derivative {
-                            newton_section::<2, A>(dbeta, p, c, af, pred)
-                        } else {
-                            newton_section::<1, A>(dbeta, p, c, af, pred)
-                        };
-                        s.filter(|s| continues_anchor(s, pred, stalled))
-                    });
-                match anchored {
-                    Some(s) => s,
-                    None => {
-                        let s = solve(PsiStart::Qprop);
-                        cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
-                        s
-                    }
-                }
+        for i in first_single..n {
+            let sol = if with_derivative {
+                self.solve_one::<2>(i, c, dbeta, cache)
             } else {
-                let start = match prev {
-                    CachedRoot::Cold | CachedRoot::Anchor { .. } => PsiStart::Qprop,
-                    CachedRoot::Root {
-                        psi,
-                        dpsi_ddbeta,
-                        dbeta: at,
-                        v,
-                        dpsi_dv,
-                    } => {
-                        PsiStart::Warm(psi + dpsi_ddbeta * (dbeta - at) + dpsi_dv * (c.v_axial - v))
-                    }
-                    CachedRoot::NoRoot(psi) => PsiStart::NoRoot(psi),
-                };
-                let sol = solve(start);
-                cache.roots[i] = match (sol.converged, sol.reversed) {
-                    (true, false) => {
-                        // dψ/dV from the last root at another speed, corrected for the change of δβ.
-                        let dpsi_dv = match prev {
-                            CachedRoot::Root {
-                                psi,
-                                dpsi_ddbeta,
-                                dbeta: at,
-                                v,
-                                dpsi_dv,
-                            } => {
-                                if v != c.v_axial {
-                                    (sol.psi - psi - dpsi_ddbeta * (dbeta - at)) / (c.v_axial - v)
-                                } else {
-                                    dpsi_dv
-                                }
-                            }
-                            _ => 0.0,
-                        };
-                        CachedRoot::Root {
-                            psi: sol.psi,
-                            dpsi_ddbeta: sol.dpsi_ddbeta,
-                            dbeta,
-                            v: c.v_axial,
-                            dpsi_dv: if dpsi_dv.is_finite() { dpsi_dv } else { 0.0 },
-                        }
-                    }
-                    (true, true) => CachedRoot::Cold,
-                    (false, _) => CachedRoot::NoRoot(sol.psi),
-                };
-                sol
+                self.solve_one::<1>(i, c, dbeta, cache)
             };
             add(i, sol);
         }

@@ -313,11 +313,11 @@ impl Polar {
     #[inline(always)]
     fn re_weight<T: ScalarReal>(&self, re: T) -> (usize, usize, Option<T>) {
         let last = self.re.len() - 1;
-        if last == 0 || re.val() <= 0.0 {
+        if last == 0 || re.value() <= 0.0 {
             return (0, 0, None);
         }
         let ln_re = re.ln();
-        let x = ln_re.val();
+        let x = ln_re.value();
         if x <= self.ln_re[0] {
             return (0, 0, None);
         }
@@ -335,8 +335,8 @@ impl Polar {
     /// Interpolated coefficient `c` (0 cl, 1 cd, 2 cm) at α [rad] and Re.
     #[inline(always)]
     pub fn coefficient<T: ScalarReal>(&self, alpha: T, re: T, c: usize) -> T {
-        let (i, t0) = locate(alpha.val());
-        let t = (alpha - T::cst(alpha.val() - t0 * ALPHA_STEP_DEG.to_radians()))
+        let (i, t0) = locate(alpha.value());
+        let t = (alpha - T::cst(alpha.value() - t0 * ALPHA_STEP_DEG.to_radians()))
             .scale(1.0 / ALPHA_STEP_DEG.to_radians());
         let at = |k: usize| self.node_hermite(k, i, t, c);
         let (lo, hi, w) = self.re_weight(re);

@@ -90,23 +90,18 @@ pub trait Real:
     #[inline(always)]
     fn max_cst(self, k: f64) -> Self {
         let k = Self::Base::cst(k);
-        Self::select(self.lt(k) | !self.finite_or_inf(), Self::base(k), self)
+        Self::select(self.lt(k) | !self.not_nan(), Self::base(k), self)
     }
     /// Not NaN.
     #[inline(always)]
-    fn finite_or_inf(self) -> Self::Mask {
+    fn not_nan(self) -> Self::Mask {
         self.le(Self::Base::cst(f64::INFINITY))
     }
 }
 
-/// A [`Real`] of one section: comparisons are plain `bool`s and the value is one `f64`.
-pub trait ScalarReal: Real<Base = f64, Mask = bool> {
-    /// The value part.
-    #[inline(always)]
-    fn val(self) -> f64 {
-        self.value()
-    }
-}
+/// A [`Real`] of one section: comparisons are plain `bool`s and the value is one `f64` (what table
+/// lookups, which branch on the value, need).
+pub trait ScalarReal: Real<Base = f64, Mask = bool> {}
 
 impl<T: Real<Base = f64, Mask = bool>> ScalarReal for T {}
 

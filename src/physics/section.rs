@@ -1,8 +1,8 @@
 //! The blade-element/vortex section solve of QPROP 1.22 (PHYSICS.md §1) and the per-span loads and
 //! pitching moment of one section (§3, §4). Pure functions of plain data; no I/O.
 
-use super::airfoil::{LinearConsts, SectionLift, SectionModel};
-use super::lanes::{F64x8, Kernel, LANES, M8};
+use super::airfoil::{SectionLift, SectionModel};
+use super::lanes::{F64x8, Kernel, LANES};
 use super::real::{Dual, Lanes, Mask, Real};
 use std::f64::consts::PI;
 
@@ -313,24 +313,18 @@ pub struct SectionSolution {
     pub robust: bool,
 }
 
-/// QPROP's initial ψ: max(atan2(Ua, Ut), β + δβ − α₀).
-pub fn qprop_psi_start<A: SectionModel>(dbeta: f64, p: &Panel, c: &Condition, af: &A) -> f64 {
-    let psi_u = c.v_axial.atan2(c.omega * p.r);
-    psi_u.max(p.beta + dbeta - af.alpha_zero_lift())
-}
-
-/// [`qprop_psi_start`] of eight linear sections.
+/// QPROP's initial ψ: max(atan2(Ua, Ut), β + δβ − α₀), of one section or of eight.
 #[inline(always)]
-pub fn qprop_psi_start8<K: Kernel>(
+pub fn qprop_psi_start<B: Lanes, A: SectionLift<B>>(
     dbeta: f64,
-    p: &Panel<F64x8<K>>,
+    p: &Panel<B>,
     c: &Condition,
-    af: &LinearConsts<F64x8<K>>,
-) -> F64x8<K> {
-    let psi_u = F64x8::cst(c.v_axial).atan2(p.r.scale(c.omega));
-    let beta = p.beta + F64x8::cst(dbeta) - af.alpha_zero_lift();
+    af: &A,
+) -> B {
+    let psi_u = B::cst(c.v_axial).atan2(p.r.scale(c.omega));
+    let beta = p.beta + B::cst(dbeta) - af.alpha_zero_lift();
     // f64::max: the larger, and the other one where one is NaN.
-    F64x8::select(beta.gt(psi_u) | !psi_u.finite_or_inf(), beta, psi_u)
+    B::select(beta.gt(psi_u) | !psi_u.not_nan(), beta, psi_u)
 }
 
 /// Outputs of a dual-number state, corrected by a ψ step `s` (direction 0 is ψ; direction 1, if
@@ -477,25 +471,11 @@ pub fn newton_section<const N: usize, A: SectionModel>(
     out[0]
 }
 
-/// Eight sections' clipped Newton solves from `psi0`, each lane of `live` on its own (a lane stops
-/// iterating when its step is accepted); `out[i]` is `None` where lane `i` does not converge (or is
-/// not live). Lane for lane the same operations as the one-section solve.
+/// Clipped Newton solves from `psi0`, each lane of `live` on its own (a lane stops iterating when
+/// its step is accepted); `out[i]` is `None` where lane `i` does not converge (or is not live).
+/// One lane is [`newton_section`]; eight are the batched solve of `Blade::loads`.
 #[inline(always)]
-pub fn newton8<const N: usize, K: Kernel>(
-    dbeta: f64,
-    p: &Panel<F64x8<K>>,
-    c: &Condition,
-    af: &LinearConsts<F64x8<K>>,
-    psi0: F64x8<K>,
-    live: M8<K>,
-    out: &mut [Option<SectionSolution>; LANES],
-) {
-    newton_lanes::<N, _, _>(dbeta, p, c, af, psi0, live, out);
-}
-
-/// Clipped Newton in every lane of `live`.
-#[inline(always)]
-fn newton_lanes<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
+pub fn newton_lanes<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
     dbeta: f64,
     p: &Panel<B>,
     c: &Condition,

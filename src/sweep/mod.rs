@@ -386,10 +386,7 @@ pub fn design_job(space: &Space, p: &DesignParams, fixed: bool) -> (Job, PivotGe
     let mode = if fixed {
         BladeMode::Fixed { dbeta: 0.0 }
     } else {
-        BladeMode::Free {
-            stop_min: d.stops_deg.0.to_radians(),
-            stop_max: d.stops_deg.1.to_radians(),
-        }
+        BladeMode::free_between(d.stops_deg)
     };
     let job = Job {
         blade: prepared.blade,
