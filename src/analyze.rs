@@ -43,14 +43,30 @@ pub struct Analysis {
     pub metrics: Metrics,
 }
 
+/// Checks a request against the bounds of [`crate::limits`] (rpm and tip Mach, the number of
+/// points, J or flight Mach), naming the flag; [`analyze`] runs it first, a caller that writes
+/// before analysing runs it before its first write.
+pub fn check_request(design: &Design, req: &AnalyzeRequest) -> Result<()> {
+    design
+        .check_rpm(req.rpm)
+        .map_err(|m| Error::invalid(format!("--rpm: {m}")))?;
+    let (_, nd) = rotor_speeds(req.rpm, design.geometry.tip_radius);
+    match &req.axis {
+        SpeedAxis::J(js) => {
+            design
+                .check_j(js)
+                .map_err(|m| Error::invalid(format!("--j: {m}")))?;
+            let v: Vec<f64> = js.iter().map(|j| j * nd).collect();
+            design.check_v(&v)
+        }
+        SpeedAxis::V(vs) => design.check_v(vs),
+    }
+    .map_err(|m| Error::invalid(format!("--j/--v: {m}")))
+}
+
 /// Runs the analysis. The design must already be validated; a free run needs pitching data.
 pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
-    if !(req.rpm.is_finite() && req.rpm > 0.0) {
-        return Err(Error::invalid(format!(
-            "--rpm {}: must be positive",
-            req.rpm
-        )));
-    }
+    check_request(design, req)?;
     if req.fixed_dbeta.is_none() && !design.has_pitching_data() {
         return Err(Error::invalid(format!(
             "{}: no pitching data for a free blade: add --cm0 X and --static-margin X (or --pivot X_OVER_C), or run with --fixed",
@@ -75,6 +91,7 @@ pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
             p.j = *j;
         }
     }
+    crate::batch::mark_physical(&mut points);
     let sections = if req.sections {
         points
             .iter()

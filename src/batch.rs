@@ -126,6 +126,35 @@ pub fn point_result(
     }
 }
 
+/// The status a solved point ends with, whichever backend solved it: the solve's own, unless the
+/// point is outside what the model can compute. A section that did not converge stays
+/// `not_converged`; any reversed section, free, fixed or on a stop, makes it `reversed_flow`; loads
+/// that break energy conservation — shaft power below the thrust power (P < T·V: η > 1 while
+/// thrusting, a windmill giving more than its drag absorbs) or thrust with P ≤ 0 — or non-finite
+/// loads make it `unphysical` (`not_converged` for non-finite ones).
+pub fn physical_status(p: &PointResult) -> PointStatus {
+    let finite = [p.thrust, p.torque, p.power, p.moment, p.dbeta]
+        .iter()
+        .all(|x| x.is_finite());
+    if p.status == PointStatus::NotConverged || !finite {
+        PointStatus::NotConverged
+    } else if p.reversed_sections > 0 {
+        PointStatus::ReversedFlow
+    } else if (p.thrust > 0.0 && p.power <= 0.0) || p.power < p.thrust * p.v {
+        PointStatus::Unphysical
+    } else {
+        p.status
+    }
+}
+
+/// Gives every point of `points` its [`physical_status`]: the one place both backends' results pass
+/// after the solve, so the CPU and GPU paths mark alike.
+pub fn mark_physical(points: &mut [PointResult]) {
+    for p in points {
+        p.status = physical_status(p);
+    }
+}
+
 /// Solves `blade` at each speed of `speeds` [m/s] in order. A free blade starts from the previous
 /// points' δβ (0 for the first, or after a failed point), so the trim follows one branch.
 pub fn solve_speeds<A: SectionModel>(
@@ -185,4 +214,79 @@ pub fn solve_speeds_with<A: SectionModel>(
         out.push(point_result(&solved, fluid, rpm, v, blade.tip_radius));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(thrust: f64, power: f64, v: f64, reversed: u32, status: PointStatus) -> PointResult {
+        PointResult {
+            j: 0.5,
+            v,
+            rpm: 5000.0,
+            dbeta: 0.0,
+            thrust,
+            torque: power / 523.6,
+            power,
+            ct: 0.1,
+            cp: 0.05,
+            eta: if power != 0.0 {
+                thrust * v / power
+            } else {
+                0.0
+            },
+            moment: 0.0,
+            dmoment_ddbeta: -1.0,
+            status,
+            reversed_sections: reversed,
+            evaluations: 3,
+        }
+    }
+
+    #[test]
+    fn points_outside_the_model_are_marked_whatever_the_stop_state() {
+        use PointStatus::*;
+        // The issue-16 repro's J 0.4 point: +8986 N for 1011 W at 32 m/s (eta 286), 6 reversed, stop_min.
+        assert_eq!(
+            physical_status(&pt(8986.0, 1011.0, 32.0, 6, StopMin)),
+            ReversedFlow
+        );
+        assert_eq!(
+            physical_status(&pt(10.0, 100.0, 5.0, 1, StopMax)),
+            ReversedFlow
+        );
+        assert_eq!(physical_status(&pt(10.0, 100.0, 5.0, 2, Ok)), ReversedFlow);
+        // Energy: eta 1.25 while thrusting, thrust with P <= 0, a windmill giving more than it absorbs.
+        assert_eq!(physical_status(&pt(10.0, 40.0, 5.0, 0, Ok)), Unphysical);
+        assert_eq!(
+            physical_status(&pt(10.0, -1.0, 5.0, 0, StopMin)),
+            Unphysical
+        );
+        assert_eq!(physical_status(&pt(10.0, 0.0, 0.0, 0, Ok)), Unphysical);
+        assert_eq!(physical_status(&pt(-10.0, -60.0, 5.0, 0, Ok)), Unphysical);
+        // Physical: eta 0.8; static thrust; a brake (T < 0, P > 0); a windmill giving 40 of 50 W.
+        assert_eq!(physical_status(&pt(10.0, 62.5, 5.0, 0, Ok)), Ok);
+        assert_eq!(physical_status(&pt(10.0, 62.5, 0.0, 0, StopMax)), StopMax);
+        assert_eq!(physical_status(&pt(-10.0, 5.0, 5.0, 0, Ok)), Ok);
+        assert_eq!(physical_status(&pt(-10.0, -40.0, 5.0, 0, StopMin)), StopMin);
+        // Not converged stays so; non-finite loads are not converged.
+        assert_eq!(
+            physical_status(&pt(10.0, 40.0, 5.0, 3, NotConverged)),
+            NotConverged
+        );
+        assert_eq!(
+            physical_status(&pt(f64::NAN, 40.0, 5.0, 0, Ok)),
+            NotConverged
+        );
+        // Idempotent: marking twice gives the same statuses.
+        let mut v = vec![
+            pt(8986.0, 1011.0, 32.0, 6, StopMin),
+            pt(10.0, 62.5, 5.0, 0, Ok),
+        ];
+        mark_physical(&mut v);
+        let once: Vec<_> = v.iter().map(|p| p.status).collect();
+        mark_physical(&mut v);
+        assert_eq!(once, v.iter().map(|p| p.status).collect::<Vec<_>>());
+    }
 }

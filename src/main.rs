@@ -19,6 +19,25 @@ use freepitch::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+// Every `print!`/`println!` of this file returns the error of a failed write (a full disk behind
+// `> /dev/full`) from the command instead of panicking as std's macros do.
+macro_rules! print {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($arg)*)
+            .and_then(|_| std::io::stdout().flush())
+            .map_err(|e| anyhow::anyhow!("writing to stdout: {e}"))?
+    }};
+}
+macro_rules! println {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*)
+            .and_then(|_| std::io::stdout().flush())
+            .map_err(|e| anyhow::anyhow!("writing to stdout: {e}"))?
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "freepitch",
@@ -294,6 +313,12 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|q| pod::read_queries(q, &params))
         .transpose()?;
+    // Every input is read and checked before the first file is written.
+    let weights = a
+        .weights
+        .as_ref()
+        .map(|w| pod::integrated::read_weights(w, snaps.points()))
+        .transpose()?;
     let result = pod::decompose(&snaps, &opts)?;
     let predictions = queries
         .as_ref()
@@ -301,13 +326,12 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .transpose()?;
     prepare_out_dir(&out, "--out")?;
     pod::write_outputs(&out, &result).with_context(|| format!("writing into {}", out.display()))?;
-    let integrated = match &a.weights {
-        Some(w) => {
-            let weights = pod::integrated::read_weights(w, snaps.points())?;
-            let e = pod::integrated::integrated_errors(&snaps, &result, &weights);
+    let integrated = match &weights {
+        Some(weights) => {
+            let e = pod::integrated::integrated_errors(&snaps, &result, weights);
             pod::integrated::write_integrated(&out, &e)?;
             if let (Some(q), Some(p)) = (&queries, &predictions) {
-                pod::integrated::write_predicted_integrals(&out, q, p, &weights)?;
+                pod::integrated::write_predicted_integrals(&out, q, p, weights)?;
             }
             e
         }
@@ -467,9 +491,17 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
     write_atomic(&a.out.join("points.csv"), &text)?;
     if !a.quiet {
         let m = freepitch::metrics::metrics(&pts, space.envelope_fraction);
+        let peak = if m.eta_peak > 0.0 {
+            format!(
+                "peak eta {:.4} at J {:.3}, envelope {:.3} wide in J",
+                m.eta_peak, m.j_at_eta_peak, m.envelope_width_j
+            )
+        } else {
+            "no physically meaningful thrusting point".to_string()
+        };
         println!(
-            "design {id} of {}: peak eta {:.4} at J {:.3}, envelope {:.3} wide in J, dbeta {:.3} .. {:.3} deg\n  wrote {}",
-            space.name, m.eta_peak, m.j_at_eta_peak, m.envelope_width_j, m.dbeta_min_deg, m.dbeta_max_deg,
+            "design {id} of {}: {peak}, dbeta {:.3} .. {:.3} deg; {} points not converged, {} outside the model\n  wrote {}",
+            space.name, m.dbeta_min_deg, m.dbeta_max_deg, m.points_not_converged, m.points_outside_model,
             a.out.join("points.csv").display()
         );
     }
@@ -512,8 +544,8 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
             None => base,
         }
     });
-    if a.threads == Some(0) {
-        return Err(Error::invalid("--threads 0: give at least 1").into());
+    if let Some(n) = a.threads {
+        freepitch::limits::check_threads("--threads", n).map_err(Error::invalid)?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
@@ -571,6 +603,9 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
         return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
     }
+    if let Some(n) = a.threads {
+        freepitch::limits::check_threads("--threads", n).map_err(Error::invalid)?;
+    }
     let space = load_space(&a.space)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
@@ -583,6 +618,15 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     let (fixed_pps, fixed_n, fixed_s) = pool
         .install(|| throughput(&CpuBackend, &fixed, a.seconds))
         .map_err(Error::invalid)?;
+    // The report is printed after bench.json is written: a reader that stops early (`| true`)
+    // must not cost the measurement.
+    let mut report = String::new();
+    macro_rules! report_line {
+        ($($arg:tt)*) => {{
+            use std::fmt::Write as _;
+            let _ = writeln!(report, $($arg)*);
+        }};
+    }
     let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
     let opts = SweepOptions {
         out: tmp.clone(),
@@ -602,30 +646,30 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| "unknown".into());
-    println!(
+    report_line!(
         "freepitch bench on {} ({} designs x {} J = {} trimmed points per pass)",
         space.name,
         space.len(),
         space.j.len(),
         space.len() * space.j.len()
     );
-    println!(
+    report_line!(
         "  CPU path ({threads} threads, {cpu}, {} kernel):",
         freepitch::physics::lanes::kernel_name()
     );
-    println!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
-    println!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
-    println!(
+    report_line!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
+    report_line!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
+    report_line!(
         "    sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
         summary.points as f64 / summary.wall_s
     );
     let gpu_json = if a.cpu_only {
-        println!("  GPU path: skipped (--cpu-only)");
+        report_line!("  GPU path: skipped (--cpu-only)");
         serde_json::Value::Null
     } else {
         match GpuContext::new() {
             Err(e) => {
-                println!("  GPU path: {e}");
+                report_line!("  GPU path: {e}");
                 serde_json::json!({"error": e})
             }
             Ok(context) => {
@@ -643,10 +687,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
                 } else {
                     ""
                 };
-                println!("  GPU path ({}):{label}", gpu.describe());
-                println!("    trimmed points/s end to end (pack, upload, compute, readback): {g_pps:>12.0}   ({g_n} points in {g_s:.2} s)");
-                println!("    trimmed points/s of compute alone (submit to completion):     {compute_pps:>12.0}");
-                println!(
+                report_line!("  GPU path ({}):{label}", gpu.describe());
+                report_line!("    trimmed points/s end to end (pack, upload, compute, readback): {g_pps:>12.0}   ({g_n} points in {g_s:.2} s)");
+                report_line!("    trimmed points/s of compute alone (submit to completion):     {compute_pps:>12.0}");
+                report_line!(
                     "    ratio GPU end to end / CPU path: {:.2}x",
                     g_pps / trim_pps
                 );
@@ -683,7 +727,7 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         &a.out,
         &(serde_json::to_string_pretty(&json).expect("json") + "\n"),
     )?;
-    println!("  wrote {}", a.out.display());
+    report_line!("  wrote {}", a.out.display());
     Ok(())
 }
 
@@ -750,6 +794,11 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     if let Some(d) = a.dbeta {
         finite("--dbeta", d)?;
     }
+    let figure_j = match &a.figure_j {
+        Some(t) => Some(parse_list(t).map_err(|m| Error::invalid(format!("--figure-j {t}: {m}")))?),
+        None => None,
+    };
+    freepitch::analyze::check_request(&design, &req)?;
     prepare_out_dir(&a.out, "--out")?;
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
@@ -782,12 +831,7 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     write_atomic(&a.out.join("analyze.svg"), &svg)?;
     if req.sections {
         let tip = result.prepared.blade.tip_radius;
-        let at = match &a.figure_j {
-            Some(t) => {
-                Some(parse_list(t).map_err(|m| Error::invalid(format!("--figure-j {t}: {m}")))?)
-            }
-            None => None,
-        };
+        let at = figure_j;
         let svg = freepitch::plot::sections_svg(
             title,
             &result.points,
@@ -897,8 +941,19 @@ fn main() -> ExitCode {
         Err(e) if !e.use_stderr() => e.exit(),
         Err(e) => {
             // clap's first line names the flag; the usage block after it is noise in scripts' logs.
+            // clap lists missing flags on the lines after the first; keep them on the one line.
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
+            let first: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.starts_with("Usage:"))
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            let first = if first.is_empty() {
+                "invalid arguments".to_string()
+            } else {
+                first.join(" ")
+            };
             eprintln!("{first} (see --help)");
             return ExitCode::from(2);
         }
@@ -926,7 +981,13 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            // An error that already quotes its cause (the library's `path: OS error`) says it once.
+            let mut chain: Vec<String> = Vec::new();
+            for c in e.chain().map(|c| c.to_string()) {
+                if !chain.last().is_some_and(|prev| prev.contains(&c)) {
+                    chain.push(c);
+                }
+            }
             eprintln!("error: {}", chain.join(": "));
             ExitCode::FAILURE
         }

@@ -1,6 +1,8 @@
 //! Envelope metrics of one design over its J grid (PHYSICS.md §6).
 //!
-//! Points that did not converge take no part except in `points_not_converged`. A point "thrusts" when
+//! Only physically meaningful points (`ok`, `stop_min`, `stop_max`: [`PointStatus::is_meaningful`])
+//! take part; the others are counted in `points_not_converged` and `points_outside_model`
+//! (`reversed_flow`, `unphysical`). A point "thrusts" when
 //! T > 0 and P > 0; its efficiency counts as 0 otherwise (a windmill with T < 0 and P < 0 has a positive
 //! TV/P that is not propulsive efficiency). Crossings (envelope edges, windmill J) are interpolated
 //! linearly between grid points, so the metrics do not jump in grid steps.
@@ -20,9 +22,12 @@ pub struct Metrics {
     pub j_at_eta_peak: f64,
     /// Width in J of the contiguous interval around the peak with η ≥ fraction·η_peak and T > 0.
     pub envelope_width_j: f64,
-    /// First J where T ≤ 0 (interpolated zero crossing), or the grid's last J.
+    /// First J where T ≤ 0 (interpolated zero crossing when the grid point before it is meaningful
+    /// and thrusts); the last meaningful J when T > 0 at every meaningful point; 0 when no
+    /// meaningful point before the first with T ≤ 0 has T > 0 (the design never thrusts), or when
+    /// no point is meaningful.
     pub j_windmill: f64,
-    /// CT at the lowest J of the grid.
+    /// CT at the lowest J of the grid with a meaningful point (0 when none is).
     pub ct_static: f64,
     /// Mean η over thrusting points.
     pub eta_mean: f64,
@@ -36,10 +41,12 @@ pub struct Metrics {
     pub points_on_stop: u32,
     /// Points that did not converge.
     pub points_not_converged: u32,
+    /// Converged points outside the model (`reversed_flow`, `unphysical`).
+    pub points_outside_model: u32,
 }
 
 /// Names of the metric columns, in CSV order.
-pub const METRIC_NAMES: [&str; 11] = [
+pub const METRIC_NAMES: [&str; 12] = [
     "eta_peak",
     "j_at_eta_peak",
     "envelope_width_j",
@@ -51,11 +58,12 @@ pub const METRIC_NAMES: [&str; 11] = [
     "dbeta_max_deg",
     "points_on_stop",
     "points_not_converged",
+    "points_outside_model",
 ];
 
 impl Metrics {
     /// The metric values in [`METRIC_NAMES`] order.
-    pub fn values(&self) -> [f64; 11] {
+    pub fn values(&self) -> [f64; 12] {
         [
             self.eta_peak,
             self.j_at_eta_peak,
@@ -68,12 +76,13 @@ impl Metrics {
             self.dbeta_max_deg,
             self.points_on_stop as f64,
             self.points_not_converged as f64,
+            self.points_outside_model as f64,
         ]
     }
 }
 
 fn valid(p: &PointResult) -> bool {
-    p.status != PointStatus::NotConverged
+    p.status.is_meaningful()
 }
 
 fn thrusting(p: &PointResult) -> bool {
@@ -97,11 +106,25 @@ fn crossing(x0: f64, g0: f64, x1: f64, g1: f64) -> f64 {
     }
 }
 
+/// The windmill J of `points` (ascending J); see [`Metrics::j_windmill`].
+fn j_windmill(points: &[PointResult]) -> f64 {
+    let Some(i) = points.iter().position(|p| valid(p) && p.thrust <= 0.0) else {
+        return points.iter().rev().find(|p| valid(p)).map_or(0.0, |p| p.j);
+    };
+    if !points[..i].iter().any(|p| valid(p) && p.thrust > 0.0) {
+        return 0.0;
+    }
+    match &points[i - 1] {
+        prev if valid(prev) => crossing(prev.j, prev.thrust, points[i].j, points[i].thrust),
+        _ => points[i].j,
+    }
+}
+
 /// Metrics of `points` (ascending J) with the efficient-envelope `fraction` (e.g. 0.9).
 pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
     let mut m = Metrics {
-        j_windmill: points.last().map_or(0.0, |p| p.j),
-        ct_static: points.first().map_or(0.0, |p| p.ct),
+        j_windmill: j_windmill(points),
+        ct_static: points.iter().find(|p| valid(p)).map_or(0.0, |p| p.ct),
         dbeta_min_deg: f64::INFINITY,
         dbeta_max_deg: f64::NEG_INFINITY,
         ..Metrics::default()
@@ -111,7 +134,8 @@ pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
     let (mut cp_min, mut cp_max) = (f64::INFINITY, f64::NEG_INFINITY);
     for (i, p) in points.iter().enumerate() {
         m.points_on_stop += u32::from(p.status.on_stop());
-        m.points_not_converged += u32::from(!valid(p));
+        m.points_not_converged += u32::from(p.status == PointStatus::NotConverged);
+        m.points_outside_model += u32::from(!valid(p) && p.status != PointStatus::NotConverged);
         if valid(p) {
             m.dbeta_min_deg = m.dbeta_min_deg.min(p.dbeta.to_degrees());
             m.dbeta_max_deg = m.dbeta_max_deg.max(p.dbeta.to_degrees());
@@ -125,14 +149,6 @@ pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
                 peak = Some(i);
             }
         }
-    }
-    if let Some(i) = points.iter().position(|p| valid(p) && p.thrust <= 0.0) {
-        m.j_windmill = match i.checked_sub(1).map(|k| &points[k]) {
-            Some(prev) if valid(prev) && prev.thrust > 0.0 => {
-                crossing(prev.j, prev.thrust, points[i].j, points[i].thrust)
-            }
-            _ => points[i].j,
-        };
     }
     if m.dbeta_min_deg > m.dbeta_max_deg {
         m.dbeta_min_deg = 0.0;
@@ -210,5 +226,40 @@ mod tests {
         assert!((m.j_windmill - 0.35).abs() < 1e-12);
         assert_eq!(m.ct_static, 1.0);
         assert!((m.cp_ratio - 1.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn points_outside_the_model_take_no_part() {
+        // A reversed point with eta 286 between good ones: not the peak, not ct_static.
+        let mut pts = vec![
+            pt(0.0, 0.0, 1.0),
+            pt(0.1, 0.6, 0.8),
+            pt(0.2, 286.0, 0.6),
+            pt(0.3, 0.7, 0.2),
+            pt(0.4, -0.5, -0.2),
+        ];
+        pts[0].status = PointStatus::NotConverged;
+        pts[2].status = PointStatus::ReversedFlow;
+        let m = metrics(&pts, 0.9);
+        assert_eq!(m.eta_peak, 0.7);
+        assert_eq!(m.ct_static, 0.8, "CT of the lowest meaningful J (0.1)");
+        assert_eq!(m.points_not_converged, 1);
+        assert_eq!(m.points_outside_model, 1);
+        assert!((m.j_windmill - 0.35).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_design_that_never_thrusts_has_windmill_j_zero() {
+        let mut pts = vec![pt(0.35, 0.0, -1.0), pt(0.4, 0.0, -2.0), pt(0.45, 0.0, 3.0)];
+        pts[2].status = PointStatus::Unphysical;
+        let m = metrics(&pts, 0.9);
+        assert_eq!(m.j_windmill, 0.0);
+        assert_eq!(m.eta_peak, 0.0);
+        // Nothing meaningful at all: zeros, not the first J.
+        for p in pts.iter_mut() {
+            p.status = PointStatus::NotConverged;
+        }
+        let m = metrics(&pts, 0.9);
+        assert_eq!((m.j_windmill, m.ct_static), (0.0, 0.0));
     }
 }

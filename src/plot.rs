@@ -4,6 +4,7 @@
 
 use crate::batch::PointResult;
 use crate::error::{Error, Result};
+use crate::physics::PointStatus;
 use plotters::prelude::*;
 
 const SIZE: (u32, u32) = (900, 800);
@@ -32,7 +33,7 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
 }
 
 fn usable(p: &PointResult) -> bool {
-    p.status.as_str() != "not_converged"
+    p.status.is_meaningful()
 }
 
 /// The figure: `free` (trimmed, may be empty for a fixed run) and `fixed` points along J, stops [deg].
@@ -392,7 +393,7 @@ pub fn sweep_eta_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     let thrusting = |h: &csv::StringRecord, r: &csv::StringRecord| {
         field(h, r, "thrust_N") > 0.0
             && field(h, r, "power_W") > 0.0
-            && text(h, r, "status") != "not_converged"
+            && PointStatus::from_name(text(h, r, "status")).is_some_and(PointStatus::is_meaningful)
     };
     let mut envelope: std::collections::BTreeMap<String, (f64, f64)> =
         std::collections::BTreeMap::new();

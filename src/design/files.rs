@@ -5,9 +5,32 @@ use crate::error::{Error, Result};
 use crate::physics::LinearAirfoil;
 use std::path::Path;
 
-/// Reads a file to a string, naming it in the error.
+/// Reads a text input file, naming it in the error: at most [`crate::limits::MAX_INPUT_BYTES`]
+/// (a device such as /dev/zero is refused, not read without end), UTF-8, a leading byte-order mark
+/// dropped.
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    use std::io::Read;
+    let cap = crate::limits::MAX_INPUT_BYTES;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > cap {
+        return Err(Error::file(
+            path,
+            format!(
+                "larger than {} MiB: not an input file freepitch reads",
+                cap >> 20
+            ),
+        ));
+    }
+    let text =
+        String::from_utf8(bytes).map_err(|e| Error::file(path, format!("not UTF-8 text ({e})")))?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
 }
 
 fn numbers(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>> {
@@ -34,15 +57,24 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         .lines()
         .enumerate()
         .skip_while(|(_, l)| l.trim().is_empty());
-    let name = lines
+    let (name_line, name) = lines
         .next()
-        .map(|(_, l)| l.trim().to_string())
+        .map(|(i, l)| (i + 1, l.trim().to_string()))
         .ok_or_else(|| {
             Error::file(
                 path,
                 "empty file: a QPROP prop file starts with a name line",
             )
         })?;
+    if name.split_whitespace().count() >= 3
+        && name.split_whitespace().all(|t| t.parse::<f64>().is_ok())
+    {
+        return Err(Error::parse(
+            path,
+            name_line,
+            "numbers where a QPROP file has its name line; a UIUC geometry file needs its 'r/R c/R beta' header line",
+        ));
+    }
     let mut data = Vec::new();
     for (i, raw) in lines {
         let body = raw.split('!').next().unwrap_or("").trim();
@@ -71,7 +103,9 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
                 format!("file ends before the '{label}' line (truncated?)"),
             )
         })?;
-        if v.len() < need {
+        // `B [R]` takes one or two numbers, every other header line exactly its own.
+        let most = if label == "B [R]" { 2 } else { need };
+        if v.len() < need || v.len() > most {
             return Err(Error::parse(
                 path,
                 line,
@@ -103,18 +137,28 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         cm0: 0.0,
         x_ac: 0.25,
     };
-    base.validate()
-        .map_err(|m| Error::parse(path, head[1].0, m))?;
+    base.check().map_err(|(name, m)| {
+        let line = match name {
+            "cl0" | "cla" => head[1].0,
+            "clmin" | "clmax" => head[2].0,
+            "reref" | "reexp" => head[4].0,
+            _ => head[3].0,
+        };
+        Error::parse(path, line, m)
+    })?;
     let (rfac, cfac, bfac) = (head[5].1[0], head[5].1[1], head[5].1[2]);
     let (radd, cadd, badd) = (head[6].1[0], head[6].1[1], head[6].1[2]);
     let (mut r, mut chord, mut beta, mut airfoils, mut line_of) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (line, v) in rows {
-        if v.len() < 3 {
+        if v.len() != 3 && v.len() != 13 {
             return Err(Error::parse(
                 path,
                 line,
-                format!("a station needs 'r c beta', found {} numbers", v.len()),
+                format!(
+                    "a station is 'r c beta' (3 numbers) or those and the ten per-station constants (13), found {} numbers",
+                    v.len()
+                ),
             ));
         }
         r.push(v[0] * rfac + radd);

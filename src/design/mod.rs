@@ -156,6 +156,90 @@ impl Design {
                 return bad(format!("rpm {rpm} must be positive"));
             }
         }
+        self.check_bounds()
+            .map_err(|m| Error::file(&self.source, m))
+    }
+
+    /// The physical bounds of [`crate::limits`] on the geometry, pitching data, fluid, rpm and the
+    /// design's own operating points.
+    fn check_bounds(&self) -> std::result::Result<(), String> {
+        use crate::limits as lim;
+        let g = &self.geometry;
+        lim::DIAMETER_M.check("geometry diameter", 2.0 * g.tip_radius)?;
+        if !(1..=64).contains(&g.blades) {
+            return Err(format!("geometry blades = {}: give 1..64", g.blades));
+        }
+        for (k, (c, b)) in g.chord.iter().zip(&g.beta).enumerate() {
+            lim::CHORD_OVER_R.check(&format!("station {} c/R", k + 1), c / g.tip_radius)?;
+            lim::BETA_DEG.check(&format!("station {} beta", k + 1), b.to_degrees())?;
+        }
+        if let Some(cm0) = self.cm0 {
+            lim::CM0.check("cm0", cm0)?;
+        }
+        match self.pivot {
+            Some(PivotSpec::StaticMargin {
+                static_margin,
+                j_ref,
+            }) => {
+                lim::STATIC_MARGIN.check("static_margin", static_margin)?;
+                lim::J_REF.check("j_ref", j_ref)?;
+            }
+            Some(PivotSpec::ChordFraction {
+                pivot_x_over_c,
+                j_ref,
+            }) => {
+                lim::PIVOT_X_OVER_C.check("pivot_x_over_c", pivot_x_over_c)?;
+                lim::J_REF.check("j_ref", j_ref)?;
+            }
+            None => {}
+        }
+        let f = self.fluid;
+        lim::RHO.check("fluid rho", f.rho)?;
+        lim::MU.check("fluid mu", f.mu)?;
+        lim::SPEED_OF_SOUND.check("fluid speed_of_sound", f.speed_of_sound)?;
+        // The tip Mach number is checked where an rpm is used (analyze, a space's designs): a
+        // space's base may carry an rpm its tip_mach replaces.
+        if let Some(rpm) = self.rpm {
+            crate::limits::RPM.check("rpm", rpm)?;
+        }
+        if let Some(j) = &self.j {
+            self.check_j(j)?;
+        }
+        if let Some(v) = &self.v_mps {
+            self.check_v(v)?;
+        }
+        Ok(())
+    }
+
+    /// `rpm` within its bound and the tip's rotational Mach number within [`crate::limits::TIP_MACH`].
+    pub fn check_rpm(&self, rpm: f64) -> std::result::Result<(), String> {
+        crate::limits::RPM.check("rpm", rpm)?;
+        let tip_speed = rpm * std::f64::consts::PI / 30.0 * self.geometry.tip_radius;
+        crate::limits::TIP_MACH.check(
+            &format!("tip Mach number at {rpm} rpm"),
+            tip_speed / self.fluid.speed_of_sound,
+        )
+    }
+
+    /// A J list: its length capped, each J within [`crate::limits::ADVANCE_RATIO`].
+    pub fn check_j(&self, j: &[f64]) -> std::result::Result<(), String> {
+        crate::limits::check_point_count("J list", j.len())?;
+        for &x in j {
+            crate::limits::ADVANCE_RATIO.check("J", x)?;
+        }
+        Ok(())
+    }
+
+    /// A speed list [m/s]: its length capped, each flight Mach number within
+    /// [`crate::limits::FLIGHT_MACH`].
+    pub fn check_v(&self, v: &[f64]) -> std::result::Result<(), String> {
+        crate::limits::check_point_count("V list", v.len())?;
+        for &x in v {
+            crate::limits::FLIGHT_MACH.check(
+                &format!("flight Mach number at V = {x} m/s"),
+                x / self.fluid.speed_of_sound,
+            )?;
+        }
         Ok(())
     }
 
@@ -423,7 +507,8 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         }
         (Some(file), false) => {
             let gpath = path.parent().unwrap_or(Path::new(".")).join(file);
-            let gtext = files::read_text(&gpath)?;
+            let gtext = files::read_text(&gpath)
+                .map_err(|e| Error::file(path, format!("geometry.file \"{file}\": {e}")))?;
             if files::looks_like_uiuc(&gtext) {
                 let d = diameter
                     .or_else(|| files::uiuc_diameter_from_name(&gpath))

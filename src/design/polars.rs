@@ -153,6 +153,8 @@ fn number(path: &Path, line: usize, tok: &str, what: &str) -> Result<f64> {
 pub fn parse_xfoil(path: &Path, text: &str) -> Result<PolarData> {
     let mut re = None;
     let mut cols: Option<[usize; 4]> = None;
+    // Values per row: as many as the column line names (a row missing one would shift the rest).
+    let mut width = 0;
     let mut rows = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
@@ -190,6 +192,7 @@ pub fn parse_xfoil(path: &Path, text: &str) -> Result<PolarData> {
                 (find("alpha"), find("cl"), find("cd"), find("cm"))
             {
                 cols = Some([a, cl, cd, cm]);
+                width = names.len();
             }
             continue;
         }
@@ -201,12 +204,14 @@ pub fn parse_xfoil(path: &Path, text: &str) -> Result<PolarData> {
             ));
         };
         let toks: Vec<&str> = body.split_whitespace().collect();
-        let need = *c.iter().max().expect("four columns") + 1;
-        if toks.len() < need {
+        if toks.len() != width {
             return Err(Error::parse(
                 path,
                 line_no,
-                format!("expected at least {need} columns, found {}", toks.len()),
+                format!(
+                    "expected {width} values (as the column line names), found {}",
+                    toks.len()
+                ),
             ));
         }
         let mut v = [0.0; 4];

@@ -440,7 +440,7 @@ pub fn load_candidates_with(
                 Some(list) => {
                     if let Some(bad) = list.iter().find(|&&id| id >= space.len()) {
                         return Err(crate::Error::invalid(format!(
-                            "--designs: design_id {bad} is not in {} (designs 0..{})",
+                            "--designs-csv: design_id {bad} is not in {} (designs 0..{})",
                             path.display(),
                             space.len()
                         )));

@@ -120,44 +120,39 @@ impl LinearAirfoil {
 
     /// Checks the constants for values no airfoil can have; the message names the constant.
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("cl0", self.cl0),
-            ("cla", self.cla),
-            ("clmin", self.clmin),
-            ("clmax", self.clmax),
-            ("cd0", self.cd0),
-            ("cd2u", self.cd2u),
-            ("cd2l", self.cd2l),
-            ("clcd0", self.clcd0),
-            ("reref", self.reref),
-            ("reexp", self.reexp),
-            ("cm0", self.cm0),
-            ("x_ac", self.x_ac),
+        self.check().map_err(|(_, m)| m)
+    }
+
+    /// [`LinearAirfoil::validate`], naming the offending constant too (a QPROP file's errors cite
+    /// the line that holds it). Ranges: [`crate::limits`].
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        use crate::limits::{CD, CL, CLA, CM0, REEXP, REREF, X_AC};
+        let bounds = [
+            ("cl0", self.cl0, CL),
+            ("cla", self.cla, CLA),
+            ("clmin", self.clmin, CL),
+            ("clmax", self.clmax, CL),
+            ("cd0", self.cd0, CD),
+            ("cd2u", self.cd2u, CD),
+            ("cd2l", self.cd2l, CD),
+            ("clcd0", self.clcd0, CL),
+            ("reref", self.reref, REREF),
+            ("reexp", self.reexp, REEXP),
+            ("cm0", self.cm0, CM0),
+            ("x_ac", self.x_ac, X_AC),
         ];
-        for (name, v) in all {
-            if !v.is_finite() {
-                return Err(format!("airfoil constant {name} is not a finite number"));
-            }
+        for (name, v, b) in bounds {
+            b.check(&format!("airfoil {name}"), v)
+                .map_err(|m| (name, m))?;
         }
-        if self.cla <= 0.0 {
-            return Err(format!("airfoil cla must be > 0 (got {})", self.cla));
-        }
+        self.check_order().map_err(|m| ("clmin", m))
+    }
+
+    fn check_order(&self) -> Result<(), String> {
         if self.clmin >= self.clmax {
             return Err(format!(
                 "airfoil clmin ({}) must be below clmax ({})",
                 self.clmin, self.clmax
-            ));
-        }
-        if self.cd0 < 0.0 || self.cd2u < 0.0 || self.cd2l < 0.0 {
-            return Err("airfoil cd0, cd2u, cd2l must be >= 0".into());
-        }
-        if self.reref <= 0.0 {
-            return Err(format!("airfoil reref must be > 0 (got {})", self.reref));
-        }
-        if !(0.0..=1.0).contains(&self.x_ac) {
-            return Err(format!(
-                "airfoil x_ac must be in [0, 1] (got {})",
-                self.x_ac
             ));
         }
         Ok(())

@@ -23,10 +23,15 @@ pub enum PointStatus {
     StopMin,
     /// Blade resting on the upper stop (moment nose-up everywhere in reach).
     StopMax,
-    /// Converged, but some sections have reversed wake flow (outside QPROP's model; finite here).
+    /// Some sections have reversed wake flow (λw < 0), free, fixed or on a stop: outside QPROP's
+    /// model (the values are finite, from |λw|, but mean nothing); kept out of every metric.
     ReversedFlow,
     /// A section solve or the trim iteration did not converge; values are the last iterate.
     NotConverged,
+    /// Converged, no section reversed, but the loads break energy conservation (shaft power below
+    /// the thrust power TV: η > 1 while thrusting, thrust with P ≤ 0, or a windmill giving more
+    /// power than its drag absorbs); kept out of every metric.
+    Unphysical,
 }
 
 impl PointStatus {
@@ -38,7 +43,29 @@ impl PointStatus {
             PointStatus::StopMax => "stop_max",
             PointStatus::ReversedFlow => "reversed_flow",
             PointStatus::NotConverged => "not_converged",
+            PointStatus::Unphysical => "unphysical",
         }
+    }
+    /// The status of a CSV spelling.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [
+            PointStatus::Ok,
+            PointStatus::StopMin,
+            PointStatus::StopMax,
+            PointStatus::ReversedFlow,
+            PointStatus::NotConverged,
+            PointStatus::Unphysical,
+        ]
+        .into_iter()
+        .find(|s| s.as_str() == name)
+    }
+    /// A point of this status is physically meaningful: it takes part in metrics, rankings,
+    /// figures and surrogates (`ok`, `stop_min`, `stop_max`).
+    pub fn is_meaningful(self) -> bool {
+        matches!(
+            self,
+            PointStatus::Ok | PointStatus::StopMin | PointStatus::StopMax
+        )
     }
     /// On either stop.
     pub fn on_stop(self) -> bool {

@@ -23,7 +23,7 @@ pub struct IntegratedError {
 /// Reads integration weights: a CSV whose header names the point columns and whose one data row holds
 /// their weights (e.g. `distributions/panel_widths.csv` from `freepitch sweep --distributions`).
 pub fn read_weights(path: &Path, points: &[String]) -> Result<Vec<f64>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::design::files::read_text(path)?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<&str> = lines
         .next()
@@ -37,6 +37,14 @@ pub fn read_weights(path: &Path, points: &[String]) -> Result<Vec<f64>> {
         .split(',')
         .map(str::trim)
         .collect();
+    if let Some(extra) = lines.next() {
+        let n = text.lines().position(|l| l == extra).map_or(3, |i| i + 1);
+        return Err(Error::parse(
+            path,
+            n,
+            "a second row: a weights file holds one row of weights under its header",
+        ));
+    }
     if row.len() != header.len() {
         return Err(Error::parse(
             path,

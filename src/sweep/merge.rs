@@ -112,9 +112,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     }
     let mut next = 0;
     for r in &runs {
-        if r.range.0 != next {
+        if r.range.0 < next {
             return Err(Error::invalid(format!(
-                "merge: designs {}..{} are missing or repeated (at {}): give every shard exactly once",
+                "merge: designs {}..{} are repeated ({} overlaps an earlier shard): give every shard exactly once",
+                r.range.0,
+                next.min(r.range.1),
+                r.dir.display()
+            )));
+        }
+        if r.range.0 > next {
+            return Err(Error::invalid(format!(
+                "merge: designs {}..{} are missing (before {}): give every shard",
                 next,
                 r.range.0,
                 r.dir.display()

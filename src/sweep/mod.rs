@@ -373,7 +373,7 @@ pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<Poin
         .solve(std::slice::from_ref(&job))
         .expect("the CPU path does not fail")
         .remove(0);
-    fix_j(&mut pts, &space.j);
+    finish_points(&mut pts, &space.j);
     (pivot, pts)
 }
 
@@ -401,11 +401,13 @@ pub fn design_job(space: &Space, p: &DesignParams, fixed: bool) -> (Job, PivotGe
     )
 }
 
-/// Report the J the space lists (V/(nD) can differ in the last bit).
-fn fix_j(pts: &mut [PointResult], js: &[f64]) {
+/// Report the J the space lists (V/(nD) can differ in the last bit) and mark the points outside
+/// the model, whichever backend solved them.
+fn finish_points(pts: &mut [PointResult], js: &[f64]) {
     for (p, j) in pts.iter_mut().zip(js) {
         p.j = *j;
     }
+    crate::batch::mark_physical(pts);
 }
 
 /// Rows of one design for `points.csv`.
@@ -437,10 +439,13 @@ struct GrowingFile {
     tmp: PathBuf,
     out: BufWriter<File>,
     len: u64,
+    /// Lines written (the resume check counts them again).
+    lines: u64,
 }
 
 impl GrowingFile {
-    fn open(path: &Path, resume_len: Option<u64>) -> Result<Self> {
+    fn open(path: &Path, resume: Option<(u64, u64)>) -> Result<Self> {
+        let resume_len = resume.map(|r| r.0);
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -461,6 +466,7 @@ impl GrowingFile {
             tmp,
             out: BufWriter::with_capacity(1 << 20, f),
             len,
+            lines: resume.map_or(0, |r| r.1),
         })
     }
     fn write(&mut self, s: &str) -> Result<()> {
@@ -468,6 +474,7 @@ impl GrowingFile {
             .write_all(s.as_bytes())
             .map_err(|e| Error::io(&self.tmp, e))?;
         self.len += s.len() as u64;
+        self.lines += s.bytes().filter(|&b| b == b'\n').count() as u64;
         Ok(())
     }
     fn sync(&mut self) -> Result<()> {
@@ -496,6 +503,10 @@ struct Progress {
     fixed_len: u64,
     designs_len: u64,
     distribution_lens: Vec<u64>,
+    /// Lines of the files at the recorded lengths, in the same order (points, fixed, designs,
+    /// then the distributions): `--resume` refuses partial files that no longer match.
+    #[serde(default)]
+    lines: Vec<u64>,
 }
 
 /// Runs the sweep (or one shard of it) on `backend`, writing into `opts.out`.
@@ -506,7 +517,7 @@ pub fn run_sweep(
     obs: &dyn Observer,
 ) -> Result<SweepSummary> {
     let t0 = Instant::now();
-    prepare_out_dir(&opts.out, "--out")?;
+    let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &crate::outset::SWEEP_FILES)?;
     let (start, end) = opts
         .shard
         .map_or((0, space.len()), |s| s.range(space.len()));
@@ -526,6 +537,7 @@ pub fn run_sweep(
         fixed_len: 0,
         designs_len: 0,
         distribution_lens: Vec::new(),
+        lines: Vec::new(),
     };
     let previous: Option<Progress> = if opts.resume {
         std::fs::read_to_string(&progress_path)
@@ -543,9 +555,28 @@ pub fn run_sweep(
     let lens = resumed
         .as_ref()
         .map(|p| (p.points_len, p.fixed_len, p.designs_len));
-    let mut points = GrowingFile::open(&opts.out.join("points.csv"), lens.map(|l| l.0))?;
-    let mut fixed = GrowingFile::open(&opts.out.join("fixed_points.csv"), lens.map(|l| l.1))?;
-    let designs = GrowingFile::open(&opts.out.join("designs.rows"), lens.map(|l| l.2))?;
+    let resume_at = |k: usize, len: Option<u64>, path: &Path| -> Result<Option<(u64, u64)>> {
+        let (Some(p), Some(len)) = (resumed.as_ref(), len) else {
+            return Ok(None);
+        };
+        let lines = p.lines.get(k).copied().unwrap_or(u64::MAX);
+        let tmp = path.with_file_name(format!(
+            ".{}.partial",
+            path.file_name()
+                .map(|n| n.to_string_lossy())
+                .unwrap_or_default()
+        ));
+        crate::outset::check_prefix(&tmp, len, lines)?;
+        Ok(Some((len, lines)))
+    };
+    let paths = [
+        opts.out.join("points.csv"),
+        opts.out.join("fixed_points.csv"),
+        opts.out.join("designs.rows"),
+    ];
+    let mut points = GrowingFile::open(&paths[0], resume_at(0, lens.map(|l| l.0), &paths[0])?)?;
+    let mut fixed = GrowingFile::open(&paths[1], resume_at(1, lens.map(|l| l.1), &paths[1])?)?;
+    let designs = GrowingFile::open(&paths[2], resume_at(2, lens.map(|l| l.2), &paths[2])?)?;
     let mut dist_files = Vec::new();
     if opts.distributions {
         let dir = opts.out.join("distributions");
@@ -554,7 +585,8 @@ pub fn run_sweep(
             let len = resumed
                 .as_ref()
                 .and_then(|p| p.distribution_lens.get(k).copied());
-            dist_files.push(GrowingFile::open(&dir.join(format!("{name}.csv")), len)?);
+            let path = dir.join(format!("{name}.csv"));
+            dist_files.push(GrowingFile::open(&path, resume_at(3 + k, len, &path)?)?);
         }
     }
     let first_chunk = resumed.as_ref().map_or(0, |p| p.chunks_done);
@@ -735,12 +767,33 @@ pub fn run_sweep(
         "resumed_chunks": first_chunk,
         "wall_s": wall_s,
         "points_per_second": summary.points as f64 / wall_s,
+        "files": crate::outset::files_record(&opts.out, &recorded_files(opts.distributions))?,
     });
     write_atomic(
         &opts.out.join("run.json"),
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
     Ok(summary)
+}
+
+/// The files whose bytes and lines `run.json` records (and `merge` checks).
+pub fn recorded_files(distributions: bool) -> Vec<String> {
+    let mut names: Vec<String> = [
+        "points.csv",
+        "fixed_points.csv",
+        "designs.csv",
+        "pareto.csv",
+    ]
+    .map(String::from)
+    .to_vec();
+    if distributions {
+        names.extend(
+            DISTRIBUTIONS
+                .iter()
+                .map(|(n, _)| format!("distributions/{n}.csv")),
+        );
+    }
+    names
 }
 
 /// One chunk's designs set up for the backend: the free jobs in design order, then one fixed-pitch
@@ -837,7 +890,7 @@ fn solve_chunk(
         }
     };
     for r in results.iter_mut() {
-        fix_j(r, js);
+        finish_points(r, js);
     }
     (results, failure)
 }
@@ -1011,6 +1064,11 @@ impl ChunkWriter {
             p.fixed_len = self.fixed.len;
             p.designs_len = self.designs.len;
             p.distribution_lens = self.distributions.iter().map(|f| f.len).collect();
+            p.lines = [&self.points, &self.fixed, &self.designs]
+                .into_iter()
+                .chain(&self.distributions)
+                .map(|f| f.lines)
+                .collect();
             let json = serde_json::to_string(p).map_err(|e| Error::invalid(e.to_string()))?;
             write_atomic(&self.progress_path, &json)?;
             self.last_sync = Instant::now();
@@ -1046,7 +1104,8 @@ fn distribution_rows(
         .map(|(p, (job, pts))| {
             let mut texts = vec![String::new(); DISTRIBUTIONS.len()];
             let mut rec = Vec::new();
-            for pt in pts {
+            // Surrogates learn only from physically meaningful points.
+            for pt in pts.iter().filter(|p| p.status.is_meaningful()) {
                 let c = crate::batch::condition(&job.blade, &job.fluid, job.rpm, pt.v);
                 job.blade.loads(&c, pt.dbeta, None, false, Some(&mut rec));
                 let mut prefix = format!("d{}-J{}", p.design_id, fmt_f64(pt.j));

@@ -601,7 +601,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "name: '{name}' must be a non-empty plain name (it names the output folder)"
         )));
     }
-    Ok(Space {
+    let space = Space {
         name,
         source: path.to_path_buf(),
         space_sha256: sha256_hex(&[text.as_bytes()]),
@@ -620,7 +620,87 @@ pub fn load_space(path: &Path) -> Result<Space> {
         envelope_fraction,
         rank_resolution,
         chunk_designs,
-    })
+    };
+    check_bounds(&space, diam_key).map_err(bad)?;
+    Ok(space)
+}
+
+/// The bounds of [`crate::limits`] on a space: the number of designs and J points, each axis's
+/// values, and the designs at the axes' smallest and at their largest values (the geometry's c/R and
+/// β and the tip Mach number grow with the axes, so these two bound every design of the space).
+fn check_bounds(space: &Space, diam_key: &str) -> std::result::Result<(), String> {
+    use crate::limits as lim;
+    let v = &space.axes.values;
+    let designs = match space.sampling {
+        Sampling::Grid => v
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.len()))
+            .unwrap_or(usize::MAX),
+        Sampling::LatinHypercube { n, .. } => n,
+    };
+    if designs > lim::MAX_DESIGNS {
+        return Err(format!(
+            "{designs} designs: a space holds at most {} (split it into several spaces)",
+            lim::MAX_DESIGNS
+        ));
+    }
+    if space.chunk_designs > lim::MAX_CHUNK_DESIGNS {
+        return Err(format!(
+            "run.chunk_designs = {}: at most {}",
+            space.chunk_designs,
+            lim::MAX_CHUNK_DESIGNS
+        ));
+    }
+    let pivot = match space.axes.pivot {
+        PivotAxis::StaticMargin => ("static_margin", lim::STATIC_MARGIN),
+        PivotAxis::ChordFraction => ("pivot_x_over_c", lim::PIVOT_X_OVER_C),
+    };
+    let axes = [
+        (0, diam_key, lim::DIAMETER_M),
+        (2, "chord_scale", lim::CHORD_SCALE),
+        (3, "pitch_offset_deg", lim::PITCH_OFFSET_DEG),
+        (4, pivot.0, pivot.1),
+        (5, "j_ref", lim::J_REF),
+        (6, "cm0", lim::CM0),
+    ];
+    for (k, name, b) in axes {
+        for &x in &v[k] {
+            // The diameter axis is held in metres whichever key gave it.
+            b.check(&format!("axes.{name} (in m)"), x).map_err(|m| {
+                if k == 0 {
+                    m
+                } else {
+                    m.replace(" (in m)", "")
+                }
+            })?;
+        }
+    }
+    let base = space.base.clone();
+    base.check_j(&space.j)
+        .map_err(|m| format!("operating.j: {m}"))?;
+    for (extreme, pick) in [
+        ("smallest", f64::min as fn(f64, f64) -> f64),
+        ("largest", f64::max),
+    ] {
+        let mut values = [0.0; 10];
+        for (k, a) in v.iter().enumerate() {
+            values[k] = a.iter().copied().fold(a[0], pick);
+        }
+        let p = DesignParams {
+            design_id: 0,
+            geometry_id: 0,
+            values,
+        };
+        let d = space.design(&p);
+        let at = |m: String| format!("the design at the axes' {extreme} values: {m}");
+        d.validate().map_err(|e| at(e.to_string()))?;
+        let rpm = space.rpm_of(&p);
+        d.check_rpm(rpm).map_err(at)?;
+        let nd = rpm / 60.0 * values[0];
+        let j_max = space.j.last().copied().unwrap_or(0.0);
+        d.check_v(&[j_max * nd]).map_err(at)?;
+    }
+    Ok(())
 }
 
 /// The base design's tabulated polars (station, settings and data as read), for the input hash: a

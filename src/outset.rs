@@ -1,0 +1,245 @@
+//! One run's output folder: a lock so two runs never write into one folder at once, the previous
+//! run's files removed before a new run writes (so a folder holds one run's files, never a mix of
+//! two), and the length records that `merge` and `--resume` check files against.
+//!
+//! The lock is `DIR/.freepitch.lock`, created exclusively and holding the owner's pid and host; a
+//! lock whose pid is dead on this host is stale and taken over. A run's files are written under
+//! `.NAME.partial` and renamed when complete (`output`), `run.json` last: a folder with `run.json`
+//! holds a complete set, one without it an interrupted run's files (or none).
+
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+const LOCK_FILE: &str = ".freepitch.lock";
+
+/// The files of a sweep's (or merge's) complete set, removed before a new run in the folder writes.
+pub const SWEEP_FILES: [&str; 8] = [
+    "run.json",
+    "points.csv",
+    "fixed_points.csv",
+    "designs.csv",
+    "pareto.csv",
+    "pareto.svg",
+    "eta_j.svg",
+    "sensitivity.svg",
+];
+
+/// The files of an `analyze` run's complete set.
+pub const ANALYZE_FILES: [&str; 4] = ["points.csv", "sections.csv", "analyze.svg", "sections.svg"];
+
+fn this_host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_default()
+}
+
+fn pid_alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        // SAFETY: signal 0 only checks that the process exists; nothing is sent.
+        let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
+
+/// The lock of one output folder, released (its file removed) on drop.
+#[derive(Debug)]
+pub struct DirLock {
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Takes `dir`'s lock, or says which run holds it. `flag` names the option in messages.
+    pub fn acquire(dir: &Path, flag: &str) -> Result<DirLock> {
+        let path = dir.join(LOCK_FILE);
+        let me = format!("{} {}\n", std::process::id(), this_host());
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    f.write_all(me.as_bytes())
+                        .and_then(|_| f.sync_all())
+                        .map_err(|e| Error::io(&path, e))?;
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
+                    let mut it = owner.split_whitespace();
+                    let pid: Option<u32> = it.next().and_then(|p| p.parse().ok());
+                    let host = it.next().unwrap_or("").to_string();
+                    let here = host.is_empty() || host == this_host();
+                    match pid {
+                        Some(pid) if here && !pid_alive(pid) => {
+                            // Stale: its owner died without releasing it.
+                            let _ = std::fs::remove_file(&path);
+                        }
+                        Some(pid) => {
+                            return Err(Error::invalid(format!(
+                                "{flag} {}: another freepitch run (pid {pid}{}) is writing into this folder; wait for it, or remove {} if that run is gone",
+                                dir.display(),
+                                if here { String::new() } else { format!(" on {host}") },
+                                path.display()
+                            )))
+                        }
+                        None => {
+                            return Err(Error::invalid(format!(
+                                "{flag} {}: {} exists but names no owner; remove it if no run writes here",
+                                dir.display(),
+                                path.display()
+                            )))
+                        }
+                    }
+                }
+                Err(e) => return Err(Error::io(&path, e)),
+            }
+        }
+        Err(Error::invalid(format!(
+            "{flag} {}: could not take the folder's lock {}",
+            dir.display(),
+            path.display()
+        )))
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// A run's output folder, locked, the previous run's files gone.
+#[derive(Debug)]
+pub struct FileSet {
+    _lock: DirLock,
+}
+
+impl FileSet {
+    /// Locks `dir` (created if needed) and removes the previous run's `files` (`run.json` first, so a
+    /// half-removed set never looks complete; finished files in `distributions/` too), leaving the
+    /// `.partial` files a resume continues from.
+    pub fn begin(dir: &Path, flag: &str, files: &[&str]) -> Result<FileSet> {
+        crate::output::prepare_out_dir(dir, flag)?;
+        let lock = DirLock::acquire(dir, flag)?;
+        for name in files {
+            let p = dir.join(name);
+            remove_if_there(&p).map_err(|e| Error::io(&p, e))?;
+        }
+        let dist = dir.join("distributions");
+        remove_plain_files(&dist).map_err(|e| Error::io(&dist, e))?;
+        Ok(FileSet { _lock: lock })
+    }
+}
+
+fn remove_if_there(p: &Path) -> std::io::Result<()> {
+    match std::fs::remove_file(p) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
+}
+
+/// Removes the finished files of a folder (not its `.partial` ones, which a resume may need).
+fn remove_plain_files(dir: &Path) -> std::io::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries {
+        let e = e?;
+        let name = e.file_name();
+        if !name.to_string_lossy().starts_with('.') && e.file_type()?.is_file() {
+            std::fs::remove_file(e.path())?;
+        }
+    }
+    Ok(())
+}
+
+/// Bytes and lines (newline characters) of a file.
+pub fn file_stats(path: &Path) -> Result<(u64, u64)> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut buf = vec![0u8; 1 << 20];
+    let (mut bytes, mut lines) = (0u64, 0u64);
+    loop {
+        let n = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            return Ok((bytes, lines));
+        }
+        bytes += n as u64;
+        lines += buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
+    }
+}
+
+/// The `files` record of a run: bytes and lines of each named file of `dir`, by name.
+pub fn files_record(dir: &Path, names: &[String]) -> Result<serde_json::Value> {
+    let mut m = serde_json::Map::new();
+    for name in names {
+        let p = dir.join(name);
+        let (bytes, lines) = file_stats(&p)?;
+        m.insert(
+            name.clone(),
+            serde_json::json!({"bytes": bytes, "lines": lines}),
+        );
+    }
+    Ok(serde_json::Value::Object(m))
+}
+
+/// Checks the files of `dir` against its run's `files` record (see [`files_record`]): each named
+/// file must have the recorded bytes and lines.
+pub fn check_files_record(dir: &Path, record: &serde_json::Value, names: &[String]) -> Result<()> {
+    let run = dir.join("run.json");
+    for name in names {
+        let want = &record[name.as_str()];
+        let (Some(bytes), Some(lines)) = (want["bytes"].as_u64(), want["lines"].as_u64()) else {
+            return Err(Error::file(
+                &run,
+                format!("no recorded length of {name}: rerun that shard with this version"),
+            ));
+        };
+        let p = dir.join(name);
+        let (b, l) = file_stats(&p)?;
+        if (b, l) != (bytes, lines) {
+            return Err(Error::file(
+                &p,
+                format!(
+                    "{b} bytes in {l} lines, but its run.json records {bytes} bytes in {lines} lines: the file was cut or changed; rerun that shard"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `path` holds at least `len` bytes and that they hold `lines` lines: what a resume's
+/// progress record says of a partial file it continues (a file cut or changed since is refused).
+pub fn check_prefix(path: &Path, len: u64, lines: u64) -> Result<()> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut r = std::io::BufReader::with_capacity(1 << 20, f.take(len));
+    let mut buf = vec![0u8; 1 << 20];
+    let (mut bytes, mut found) = (0u64, 0u64);
+    loop {
+        let n = r.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        bytes += n as u64;
+        found += buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
+    }
+    if (bytes, found) != (len, lines) {
+        return Err(Error::file(
+            path,
+            format!(
+                "--resume: the progress record says {len} bytes in {lines} lines, the file has {bytes} bytes with {found} lines in them: it was cut or changed; run again without --resume"
+            ),
+        ));
+    }
+    Ok(())
+}
