@@ -29,9 +29,21 @@ impl Bound {
             format!(" {}", self.unit)
         };
         Err(format!(
-            "{what} = {x}{unit} is outside [{}, {}]{unit} ({})",
-            self.min, self.max, self.why
+            "{what} = {}{unit} is outside [{}, {}]{unit} ({})",
+            short(x),
+            short(self.min),
+            short(self.max),
+            self.why
         ))
+    }
+}
+
+/// A number as a reader wants it in a one-line message: 1e300, not 301 digits.
+fn short(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 

@@ -7,6 +7,7 @@ use freepitch::design::{load_design, Design};
 use freepitch::gpu::{choose_backend, BackendChoice, GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
+use freepitch::outset::{FileSet, ANALYZE_FILES};
 use freepitch::physics::PivotSpec;
 use freepitch::simulate;
 use freepitch::sweep::backend::{Backend, CpuBackend};
@@ -455,9 +456,9 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
         d.panels = n;
     }
     if let Some(rpm) = a.rpm {
-        if !(rpm.is_finite() && rpm > 0.0) {
-            return Err(Error::invalid(format!("--rpm {rpm}: must be positive")));
-        }
+        freepitch::limits::RPM
+            .check("--rpm", rpm)
+            .map_err(Error::invalid)?;
         d.rpm = Some(rpm);
     }
     d.validate()
@@ -485,7 +486,7 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
     }
     let p = space.params(id);
     let (pivot, pts) = solve_design(&space, &p);
-    prepare_out_dir(&a.out, "--out")?;
+    let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let mut text = points_header() + "\n";
     design_point_rows(&p, &pivot, &pts, &mut text);
     write_atomic(&a.out.join("points.csv"), &text)?;
@@ -799,7 +800,7 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         None => None,
     };
     freepitch::analyze::check_request(&design, &req)?;
-    prepare_out_dir(&a.out, "--out")?;
+    let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
     // The figure: a free run is drawn beside its fixed-pitch twin (δβ = 0) on the same points.

@@ -191,11 +191,20 @@ pub fn files_record(dir: &Path, names: &[String]) -> Result<serde_json::Value> {
     Ok(serde_json::Value::Object(m))
 }
 
-/// Checks the files of `dir` against its run's `files` record (see [`files_record`]): each named
-/// file must have the recorded bytes and lines.
-pub fn check_files_record(dir: &Path, record: &serde_json::Value, names: &[String]) -> Result<()> {
+/// Checks the files of `dir` against its run's `files` record (see [`files_record`]): each file it
+/// lists (at least `points.csv` and `designs.csv`) must have the recorded bytes and lines.
+pub fn check_files_record(dir: &Path, record: &serde_json::Value) -> Result<()> {
     let run = dir.join("run.json");
-    for name in names {
+    let mut names: Vec<String> = record
+        .as_object()
+        .map(|m| m.keys().cloned().collect())
+        .unwrap_or_default();
+    for needed in ["points.csv", "designs.csv"] {
+        if !names.iter().any(|n| n == needed) {
+            names.push(needed.to_string());
+        }
+    }
+    for name in &names {
         let want = &record[name.as_str()];
         let (Some(bytes), Some(lines)) = (want["bytes"].as_u64(), want["lines"].as_u64()) else {
             return Err(Error::file(

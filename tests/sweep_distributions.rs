@@ -64,6 +64,17 @@ fn distributions_integrate_and_reconstruct_with_few_modes() {
             .unwrap();
         r.records().map(|rec| rec.unwrap()[i].to_string()).collect()
     };
+    // Snapshots hold the physically meaningful points only (issue 16): pair them with those rows.
+    let meaningful = |s: &String| ["ok", "stop_min", "stop_max"].contains(&s.as_str());
+    let keep = |v: Vec<f64>| -> Vec<f64> {
+        v.into_iter()
+            .zip(&status)
+            .filter(|(_, s)| meaningful(s))
+            .map(|(x, _)| x)
+            .collect()
+    };
+    let (thrust, torque) = (keep(thrust), keep(torque));
+    let status: Vec<String> = status.iter().filter(|s| meaningful(s)).cloned().collect();
     // The small space keeps the diameter: every design has the same 25 panels, dr = (R − r_root)/25.
     let radius = 0.127;
     let dr = (radius - 0.15 * radius) / 25.0;

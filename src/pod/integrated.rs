@@ -37,8 +37,13 @@ pub fn read_weights(path: &Path, points: &[String]) -> Result<Vec<f64>> {
         .split(',')
         .map(str::trim)
         .collect();
-    if let Some(extra) = lines.next() {
-        let n = text.lines().position(|l| l == extra).map_or(3, |i| i + 1);
+    if lines.next().is_some() {
+        let n = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+            .nth(2)
+            .map_or(3, |(i, _)| i + 1);
         return Err(Error::parse(
             path,
             n,

@@ -34,6 +34,8 @@ fn read_run(dir: &Path) -> Result<ShardRun> {
         .ok_or_else(|| bad("design_range"))?;
     let r0 = range[0].as_u64().ok_or_else(|| bad("design_range"))? as usize;
     let r1 = range[1].as_u64().ok_or_else(|| bad("design_range"))? as usize;
+    // A shard's files must be the ones its run wrote (a truncated copy is refused).
+    crate::outset::check_files_record(dir, &v["files"])?;
     Ok(ShardRun {
         dir: dir.to_path_buf(),
         range: (r0, r1),
@@ -136,7 +138,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             first.total
         )));
     }
-    prepare_out_dir(out, "--out")?;
+    let _folder = crate::outset::FileSet::begin(out, "--out", &crate::outset::SWEEP_FILES)?;
     let mut names: Vec<String> = vec!["points.csv".into(), "fixed_points.csv".into()];
     if runs.iter().all(|r| r.dir.join("distributions").is_dir()) {
         prepare_out_dir(&out.join("distributions"), "--out")?;
@@ -216,6 +218,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         "design_range": [0, first.total],
         "objectives": first.objectives,
         "rank_resolution": first.resolution,
+        "files": crate::outset::files_record(out, &super::recorded_files(names.len() > 2))?,
     });
     write_atomic(
         &out.join("run.json"),

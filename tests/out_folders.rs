@@ -1,0 +1,224 @@
+//! Issue 16: one run per output folder at a time (a lock with its owner's pid; a dead owner's lock
+//! is taken over), a folder holds one run's files or none (a new run removes the old set before it
+//! writes), and merge / resume refuse files that do not match their recorded lengths and lines.
+
+mod cli_common;
+use cli_common::{run, BIN, ROOT};
+use std::path::Path;
+use std::process::Command;
+
+fn space(name: &str) -> String {
+    format!("{ROOT}/tests/data/spaces/{name}.space.toml")
+}
+
+const SHIPPED: &str = "designs/heinzen-graupner-10x8.space.toml";
+
+fn sweep(space: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "sweep",
+        space,
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    Command::new(BIN)
+        .args(&args)
+        .current_dir(ROOT)
+        .output()
+        .unwrap()
+}
+
+fn dead_pid() -> u32 {
+    let mut c = Command::new("true").spawn().unwrap();
+    let pid = c.id();
+    c.wait().unwrap();
+    pid
+}
+
+#[test]
+fn a_locked_folder_is_refused_and_a_stale_lock_taken_over() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    let lock = out.join(".freepitch.lock");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    // A live owner (this test process).
+    std::fs::write(&lock, format!("{} {}\n", std::process::id(), host.trim())).unwrap();
+    let o = sweep(SHIPPED, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "another freepitch run (pid {})",
+            std::process::id()
+        )),
+        "{err}"
+    );
+    assert!(!out.join("points.csv").exists() && !out.join(".points.csv.partial").exists());
+    // A dead owner: the lock is stale, the run goes ahead and releases it.
+    std::fs::write(&lock, format!("{} {}\n", dead_pid(), host.trim())).unwrap();
+    let o = sweep(SHIPPED, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("run.json").exists() && !lock.exists());
+}
+
+#[test]
+fn two_runs_into_one_folder_never_mix() {
+    let t = tempfile::tempdir().unwrap();
+    let alone = t.path().join("alone");
+    assert!(sweep(&space("resume"), &alone, &[]).status.success());
+    let out = t.path().join("o");
+    let start = || {
+        Command::new(BIN)
+            .args([
+                "sweep",
+                &space("resume"),
+                "--backend",
+                "cpu",
+                "-q",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (start(), start());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let refused = [&a, &b].iter().filter(|o| !o.status.success()).count();
+    for o in [&a, &b].iter().filter(|o| !o.status.success()) {
+        assert!(String::from_utf8_lossy(&o.stderr).contains("another freepitch run"));
+    }
+    assert!(refused <= 1);
+    for f in [
+        "points.csv",
+        "designs.csv",
+        "fixed_points.csv",
+        "pareto.csv",
+    ] {
+        assert_eq!(
+            std::fs::read(alone.join(f)).unwrap(),
+            std::fs::read(out.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn a_new_run_killed_early_leaves_none_of_the_old_runs_files() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("o");
+    assert!(sweep(SHIPPED, &out, &[]).status.success());
+    let old_designs = std::fs::read(out.join("designs.csv")).unwrap();
+    let mut child = Command::new(BIN)
+        .args([
+            "sweep",
+            &space("resume"),
+            "--backend",
+            "cpu",
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .spawn()
+        .unwrap();
+    let progress = out.join(".sweep-progress.json");
+    let t0 = std::time::Instant::now();
+    while !progress.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("run.json").exists(),
+        "the run finished before it was killed"
+    );
+    for f in [
+        "points.csv",
+        "designs.csv",
+        "fixed_points.csv",
+        "pareto.csv",
+        "pareto.svg",
+    ] {
+        assert!(
+            !out.join(f).exists(),
+            "the old run's {f} is still there beside the new run's partials"
+        );
+    }
+    assert_ne!(old_designs.len(), 0);
+    // The stale lock of the killed run does not block the resume.
+    let o = sweep(&space("resume"), &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn merge_and_resume_refuse_files_that_were_cut() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let (s0, s1) = (d.join("s0"), d.join("s1"));
+    assert!(sweep(SHIPPED, &s0, &["--shard", "0/2"]).status.success());
+    assert!(sweep(SHIPPED, &s1, &["--shard", "1/2"]).status.success());
+    let p = s1.join("points.csv");
+    let text = std::fs::read(&p).unwrap();
+    std::fs::write(&p, &text[..text.len() / 2]).unwrap();
+    let merged = d.join("m");
+    let o = run(&[
+        "merge",
+        s0.to_str().unwrap(),
+        s1.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("s1/points.csv") && err.contains("was cut or changed"),
+        "{err}"
+    );
+    assert!(!merged.join("points.csv").exists());
+
+    // --resume over a partial cut in half after its progress was recorded.
+    let cut = d.join("cut");
+    let mut child = Command::new(BIN)
+        .args([
+            "sweep",
+            &space("resume"),
+            "--backend",
+            "cpu",
+            "-q",
+            "--out",
+            cut.to_str().unwrap(),
+        ])
+        .spawn()
+        .unwrap();
+    let progress = cut.join(".sweep-progress.json");
+    let t0 = std::time::Instant::now();
+    while !progress.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !cut.join("run.json").exists(),
+        "the run finished before it was killed"
+    );
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&progress).unwrap()).unwrap();
+    let len = rec["points_len"].as_u64().unwrap();
+    let partial = cut.join(".points.csv.partial");
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&partial)
+        .unwrap();
+    f.set_len(len / 2).unwrap();
+    let o = sweep(&space("resume"), &cut, &["--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(".points.csv.partial") && err.contains("run again without --resume"),
+        "{err}"
+    );
+}
