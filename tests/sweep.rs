@@ -272,7 +272,23 @@ fn bad_spaces_are_refused_naming_the_key() {
         ("[axes]\nstatic_margin = [0.0]\n", "axes.static_margin"),
         ("[axes]\nchord_scale = [1.0, 0.0]\n", "axes.chord_scale"),
         ("[axes]\nchord_scale = \"1:0.5:0.1\"\n", "axes.chord_scale"),
-        ("[axes]\nsweep = [0.1]\n", "sweep"),
+        (
+            "[axes]\nsweep = [0.1]\n",
+            "bad.space.toml:4: axes: unknown key `sweep`",
+        ),
+        (
+            "[axes]\ndiameter_m = 0.2\ndiameter_in = 8.0\n",
+            "give diameter_m or diameter_in, not both",
+        ),
+        (
+            "[axes]\ndiameter_in = [8.0, -1.0]\n",
+            "axes.diameter_in: value",
+        ),
+        (
+            "[axes]\nstatic_margin = 0.1\npivot_x_over_c = 0.15\n",
+            "give static_margin or pivot_x_over_c, not both",
+        ),
+        ("[axes]\nblades = { n = 2 }\n", "bad.space.toml:4"),
         ("[axes]\nstop_min_deg = 10.0\nstop_max_deg = 5.0\n", "stop"),
         ("[axes]\nblades = [2.5]\n", "axes.blades"),
     ] {

@@ -113,6 +113,24 @@ impl Geometry {
         }
     }
 
+    /// Scales radii and chords to a new tip radius [m] (as [`Geometry::modified`]).
+    pub fn scale_to_radius(&mut self, tip_radius: f64) {
+        let k = tip_radius / self.tip_radius;
+        self.tip_radius = tip_radius;
+        self.r.iter_mut().for_each(|r| *r *= k);
+        self.chord.iter_mut().for_each(|c| *c *= k);
+    }
+
+    /// Multiplies every chord by `chord_scale`.
+    pub fn scale_chords(&mut self, chord_scale: f64) {
+        self.chord.iter_mut().for_each(|c| *c *= chord_scale);
+    }
+
+    /// Adds `pitch_offset` [rad] to every β.
+    pub fn add_pitch(&mut self, pitch_offset: f64) {
+        self.beta.iter_mut().for_each(|b| *b += pitch_offset);
+    }
+
     /// QPROP's discretisation: `n` equal panels between the first and last station, midpoint rule,
     /// chord, β and airfoil constants from cubic splines through the stations (zero third derivative at
     /// the ends, as QPROP), or the stations' polars blended in r. The pivot arms are

@@ -3,6 +3,7 @@
 
 pub mod files;
 pub mod geometry;
+pub mod params;
 pub mod polars;
 pub mod spline;
 

@@ -481,19 +481,20 @@ fn space_design_name(
     space: &crate::sweep::space::Space,
     p: &crate::sweep::space::DesignParams,
 ) -> String {
+    use crate::design::params::Param;
     use crate::output::fmt_f64;
-    let v = &p.values;
-    let pivot = match space.axes.pivot {
-        crate::sweep::space::PivotAxis::StaticMargin => format!("SM {}", fmt_f64(v[4])),
-        crate::sweep::space::PivotAxis::ChordFraction => format!("pivot x/c {}", fmt_f64(v[4])),
+    let v = |k| fmt_f64(p.values.value(k));
+    let pivot = match p.values.get(Param::StaticMargin) {
+        Some(sm) => format!("SM {}", fmt_f64(sm)),
+        None => format!("pivot x/c {}", v(Param::PivotXOverC)),
     };
     format!(
         "{}#{} (cm0 {}, {pivot}, s {}, pitch {}°, chord ×{})",
         space.name,
         p.design_id,
-        fmt_f64(v[6]),
-        fmt_f64(v[7]),
-        fmt_f64(v[3]),
-        fmt_f64(v[2])
+        v(Param::Cm0),
+        v(Param::StraightChordFraction),
+        v(Param::PitchOffset),
+        v(Param::ChordScale)
     )
 }

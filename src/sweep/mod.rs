@@ -13,8 +13,8 @@ pub mod space;
 
 use crate::analyze::{push_point_fields, POINT_COLUMNS};
 use crate::batch::{rotor_speeds, BladeMode, PointResult};
+use crate::design::params::{self, Param};
 use crate::error::{Error, Result};
-use crate::list::tidy;
 use crate::metrics::{metrics, Metrics, METRIC_NAMES};
 use crate::output::{fmt_f64, prepare_out_dir, push_f64, write_atomic};
 use crate::physics::PivotGeometry;
@@ -105,15 +105,7 @@ fn distribution_header(
     blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> String {
     let mut h = vec!["case".to_string()];
-    h.extend(
-        varying_axes(space)
-            .iter()
-            .map(|&k| match (k, space.axes.pivot) {
-                (4, space::PivotAxis::StaticMargin) => "static_margin".to_string(),
-                (4, space::PivotAxis::ChordFraction) => "pivot_x_over_c".to_string(),
-                _ => space::AXIS_NAMES[k].to_string(),
-            }),
-    );
+    h.extend(varying_axes(space).iter().map(|p| p.spec().key.to_string()));
     h.push("J".into());
     h.extend(
         blade
@@ -133,10 +125,7 @@ fn write_panel_widths(
     blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> Result<()> {
     let path = dir.join("panel_widths.csv");
-    if space.axes.values[0]
-        .iter()
-        .any(|d| *d != space.axes.values[0][0])
-    {
+    if space.axis(Param::Diameter).is_some_and(|a| a.varies()) {
         let _ = std::fs::remove_file(&path);
         return Ok(());
     }
@@ -149,13 +138,13 @@ fn write_panel_widths(
     write_atomic(&path, &format!("{}\n{}\n", header.join(","), row.join(",")))
 }
 
-/// Axis slots with more than one value (the parameters a surrogate interpolates over).
-pub fn varying_axes(space: &Space) -> Vec<usize> {
-    (0..space::AXIS_NAMES.len())
-        .filter(|&k| {
-            let v = &space.axes.values[k];
-            v.iter().any(|x| *x != v[0])
-        })
+/// The parameters the space varies, in grid order (the parameters a surrogate interpolates over).
+pub fn varying_axes(space: &Space) -> Vec<Param> {
+    space
+        .axes
+        .iter()
+        .filter(|a| a.varies())
+        .map(|a| a.param)
         .collect()
 }
 
@@ -176,51 +165,39 @@ pub struct SweepSummary {
     pub pareto: Vec<usize>,
 }
 
-/// The parameter columns shared by `points.csv` and `designs.csv`.
-pub const PARAM_COLUMNS: &str = "design_id,geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg";
-/// Geometry columns of `fixed_points.csv`.
-pub const GEOMETRY_COLUMNS: &str = "geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg";
+/// The parameter columns shared by `points.csv` and `designs.csv`: the ids, then every parameter.
+pub fn param_columns() -> String {
+    format!("design_id,geometry_id,{}", params::columns(false))
+}
 
-/// Appends the [`PARAM_COLUMNS`] fields of a design to `out`.
+/// Geometry columns of `fixed_points.csv`: the geometry id, then the geometry parameters.
+pub fn geometry_columns() -> String {
+    format!("geometry_id,{}", params::columns(true))
+}
+
+/// Appends the [`param_columns`] fields of a design to `out`.
 fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
     use std::fmt::Write;
-    let v = &p.values;
     write!(out, "{},{}", p.design_id, p.geometry_id).expect("writing into a String does not fail");
-    for x in [
-        v[0],
-        v[1],
-        v[2],
-        v[3],
-        v[6],
-        tidy(pivot.static_margin),
-        tidy(pivot.pivot_x_over_c),
-        v[5],
-        v[7],
-        v[8],
-        v[9],
-    ] {
+    for spec in &params::PARAMS {
         out.push(',');
-        push_f64(out, x);
+        push_f64(out, p.values.written(spec, pivot));
     }
 }
 
-/// Appends the [`GEOMETRY_COLUMNS`] fields of a design to `out`.
+/// Appends the [`geometry_columns`] fields of a design to `out`.
 fn push_geometry_fields(p: &DesignParams, out: &mut String) {
     use std::fmt::Write;
-    let v = &p.values;
     write!(out, "{}", p.geometry_id).expect("writing into a String does not fail");
-    for x in [v[0], v[1], v[2], v[3]] {
+    for spec in params::PARAMS.iter().filter(|s| s.changes_geometry) {
         out.push(',');
-        push_f64(out, x);
+        push_f64(out, p.values.value(spec.param));
     }
 }
 
 /// Header of `designs.csv`.
 pub fn designs_header() -> String {
-    let mut h = vec![
-        PARAM_COLUMNS.to_string(),
-        "pivot_x_m,mean_chord_m,rpm".into(),
-    ];
+    let mut h = vec![param_columns(), "pivot_x_m,mean_chord_m,rpm".into()];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
@@ -230,7 +207,7 @@ pub fn designs_header() -> String {
 
 /// Header of `points.csv`.
 pub fn points_header() -> String {
-    format!("{PARAM_COLUMNS},{POINT_COLUMNS}")
+    format!("{},{POINT_COLUMNS}", param_columns())
 }
 
 /// A design row without its rank, and its objective values (maximised).
@@ -569,7 +546,7 @@ pub fn run_sweep(
     }
     if first_chunk == 0 {
         points.write(&(points_header() + "\n"))?;
-        fixed.write(&format!("{GEOMETRY_COLUMNS},{POINT_COLUMNS}\n"))?;
+        fixed.write(&format!("{},{POINT_COLUMNS}\n", geometry_columns()))?;
     }
     let header = designs_header();
     let idx = objective_indexes(&header, &space.objectives)?;
@@ -896,7 +873,7 @@ impl ChunkContext<'_> {
             .map(|(&t, pts)| {
                 let p = &ch.params[t];
                 let mut text = String::new();
-                if first_design_of_geometry(space, p) >= ch.lo {
+                if space.first_design_of_geometry(p) >= ch.lo {
                     let mut prefix = String::with_capacity(64);
                     push_geometry_fields(p, &mut prefix);
                     prefix.push(',');
@@ -1052,7 +1029,7 @@ fn distribution_rows(
                 let mut prefix = format!("d{}-J{}", p.design_id, fmt_f64(pt.j));
                 for &k in &axes {
                     prefix.push(',');
-                    prefix.push_str(&fmt_f64(p.values[k]));
+                    prefix.push_str(&fmt_f64(p.values.value(k)));
                 }
                 prefix.push(',');
                 prefix.push_str(&fmt_f64(pt.j));
@@ -1071,18 +1048,4 @@ fn distribution_rows(
     (0..DISTRIBUTIONS.len())
         .map(|k| per_design.iter().map(|t| t[k].as_str()).collect())
         .collect()
-}
-
-/// The lowest design id with this design's geometry.
-fn first_design_of_geometry(space: &Space, p: &DesignParams) -> usize {
-    match space.sampling {
-        space::Sampling::Grid => {
-            let inner: usize = space.axes.values[space::GEOMETRY_AXES..]
-                .iter()
-                .map(Vec::len)
-                .product();
-            p.geometry_id * inner
-        }
-        space::Sampling::LatinHypercube { .. } => p.design_id,
-    }
 }

@@ -1,14 +1,16 @@
 //! Design spaces (`*.space.toml`): a base design, axes, a grid or a seeded Latin-hypercube sample,
 //! the operating grid, and the ranking objectives. See the README for the schema.
 
-use crate::design::{self, files, toml_error, Design};
+use crate::design::params::{Param, ParamSpec, ParamValues, PARAMS};
+use crate::design::{self, files, line_of_offset, toml_error, Design};
 use crate::error::{Error, Result};
 use crate::list::parse_list;
 use crate::metrics::{DEFAULT_ENVELOPE_FRACTION, METRIC_NAMES};
-use crate::physics::PivotSpec;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
 
 #[derive(Deserialize)]
 #[serde(untagged)]
@@ -16,23 +18,6 @@ enum AxisSpec {
     Text(String),
     Values(Vec<f64>),
     One(f64),
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct AxesFile {
-    cm0: Option<AxisSpec>,
-    static_margin: Option<AxisSpec>,
-    pivot_x_over_c: Option<AxisSpec>,
-    j_ref: Option<AxisSpec>,
-    straight_chord_fraction: Option<AxisSpec>,
-    pitch_offset_deg: Option<AxisSpec>,
-    chord_scale: Option<AxisSpec>,
-    diameter_m: Option<AxisSpec>,
-    diameter_in: Option<AxisSpec>,
-    blades: Option<AxisSpec>,
-    stop_min_deg: Option<AxisSpec>,
-    stop_max_deg: Option<AxisSpec>,
 }
 
 #[derive(Deserialize, Default)]
@@ -70,8 +55,9 @@ struct RunFile {
 struct SpaceFile {
     name: Option<String>,
     base: String,
+    /// Parameter key → values (keys checked against [`PARAMS`], with their lines).
     #[serde(default)]
-    axes: AxesFile,
+    axes: BTreeMap<String, Spanned<AxisSpec>>,
     #[serde(default)]
     sampling: SamplingFile,
     operating: OperatingFile,
@@ -114,40 +100,21 @@ pub struct Objective {
     pub maximise: bool,
 }
 
-/// Which pivot axis the space varies.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PivotAxis {
-    /// `static_margin` values.
-    StaticMargin,
-    /// `pivot_x_over_c` values.
-    ChordFraction,
-}
-
-/// The values of every axis (a single value when the space does not vary it).
+/// One axis of a space: a parameter and its values (one value when the space does not vary it).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Axes {
-    /// Axis values in [`AXIS_NAMES`] order. Geometry axes come first: designs sharing a geometry
-    /// are contiguous in grid order.
-    pub values: [Vec<f64>; 10],
-    /// Which pivot axis slot 4 holds.
-    pub pivot: PivotAxis,
+pub struct Axis {
+    /// The parameter.
+    pub param: Param,
+    /// Its values, in the parameter's unit.
+    pub values: Vec<f64>,
 }
 
-/// Axis slots, slowest-varying first in grid order.
-pub const AXIS_NAMES: [&str; 10] = [
-    "diameter_m",
-    "blades",
-    "chord_scale",
-    "pitch_offset_deg",
-    "pivot",
-    "j_ref",
-    "cm0",
-    "straight_chord_fraction",
-    "stop_min_deg",
-    "stop_max_deg",
-];
-/// The first `GEOMETRY_AXES` slots define the geometry (what the fixed-pitch twin depends on).
-pub const GEOMETRY_AXES: usize = 4;
+impl Axis {
+    /// True when the axis has more than one distinct value.
+    pub fn varies(&self) -> bool {
+        self.values.iter().any(|x| *x != self.values[0])
+    }
+}
 
 /// One design's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -156,8 +123,8 @@ pub struct DesignParams {
     pub design_id: usize,
     /// Index of its geometry (fixed-pitch twin).
     pub geometry_id: usize,
-    /// Axis values in [`AXIS_NAMES`] order.
-    pub values: [f64; 10],
+    /// The parameter values.
+    pub values: ParamValues,
 }
 
 /// A parsed, validated design space.
@@ -173,8 +140,9 @@ pub struct Space {
     pub inputs_sha256: String,
     /// The base design.
     pub base: Design,
-    /// Axes.
-    pub axes: Axes,
+    /// One axis per parameter the space uses, in grid order (slowest first): the geometry axes
+    /// come first, so designs sharing a geometry are contiguous.
+    pub axes: Vec<Axis>,
     /// Grid or sample.
     pub sampling: Sampling,
     /// rpm or tip Mach.
@@ -216,13 +184,12 @@ pub fn sha256_hex(parts: &[&[u8]]) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-fn axis_values(path: &Path, key: &str, spec: &Option<AxisSpec>, default: f64) -> Result<Vec<f64>> {
+fn axis_values(path: &Path, key: &str, spec: &AxisSpec) -> Result<Vec<f64>> {
     let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
     let v = match spec {
-        None => return Ok(vec![default]),
-        Some(AxisSpec::One(x)) => vec![*x],
-        Some(AxisSpec::Values(v)) => v.clone(),
-        Some(AxisSpec::Text(t)) => parse_list(t).map_err(bad)?,
+        AxisSpec::One(x) => vec![*x],
+        AxisSpec::Values(v) => v.clone(),
+        AxisSpec::Text(t) => parse_list(t).map_err(bad)?,
     };
     if v.is_empty() {
         return Err(bad("empty list: give at least one value".into()));
@@ -237,7 +204,7 @@ impl Space {
     /// Number of designs.
     pub fn len(&self) -> usize {
         match self.sampling {
-            Sampling::Grid => self.axes.values.iter().map(Vec::len).product(),
+            Sampling::Grid => self.axes.iter().map(|a| a.values.len()).product(),
             Sampling::LatinHypercube { n, .. } => n,
         }
     }
@@ -247,36 +214,56 @@ impl Space {
         self.len() == 0
     }
 
+    /// The axis of parameter `p`, if the space uses it.
+    pub fn axis(&self, p: Param) -> Option<&Axis> {
+        self.axes.iter().find(|a| a.param == p)
+    }
+
+    /// Designs per geometry in grid order (the product of the non-geometry axes' lengths).
+    fn designs_per_geometry(&self) -> usize {
+        self.axes
+            .iter()
+            .filter(|a| !a.param.spec().changes_geometry)
+            .map(|a| a.values.len())
+            .product()
+    }
+
+    /// The lowest design id with the geometry of `p`.
+    pub fn first_design_of_geometry(&self, p: &DesignParams) -> usize {
+        match self.sampling {
+            Sampling::Grid => p.geometry_id * self.designs_per_geometry(),
+            Sampling::LatinHypercube { .. } => p.design_id,
+        }
+    }
+
     /// Parameters of design `id` (< `len()`).
     pub fn params(&self, id: usize) -> DesignParams {
-        let mut values = [0.0; 10];
+        let mut values = ParamValues::empty();
         match self.sampling {
             Sampling::Grid => {
                 let mut rest = id;
-                for k in (0..10).rev() {
-                    let n = self.axes.values[k].len();
-                    values[k] = self.axes.values[k][rest % n];
+                for axis in self.axes.iter().rev() {
+                    let n = axis.values.len();
+                    values.set(axis.param, axis.values[rest % n]);
                     rest /= n;
                 }
-                let inner: usize = self.axes.values[GEOMETRY_AXES..]
-                    .iter()
-                    .map(Vec::len)
-                    .product();
                 DesignParams {
                     design_id: id,
-                    geometry_id: id / inner,
+                    geometry_id: id / self.designs_per_geometry(),
                     values,
                 }
             }
             Sampling::LatinHypercube { n, seed } => {
-                for (k, axis) in self.axes.values.iter().enumerate() {
+                for (k, axis) in self.axes.iter().enumerate() {
                     let u = lhs_unit(seed, k, id, n);
-                    values[k] = if AXIS_NAMES[k] == "blades" {
-                        axis[((u * axis.len() as f64) as usize).min(axis.len() - 1)]
+                    let a = &axis.values;
+                    let x = if axis.param.spec().discrete {
+                        a[((u * a.len() as f64) as usize).min(a.len() - 1)]
                     } else {
-                        let (lo, hi) = min_max(axis);
+                        let (lo, hi) = min_max(a);
                         lo + u * (hi - lo)
                     };
+                    values.set(axis.param, x);
                 }
                 DesignParams {
                     design_id: id,
@@ -292,7 +279,7 @@ impl Space {
         match self.rpm {
             RpmSpec::Rpm(r) => r,
             RpmSpec::TipMach(m) => {
-                let radius = 0.5 * p.values[0];
+                let radius = 0.5 * p.values.value(Param::Diameter);
                 m * self.base.fluid.speed_of_sound / radius * 60.0 / (2.0 * PI)
             }
         }
@@ -300,23 +287,8 @@ impl Space {
 
     /// The design with parameters `p` applied to the base.
     pub fn design(&self, p: &DesignParams) -> Design {
-        let v = &p.values;
         let mut d = self.base.clone();
-        d.geometry = d.geometry.modified(v[2], v[3].to_radians(), 0.5 * v[0]);
-        d.geometry.blades = v[1] as u32;
-        d.pivot = Some(match self.axes.pivot {
-            PivotAxis::StaticMargin => PivotSpec::StaticMargin {
-                static_margin: v[4],
-                j_ref: v[5],
-            },
-            PivotAxis::ChordFraction => PivotSpec::ChordFraction {
-                pivot_x_over_c: v[4],
-                j_ref: v[5],
-            },
-        });
-        d.cm0 = Some(v[6]);
-        d.straight_chord_fraction = v[7];
-        d.stops_deg = (v[8], v[9]);
+        p.values.apply(&mut d);
         d.rpm = Some(self.rpm_of(p));
         d
     }
@@ -373,117 +345,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let base_path = dir.join(&f.base);
     let base = design::load_design(&base_path)?;
     let bad = |m: String| Error::file(path, m);
-    let a = &f.axes;
-    let g = &base.geometry;
-    let diam = match (&a.diameter_m, &a.diameter_in) {
-        (Some(_), Some(_)) => {
-            return Err(bad("axes: give diameter_m or diameter_in, not both".into()))
-        }
-        (None, Some(_)) => axis_values(path, "diameter_in", &a.diameter_in, 0.0)?
-            .iter()
-            .map(|d| d * 0.0254)
-            .collect(),
-        _ => axis_values(path, "diameter_m", &a.diameter_m, 2.0 * g.tip_radius)?,
-    };
-    let (pivot, pivot_values) = match (&a.static_margin, &a.pivot_x_over_c, base.pivot) {
-        (Some(_), Some(_), _) => {
-            return Err(bad(
-                "axes: give static_margin or pivot_x_over_c, not both".into()
-            ))
-        }
-        (Some(_), None, _) => (
-            PivotAxis::StaticMargin,
-            axis_values(path, "static_margin", &a.static_margin, 0.0)?,
-        ),
-        (None, Some(_), _) => (
-            PivotAxis::ChordFraction,
-            axis_values(path, "pivot_x_over_c", &a.pivot_x_over_c, 0.0)?,
-        ),
-        (None, None, Some(PivotSpec::StaticMargin { static_margin, .. })) => {
-            (PivotAxis::StaticMargin, vec![static_margin])
-        }
-        (None, None, Some(PivotSpec::ChordFraction { pivot_x_over_c, .. })) => {
-            (PivotAxis::ChordFraction, vec![pivot_x_over_c])
-        }
-        (None, None, None) => return Err(bad(
-            "axes: the base design has no pivot: give axes.static_margin or axes.pivot_x_over_c"
-                .into(),
-        )),
-    };
-    let base_j_ref = match base.pivot {
-        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
-            j_ref
-        }
-        None => design::DEFAULT_J_REF,
-    };
-    let cm0 = match (&a.cm0, base.cm0) {
-        (None, None) => return Err(bad("axes: the base design has no cm0: give axes.cm0".into())),
-        (spec, c) => axis_values(path, "cm0", spec, c.unwrap_or(0.0))?,
-    };
-    let values = [
-        diam,
-        axis_values(path, "blades", &a.blades, g.blades as f64)?,
-        axis_values(path, "chord_scale", &a.chord_scale, 1.0)?,
-        axis_values(path, "pitch_offset_deg", &a.pitch_offset_deg, 0.0)?,
-        pivot_values,
-        axis_values(path, "j_ref", &a.j_ref, base_j_ref)?,
-        cm0,
-        axis_values(
-            path,
-            "straight_chord_fraction",
-            &a.straight_chord_fraction,
-            base.straight_chord_fraction,
-        )?,
-        axis_values(path, "stop_min_deg", &a.stop_min_deg, base.stops_deg.0)?,
-        axis_values(path, "stop_max_deg", &a.stop_max_deg, base.stops_deg.1)?,
-    ];
-    let check = |k: usize, name: &str, ok: &dyn Fn(f64) -> bool, what: &str| -> Result<()> {
-        match values[k].iter().find(|&&x| !ok(x)) {
-            Some(x) => Err(bad(format!("axes.{name}: value {x} {what}"))),
-            None => Ok(()),
-        }
-    };
-    let diam_key = if a.diameter_in.is_some() {
-        "diameter_in"
-    } else {
-        "diameter_m"
-    };
-    check(0, diam_key, &|x| x > 0.0, "must be > 0")?;
-    check(
-        1,
-        "blades",
-        &|x| x >= 1.0 && x.fract() == 0.0 && x <= 64.0,
-        "must be a whole number of blades (1..64)",
-    )?;
-    check(2, "chord_scale", &|x| x > 0.0, "must be > 0")?;
-    check(
-        3,
-        "pitch_offset_deg",
-        &|x| x.abs() <= 60.0,
-        "must be within -60..60 deg",
-    )?;
-    if pivot == PivotAxis::StaticMargin {
-        check(
-            4,
-            "static_margin",
-            &|x| x > 0.0,
-            "must be > 0 (no stable trim otherwise)",
-        )?;
-    }
-    check(5, "j_ref", &|x| x > 0.0, "must be > 0")?;
-    check(
-        7,
-        "straight_chord_fraction",
-        &|x| (0.0..=1.0).contains(&x),
-        "must be a chord fraction in [0, 1]",
-    )?;
-    check(8, "stop_min_deg", &|x| x >= -90.0, "must be >= -90")?;
-    check(9, "stop_max_deg", &|x| x <= 90.0, "must be <= 90")?;
-    let max_min = values[8].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let min_max_stop = values[9].iter().cloned().fold(f64::INFINITY, f64::min);
-    if max_min >= min_max_stop {
-        return Err(bad(format!("axes.stop_min_deg {max_min} is not below axes.stop_max_deg {min_max_stop}: impossible stops")));
-    }
+    let axes = read_axes(path, &text, &f.axes, &base)?;
     let sampling = match f.sampling.mode.as_deref().unwrap_or("grid") {
         "grid" => {
             if f.sampling.n.is_some() {
@@ -521,7 +383,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             None => return Err(bad("operating: give rpm or tip_mach".into())),
         },
     };
-    let j = axis_values(path, "j", &Some(f.operating.j), 0.0).map_err(|e| match e {
+    let j = axis_values(path, "j", &f.operating.j).map_err(|e| match e {
         Error::File { msg, .. } => bad(msg.replace("axes.j", "operating.j")),
         e => e,
     })?;
@@ -612,7 +474,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             polar_text(&base).as_bytes(),
         ]),
         base,
-        axes: Axes { values, pivot },
+        axes,
         sampling,
         rpm,
         j,
@@ -621,6 +483,101 @@ pub fn load_space(path: &Path) -> Result<Space> {
         rank_resolution,
         chunk_designs,
     })
+}
+
+/// The space file's `[axes]` as one axis per parameter the space uses, in grid order: each
+/// parameter's values from its key (or alias), else the base design's value; of a group (the pivot),
+/// the member given, else the one the base design has. Every value is checked with the rule of its
+/// parameter, the message naming the key.
+fn read_axes(
+    path: &Path,
+    text: &str,
+    given: &BTreeMap<String, Spanned<AxisSpec>>,
+    base: &Design,
+) -> Result<Vec<Axis>> {
+    let bad = |m: String| Error::file(path, m);
+    let keys = |s: &ParamSpec| std::iter::once((s.key, 1.0)).chain(s.alias);
+    for (key, spec) in given {
+        if !PARAMS.iter().any(|s| keys(s).any(|(k, _)| k == key)) {
+            let known: Vec<&str> = PARAMS.iter().flat_map(|s| keys(s).map(|k| k.0)).collect();
+            let line = line_of_offset(text, spec.span().start);
+            let msg = format!("axes: unknown key `{key}` (one of {})", known.join(", "));
+            return Err(Error::parse(path, line, msg));
+        }
+    }
+    // Values in the parameter's unit and the key they came from, when the file gives them.
+    let from_file = |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str)>> {
+        let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
+        match (found.next(), found.next()) {
+            (Some((a, ..)), Some((b, ..))) => Err(bad(format!("axes: give {a} or {b}, not both"))),
+            (Some((k, factor, v)), None) => {
+                let values = axis_values(path, k, v.get_ref())?;
+                Ok(Some((values.iter().map(|x| x * factor).collect(), k)))
+            }
+            _ => Ok(None),
+        }
+    };
+    // Whether `s` is the member of its group the space uses: the one given, else the base's.
+    let used_in_group = |s: &ParamSpec, group: &str| -> Result<bool> {
+        let members: Vec<&ParamSpec> = PARAMS.iter().filter(|m| m.group == Some(group)).collect();
+        let in_file: Vec<&&ParamSpec> = members
+            .iter()
+            .filter(|m| keys(m).any(|(k, _)| given.contains_key(k)))
+            .collect();
+        let names: Vec<&str> = members.iter().map(|m| m.key).collect();
+        match in_file.as_slice() {
+            [] => match members.iter().find(|m| (m.base)(base).is_some()) {
+                Some(m) => Ok(m.param == s.param),
+                None => Err(bad(format!(
+                    "axes: the base design has no {group}: give axes.{}",
+                    names.join(" or axes.")
+                ))),
+            },
+            [m] => Ok(m.param == s.param),
+            _ => Err(bad(format!("axes: give {}, not both", names.join(" or ")))),
+        }
+    };
+    let mut axes: Vec<(usize, Axis)> = Vec::new();
+    for s in &PARAMS {
+        if let Some(group) = s.group {
+            if !used_in_group(s, group)? {
+                continue;
+            }
+        }
+        let (values, key) = match (from_file(s)?, (s.base)(base)) {
+            (Some(v), _) => v,
+            (None, Some(x)) => (vec![x], s.key),
+            (None, None) => {
+                let k = s.key;
+                return Err(bad(format!(
+                    "axes: the base design has no {k}: give axes.{k}"
+                )));
+            }
+        };
+        let (ok, rule) = s.check;
+        if let Some(x) = values.iter().find(|&&x| !ok(x)) {
+            return Err(bad(format!("axes.{key}: value {x} {rule}")));
+        }
+        axes.push((
+            s.grid_rank,
+            Axis {
+                param: s.param,
+                values,
+            },
+        ));
+    }
+    axes.sort_by_key(|(rank, _)| *rank);
+    let axes: Vec<Axis> = axes.into_iter().map(|(_, a)| a).collect();
+    let extreme = |p: Param, f: fn(f64, f64) -> f64, start: f64| {
+        let a = axes.iter().find(|a| a.param == p);
+        a.map_or(start, |a| a.values.iter().cloned().fold(start, f))
+    };
+    let highest_min = extreme(Param::StopMin, f64::max, f64::NEG_INFINITY);
+    let lowest_max = extreme(Param::StopMax, f64::min, f64::INFINITY);
+    if highest_min >= lowest_max {
+        return Err(bad(format!("axes.stop_min_deg {highest_min} is not below axes.stop_max_deg {lowest_max}: impossible stops")));
+    }
+    Ok(axes)
 }
 
 /// The base design's tabulated polars (station, settings and data as read), for the input hash: a

@@ -1,0 +1,401 @@
+//! Named design parameters: one table, [`PARAMS`], says per parameter its space-file key, its CSV
+//! column, unit, whether it changes the geometry (and so the fixed-pitch twin), how it is checked and
+//! how it is applied to a design. A space's axes, design ids, CSV columns, distribution headers and
+//! the designs a space hands to `mission` all read this table.
+//!
+//! Adding a parameter: one [`Param`] variant and one [`ParamSpec`] entry (at the end of [`PARAMS`],
+//! with the next `grid_rank`, so existing design ids and column orders do not move).
+
+use super::{Design, DEFAULT_J_REF};
+use crate::list::tidy;
+use crate::physics::{PivotGeometry, PivotSpec};
+
+/// A design parameter a space can vary; `Param as usize` indexes [`PARAMS`] and [`ParamValues`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Param {
+    /// Rotor diameter [m]; scales radii and chords.
+    Diameter,
+    /// Number of blades.
+    Blades,
+    /// Factor on every chord.
+    ChordScale,
+    /// Added to every β [deg].
+    PitchOffset,
+    /// Section CM0 (an offset to the tables' cm with tabulated polars).
+    Cm0,
+    /// Static margin at `j_ref` (places the pivot).
+    StaticMargin,
+    /// Pivot as a chord fraction of the weighted mean chord (places the pivot).
+    PivotXOverC,
+    /// Reference advance ratio of the static-margin weighting.
+    JRef,
+    /// Chord fraction on the straight reference line (sweep).
+    StraightChordFraction,
+    /// Lower δβ stop [deg].
+    StopMin,
+    /// Upper δβ stop [deg].
+    StopMax,
+}
+
+/// Number of parameters (entries of [`PARAMS`]).
+pub const PARAM_COUNT: usize = 11;
+
+/// What a CSV column of a parameter holds.
+#[derive(Clone, Copy, Debug)]
+pub enum Written {
+    /// The parameter's value.
+    Value,
+    /// A value of the placed pivot (both pivot columns are written whichever one the space varies).
+    Pivot(fn(&PivotGeometry) -> f64),
+}
+
+/// One row of the parameter table.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec {
+    /// The parameter (its position in [`PARAMS`]).
+    pub param: Param,
+    /// Key in a space file's `[axes]`, and the column name in distribution files.
+    pub key: &'static str,
+    /// Another accepted key, with the factor that converts its values to `unit`.
+    pub alias: Option<(&'static str, f64)>,
+    /// Column in `points.csv` and `designs.csv` (and `fixed_points.csv` for geometry parameters).
+    pub column: &'static str,
+    /// Unit of the value ("" for a pure number).
+    pub unit: &'static str,
+    /// True when it changes the blade geometry: designs differing only in other parameters share
+    /// one fixed-pitch twin.
+    pub changes_geometry: bool,
+    /// Grid order: rank 0 varies slowest (geometry parameters first).
+    pub grid_rank: usize,
+    /// Whole numbers only: a Latin-hypercube sample picks from the axis's list.
+    pub discrete: bool,
+    /// Alternatives: a space uses one parameter of a group (given, or the one the base design has).
+    pub group: Option<&'static str>,
+    /// The base design's value; `None` when it has none (the space must then give the axis).
+    pub base: fn(&Design) -> Option<f64>,
+    /// Whether a value is allowed, and the rule said when it is not.
+    pub check: (fn(f64) -> bool, &'static str),
+    /// Sets the value on a design (applied in table order: diameter before chord scale, pivot
+    /// before `j_ref`).
+    pub apply: fn(&mut Design, f64),
+    /// What its CSV column holds.
+    pub written: Written,
+}
+
+fn any(_: f64) -> bool {
+    true
+}
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
+fn j_ref_of(d: &Design) -> f64 {
+    match d.pivot {
+        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
+            j_ref
+        }
+        None => DEFAULT_J_REF,
+    }
+}
+
+/// The parameter table, in CSV column order (entry k is `Param` k).
+pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
+    ParamSpec {
+        param: Param::Diameter,
+        key: "diameter_m",
+        alias: Some(("diameter_in", 0.0254)),
+        column: "diameter_m",
+        unit: "m",
+        changes_geometry: true,
+        grid_rank: 0,
+        discrete: false,
+        group: None,
+        base: |d| Some(2.0 * d.geometry.tip_radius),
+        check: (positive, "must be > 0"),
+        apply: |d, x| d.geometry.scale_to_radius(0.5 * x),
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::Blades,
+        key: "blades",
+        alias: None,
+        column: "blades",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 1,
+        discrete: true,
+        group: None,
+        base: |d| Some(d.geometry.blades as f64),
+        check: (
+            |x| (1.0..=64.0).contains(&x) && x.fract() == 0.0,
+            "must be a whole number of blades (1..64)",
+        ),
+        apply: |d, x| d.geometry.blades = x as u32,
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::ChordScale,
+        key: "chord_scale",
+        alias: None,
+        column: "chord_scale",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 2,
+        discrete: false,
+        group: None,
+        base: |_| Some(1.0),
+        check: (positive, "must be > 0"),
+        apply: |d, x| d.geometry.scale_chords(x),
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::PitchOffset,
+        key: "pitch_offset_deg",
+        alias: None,
+        column: "pitch_offset_deg",
+        unit: "deg",
+        changes_geometry: true,
+        grid_rank: 3,
+        discrete: false,
+        group: None,
+        base: |_| Some(0.0),
+        check: (|x| x.abs() <= 60.0, "must be within -60..60 deg"),
+        apply: |d, x| d.geometry.add_pitch(x.to_radians()),
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::Cm0,
+        key: "cm0",
+        alias: None,
+        column: "cm0",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 6,
+        discrete: false,
+        group: None,
+        base: |d| d.cm0,
+        check: (any, ""),
+        apply: |d, x| d.cm0 = Some(x),
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::StaticMargin,
+        key: "static_margin",
+        alias: None,
+        column: "static_margin",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 4,
+        discrete: false,
+        group: Some("pivot"),
+        base: |d| match d.pivot {
+            Some(PivotSpec::StaticMargin { static_margin, .. }) => Some(static_margin),
+            _ => None,
+        },
+        check: (positive, "must be > 0 (no stable trim otherwise)"),
+        apply: |d, x| {
+            d.pivot = Some(PivotSpec::StaticMargin {
+                static_margin: x,
+                j_ref: j_ref_of(d),
+            })
+        },
+        written: Written::Pivot(|g| tidy(g.static_margin)),
+    },
+    ParamSpec {
+        param: Param::PivotXOverC,
+        key: "pivot_x_over_c",
+        alias: None,
+        column: "pivot_x_over_c",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 4,
+        discrete: false,
+        group: Some("pivot"),
+        base: |d| match d.pivot {
+            Some(PivotSpec::ChordFraction { pivot_x_over_c, .. }) => Some(pivot_x_over_c),
+            _ => None,
+        },
+        check: (any, ""),
+        apply: |d, x| {
+            d.pivot = Some(PivotSpec::ChordFraction {
+                pivot_x_over_c: x,
+                j_ref: j_ref_of(d),
+            })
+        },
+        written: Written::Pivot(|g| tidy(g.pivot_x_over_c)),
+    },
+    ParamSpec {
+        param: Param::JRef,
+        key: "j_ref",
+        alias: None,
+        column: "j_ref",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 5,
+        discrete: false,
+        group: None,
+        base: |d| Some(j_ref_of(d)),
+        check: (positive, "must be > 0"),
+        apply: |d, x| match &mut d.pivot {
+            Some(
+                PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. },
+            ) => *j_ref = x,
+            None => {}
+        },
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::StraightChordFraction,
+        key: "straight_chord_fraction",
+        alias: None,
+        column: "straight_line",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 7,
+        discrete: false,
+        group: None,
+        base: |d| Some(d.straight_chord_fraction),
+        check: (
+            |x| (0.0..=1.0).contains(&x),
+            "must be a chord fraction in [0, 1]",
+        ),
+        apply: |d, x| d.straight_chord_fraction = x,
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::StopMin,
+        key: "stop_min_deg",
+        alias: None,
+        column: "stop_min_deg",
+        unit: "deg",
+        changes_geometry: false,
+        grid_rank: 8,
+        discrete: false,
+        group: None,
+        base: |d| Some(d.stops_deg.0),
+        check: (|x| x >= -90.0, "must be >= -90"),
+        apply: |d, x| d.stops_deg.0 = x,
+        written: Written::Value,
+    },
+    ParamSpec {
+        param: Param::StopMax,
+        key: "stop_max_deg",
+        alias: None,
+        column: "stop_max_deg",
+        unit: "deg",
+        changes_geometry: false,
+        grid_rank: 9,
+        discrete: false,
+        group: None,
+        base: |d| Some(d.stops_deg.1),
+        check: (|x| x <= 90.0, "must be <= 90"),
+        apply: |d, x| d.stops_deg.1 = x,
+        written: Written::Value,
+    },
+];
+
+impl Param {
+    /// The table row of this parameter.
+    pub fn spec(self) -> &'static ParamSpec {
+        &PARAMS[self as usize]
+    }
+}
+
+/// One design's parameter values by name (`None`: a parameter its space does not use, the other
+/// one of the pivot group).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamValues([Option<f64>; PARAM_COUNT]);
+
+impl ParamValues {
+    /// No values.
+    pub fn empty() -> Self {
+        ParamValues([None; PARAM_COUNT])
+    }
+    /// The value of `p`, if this design has one.
+    pub fn get(&self, p: Param) -> Option<f64> {
+        self.0[p as usize]
+    }
+    /// Sets `p`.
+    pub fn set(&mut self, p: Param, x: f64) {
+        self.0[p as usize] = Some(x);
+    }
+    /// The value of a parameter every design has (every parameter outside a group).
+    pub fn value(&self, p: Param) -> f64 {
+        self.get(p)
+            .expect("every parameter outside a group has a value")
+    }
+    /// Applies every value to `d`, in table order.
+    pub fn apply(&self, d: &mut Design) {
+        for spec in &PARAMS {
+            if let Some(x) = self.get(spec.param) {
+                (spec.apply)(d, x);
+            }
+        }
+    }
+    /// The CSV field of parameter `spec` for a design whose pivot is `pivot`.
+    pub fn written(&self, spec: &ParamSpec, pivot: &PivotGeometry) -> f64 {
+        match spec.written {
+            Written::Value => self.value(spec.param),
+            Written::Pivot(get) => get(pivot),
+        }
+    }
+}
+
+/// The parameter columns, comma-separated, of every parameter (`geometry_only`: of those that
+/// change the geometry), in table order.
+pub fn columns(geometry_only: bool) -> String {
+    PARAMS
+        .iter()
+        .filter(|s| s.changes_geometry || !geometry_only)
+        .map(|s| s.column)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_rows_are_in_param_order_with_distinct_names() {
+        for (k, s) in PARAMS.iter().enumerate() {
+            assert_eq!(s.param as usize, k, "{}", s.key);
+        }
+        for a in &PARAMS {
+            for b in &PARAMS {
+                if a.param != b.param {
+                    assert_ne!(a.key, b.key);
+                    assert_ne!(a.column, b.column);
+                    // Only the alternatives of one group share a grid slot.
+                    assert!(
+                        a.grid_rank != b.grid_rank || (a.group.is_some() && a.group == b.group)
+                    );
+                }
+            }
+        }
+        // Geometry parameters vary slowest, so the designs of one geometry are contiguous.
+        let geometry_max = PARAMS
+            .iter()
+            .filter(|s| s.changes_geometry)
+            .map(|s| s.grid_rank)
+            .max();
+        let other_min = PARAMS
+            .iter()
+            .filter(|s| !s.changes_geometry)
+            .map(|s| s.grid_rank)
+            .min();
+        assert!(geometry_max < other_min);
+    }
+
+    #[test]
+    fn columns_are_the_shipped_headers() {
+        assert_eq!(
+            columns(true),
+            "diameter_m,blades,chord_scale,pitch_offset_deg"
+        );
+        assert_eq!(
+            columns(false),
+            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg"
+        );
+    }
+}
