@@ -1,6 +1,6 @@
 //! `freepitch analyze`: one design along a list of advance ratios or speeds, free or fixed.
 
-use crate::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use crate::batch::{condition, solve_points, Hold, OperatingPoint, PointResult};
 use crate::design::{Design, Prepared};
 use crate::error::{Error, Result};
 use crate::metrics::{metrics, Metrics, DEFAULT_ENVELOPE_FRACTION};
@@ -24,8 +24,8 @@ pub struct AnalyzeRequest {
     pub rpm: f64,
     /// Points.
     pub axis: SpeedAxis,
-    /// `Some(δβ [rad])` locks the blade there; `None` lets it trim.
-    pub fixed_dbeta: Option<f64>,
+    /// Free between stops, or locked at a δβ.
+    pub hold: Hold,
     /// Also produce the radial dump.
     pub sections: bool,
 }
@@ -51,7 +51,7 @@ pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
             req.rpm
         )));
     }
-    if req.fixed_dbeta.is_none() && !design.has_pitching_data() {
+    if req.hold.is_free() && !design.has_pitching_data() {
         return Err(Error::invalid(format!(
             "{}: no pitching data for a free blade: add --cm0 X and --static-margin X (or --pivot X_OVER_C), or run with --fixed",
             design.source.display()
@@ -59,22 +59,18 @@ pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
     }
     let prepared = design.prepare();
     let blade = &prepared.blade;
-    let (_, nd) = rotor_speeds(req.rpm, blade.tip_radius);
-    let speeds: Vec<f64> = match &req.axis {
-        SpeedAxis::J(js) => js.iter().map(|j| j * nd).collect(),
-        SpeedAxis::V(vs) => vs.clone(),
+    let (rpm, tip) = (req.rpm, blade.tip_radius);
+    let at: Vec<OperatingPoint> = match &req.axis {
+        SpeedAxis::J(js) => js
+            .iter()
+            .map(|&j| OperatingPoint::at_j(rpm, tip, j))
+            .collect(),
+        SpeedAxis::V(vs) => vs
+            .iter()
+            .map(|&v| OperatingPoint::at_speed(rpm, tip, v))
+            .collect(),
     };
-    let mode = match req.fixed_dbeta {
-        Some(dbeta) => BladeMode::Fixed { dbeta },
-        None => BladeMode::free_between(design.stops_deg),
-    };
-    let mut points = solve_speeds(blade, &design.fluid, req.rpm, &speeds, mode);
-    // Keep the J the user typed (V/(nD) can differ from it in the last bit).
-    if let SpeedAxis::J(js) = &req.axis {
-        for (p, j) in points.iter_mut().zip(js) {
-            p.j = *j;
-        }
-    }
+    let points = solve_points(blade, &design.fluid, rpm, &at, req.hold);
     let sections = if req.sections {
         points
             .iter()
@@ -188,12 +184,12 @@ pub fn summary(design: &Design, req: &AnalyzeRequest, a: &Analysis) -> String {
         2.0 * g.tip_radius,
         design.panels,
         fmt_f64(req.rpm),
-        match req.fixed_dbeta {
-            Some(d) => format!("fixed blade at dbeta {:.3} deg", d.to_degrees()),
-            None => "free blade".into(),
+        match req.hold {
+            Hold::Fixed { dbeta } => format!("fixed blade at dbeta {:.3} deg", dbeta.to_degrees()),
+            Hold::Free { .. } => "free blade".into(),
         }
     );
-    if let (Some(p), None) = (a.prepared.pivot, req.fixed_dbeta) {
+    if let (Some(p), true) = (a.prepared.pivot, req.hold.is_free()) {
         s += &pivot_line(design, &p);
     }
     let m = &a.metrics;

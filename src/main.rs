@@ -3,13 +3,14 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
+use freepitch::batch::backend::{choose_backend, Backend, BackendChoice, CpuBackend};
+use freepitch::batch::Hold;
 use freepitch::design::{load_design, Design};
-use freepitch::gpu::{choose_backend, BackendChoice, GpuBackend, GpuContext};
+use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::physics::PivotSpec;
 use freepitch::simulate;
-use freepitch::sweep::backend::{Backend, CpuBackend};
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
 use freepitch::sweep::{
@@ -533,7 +534,13 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
     };
     let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
     let (backend, note) = pool
-        .install(|| choose_backend(backend_choice(a.backend), &calibration))
+        .install(|| {
+            choose_backend(
+                backend_choice(a.backend),
+                &calibration,
+                &freepitch::gpu::open_backend,
+            )
+        })
         .map_err(|e| Error::invalid(format!("--backend: {e}")))?;
     if !a.quiet {
         eprintln!("{note}");
@@ -579,10 +586,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     let (free, fixed) = (jobs(&space, false), jobs(&space, true));
     let (trim_pps, trim_n, trim_s) = pool
         .install(|| throughput(&CpuBackend, &free, a.seconds))
-        .map_err(Error::invalid)?;
+        .map_err(|e| Error::invalid(e.to_string()))?;
     let (fixed_pps, fixed_n, fixed_s) = pool
         .install(|| throughput(&CpuBackend, &fixed, a.seconds))
-        .map_err(Error::invalid)?;
+        .map_err(|e| Error::invalid(e.to_string()))?;
     let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
     let opts = SweepOptions {
         out: tmp.clone(),
@@ -631,10 +638,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
             Ok(context) => {
                 let gpu = GpuBackend { context };
                 gpu.solve(&free[..free.len().min(8)])
-                    .map_err(Error::invalid)?; // warm-up: pipeline, buffers
+                    .map_err(|e| Error::invalid(e.to_string()))?; // warm-up: pipeline, buffers
                 let before = gpu.context.timings();
-                let (g_pps, g_n, g_s) =
-                    throughput(&gpu, &free, a.seconds).map_err(Error::invalid)?;
+                let (g_pps, g_n, g_s) = throughput(&gpu, &free, a.seconds)
+                    .map_err(|e| Error::invalid(e.to_string()))?;
                 let after = gpu.context.timings();
                 let compute_pps =
                     (after.points - before.points) as f64 / (after.compute_s - before.compute_s);
@@ -744,7 +751,12 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     let req = AnalyzeRequest {
         rpm,
         axis,
-        fixed_dbeta: a.fixed.then(|| a.dbeta.unwrap_or(0.0).to_radians()),
+        hold: match a.fixed {
+            true => Hold::Fixed {
+                dbeta: a.dbeta.unwrap_or(0.0).to_radians(),
+            },
+            false => Hold::free_between(design.stops_deg),
+        },
         sections: a.sections,
     };
     if let Some(d) = a.dbeta {
@@ -754,12 +766,12 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
     // The figure: a free run is drawn beside its fixed-pitch twin (δβ = 0) on the same points.
-    let fixed_twin = match req.fixed_dbeta {
-        Some(_) => None,
-        None => Some(analyze(
+    let fixed_twin = match req.hold {
+        Hold::Fixed { .. } => None,
+        Hold::Free { .. } => Some(analyze(
             &design,
             &AnalyzeRequest {
-                fixed_dbeta: Some(0.0),
+                hold: Hold::TWIN,
                 sections: false,
                 ..req.clone()
             },
@@ -822,7 +834,7 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     }
     for t in [&result.free, &result.fixed] {
         if let Some(why) = &t.ended_early {
-            eprintln!("warning: the {} run ended early: {why}", t.mode.name());
+            eprintln!("warning: the {} run ended early: {why}", t.hold.as_str());
         }
     }
     Ok(())

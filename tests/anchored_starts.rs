@@ -2,7 +2,7 @@
 //! robust (PsiCache::cold); this must give QPROP's own root every time, i.e. the results of solving
 //! every section from ψ₀ at every evaluation (PsiCache::strictly_cold), on both shipped spaces.
 
-use freepitch::batch::{rotor_speeds, solve_speeds_with, BladeMode};
+use freepitch::batch::{solve_points_with, Hold, OperatingPoint};
 use freepitch::physics::PsiCache;
 use freepitch::sweep::space::load_space;
 use std::path::Path;
@@ -16,11 +16,12 @@ fn check(space_file: &str) {
         let d = space.design(&p);
         let blade = d.prepare().blade;
         let rpm = space.rpm_of(&p);
-        let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
-        let speeds: Vec<f64> = space.j.iter().map(|j| j * nd).collect();
-        let mode = BladeMode::free_between(d.stops_deg);
-        let a = solve_speeds_with(&blade, &d.fluid, rpm, &speeds, mode, PsiCache::cold());
-        let b = solve_speeds_with(
+        let speeds: Vec<OperatingPoint> = (space.j.iter())
+            .map(|&j| OperatingPoint::at_j(rpm, blade.tip_radius, j))
+            .collect();
+        let mode = Hold::free_between(d.stops_deg);
+        let a = solve_points_with(&blade, &d.fluid, rpm, &speeds, mode, PsiCache::cold());
+        let b = solve_points_with(
             &blade,
             &d.fluid,
             rpm,

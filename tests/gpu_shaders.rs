@@ -166,7 +166,7 @@ fn constant(m: &naga::Module, name: &str) -> f64 {
 
 #[test]
 fn shader_constants_match_the_rust_side() {
-    use freepitch::gpu::layout::{KIND_LINEAR, KIND_TABLE};
+    use freepitch::gpu::layout::{KIND_LINEAR, KIND_TABLE, MODE_FREE};
     use freepitch::physics::polar::{ALPHA_NODES, ALPHA_STEP_DEG};
     let m = module("trim.wgsl");
     assert_eq!(constant(&m, "ALPHA_INTERVALS") as usize, ALPHA_NODES - 1);
@@ -175,6 +175,7 @@ fn shader_constants_match_the_rust_side() {
     assert_eq!(constant(&m, "MAX_RE") as usize, freepitch::gpu::MAX_RE);
     assert_eq!(constant(&m, "KIND_LINEAR") as u32, KIND_LINEAR);
     assert_eq!(constant(&m, "KIND_TABLE") as u32, KIND_TABLE);
+    assert_eq!(constant(&m, "MODE_FREE") as u32, MODE_FREE);
 }
 
 /// The linear-only pipeline's source: the whole kernel less the three lines that call the tables.

@@ -62,8 +62,8 @@ fn trim_residual_at_every_feasible_point_of_the_shipped_run() {
     let c = load_candidates(&[da4052()]).unwrap();
     let run = run_mission(&a, &c);
     assert_eq!(run.designs.len(), 2, "free and fixed twin");
-    assert_eq!(run.designs[0].hold, Hold::Free);
-    assert_eq!(run.designs[1].hold, Hold::Fixed);
+    assert!(run.designs[0].hold.is_free());
+    assert_eq!(run.designs[1].hold, Hold::TWIN);
     // 3 speeds + 3 legs each, all feasible for this propeller.
     assert_eq!(check_residuals(&a, &run), 12);
     for d in &run.designs {
@@ -72,13 +72,14 @@ fn trim_residual_at_every_feasible_point_of_the_shipped_run() {
         let vmax = d.max_speed_mps.expect("a feasible speed");
         assert!(vmax > 51.4, "{vmax}");
         let prepared = c[0].design.prepare();
-        let mode = match d.hold {
-            Hold::Free => freepitch::batch::BladeMode::Free {
-                stop_min: (-30f64).to_radians(),
-                stop_max: 40f64.to_radians(),
-            },
-            Hold::Fixed => freepitch::batch::BladeMode::Fixed { dbeta: 0.0 },
-        };
+        let mode = d.hold;
+        if let Hold::Free { stop_min, stop_max } = mode {
+            // The design's stops, [-30, 40] deg.
+            assert_eq!(
+                (stop_min, stop_max),
+                ((-30f64).to_radians(), 40f64.to_radians())
+            );
+        }
         let at = |u: f64| {
             let t = a.drag(u, 0.0).thrust_required_n / a.n_props as f64;
             freepitch::mission::trim_rpm(&prepared.blade, &a.fluid, mode, &a, u, t, 0.0)
@@ -95,7 +96,7 @@ fn trim_residual_at_every_feasible_point_of_the_shipped_run() {
         }
         assert!((e - sum).abs() <= 1e-9 * e);
         // The fixed twin stays at dbeta = 0.
-        if d.hold == Hold::Fixed {
+        if d.hold == Hold::TWIN {
             assert!(d.points.iter().all(|p| p.trim.point.dbeta == 0.0));
         }
         assert!(d.static_thrust.point.thrust > 0.0);
@@ -135,7 +136,7 @@ fn trim_residual_over_a_small_space() {
     let fixed: Vec<_> = run
         .designs
         .iter()
-        .filter(|d| d.hold == Hold::Fixed)
+        .filter(|d| d.hold == Hold::TWIN)
         .collect();
     assert_eq!(fixed.len(), 4);
     assert!(fixed.iter().all(|d| d.points == fixed[0].points));
@@ -194,10 +195,10 @@ max_rpm = 60000
     assert!(a.drag(u_md * 0.99, 0.0).drag_n > dm && a.drag(u_md * 1.01, 0.0).drag_n > dm);
 }
 
-fn reasons(run: &MissionRun, hold: Hold) -> Vec<Option<Infeasible>> {
+fn reasons(run: &MissionRun, free: bool) -> Vec<Option<Infeasible>> {
     run.designs
         .iter()
-        .find(|d| d.hold == hold)
+        .find(|d| d.hold.is_free() == free)
         .unwrap()
         .points
         .iter()
@@ -211,10 +212,14 @@ fn infeasible_points_are_reported_with_their_reason() {
     // Motor limited to 30,000 rpm: 51.4 m/s needs ~35-44 kRPM.
     let a = with_limits("max_rpm = 30000.0");
     let run = run_mission(&a, &c);
-    for hold in [Hold::Free, Hold::Fixed] {
-        let r = reasons(&run, hold);
-        assert_eq!(r[2], Some(Infeasible::RpmLimit), "{hold:?} {r:?}");
-        let d = run.designs.iter().find(|d| d.hold == hold).unwrap();
+    for free in [true, false] {
+        let r = reasons(&run, free);
+        assert_eq!(r[2], Some(Infeasible::RpmLimit), "{free} {r:?}");
+        let d = run
+            .designs
+            .iter()
+            .find(|d| d.hold.is_free() == free)
+            .unwrap();
         assert!(d.mission_energy_j.is_none(), "the dash leg is infeasible");
         // The infeasible point is reported at the limit rpm, short of the thrust.
         let p = &d.points[2];
@@ -225,10 +230,7 @@ fn infeasible_points_are_reported_with_their_reason() {
     // Tip Mach 0.4: 36.7 m/s needs ~0.44.
     let a = with_limits("max_rpm = 60000.0\nmax_tip_mach = 0.4");
     let run = run_mission(&a, &c);
-    assert_eq!(
-        reasons(&run, Hold::Fixed)[1],
-        Some(Infeasible::TipMachLimit)
-    );
+    assert_eq!(reasons(&run, false)[1], Some(Infeasible::TipMachLimit));
     assert!(run
         .designs
         .iter()
@@ -237,9 +239,13 @@ fn infeasible_points_are_reported_with_their_reason() {
     // 40 W per propeller: every listed speed needs more (~52-86 W); the static rpm is power-limited.
     let a = with_limits("max_rpm = 60000.0\nmax_power_w = 40.0");
     let run = run_mission(&a, &c);
-    for hold in [Hold::Free, Hold::Fixed] {
-        let d = run.designs.iter().find(|d| d.hold == hold).unwrap();
-        assert!(reasons(&run, hold)
+    for free in [true, false] {
+        let d = run
+            .designs
+            .iter()
+            .find(|d| d.hold.is_free() == free)
+            .unwrap();
+        assert!(reasons(&run, free)
             .iter()
             .all(|r| *r == Some(Infeasible::PowerLimit)));
         assert_eq!(d.max_speed_mps, None);
@@ -254,11 +260,15 @@ fn infeasible_points_are_reported_with_their_reason() {
         .replace("n_props = 13", "n_props = 13\ncl_max = 1.2");
     let a = parse_aircraft(&path, &text).unwrap();
     let run = run_mission(&a, &c);
-    for hold in [Hold::Free, Hold::Fixed] {
-        let r = reasons(&run, hold);
+    for free in [true, false] {
+        let r = reasons(&run, free);
         assert_eq!(r[0], Some(Infeasible::ClMax), "{r:?}");
         assert!(r[1..].iter().all(|x| x.is_none()), "{r:?}");
-        let d = run.designs.iter().find(|d| d.hold == hold).unwrap();
+        let d = run
+            .designs
+            .iter()
+            .find(|d| d.hold.is_free() == free)
+            .unwrap();
         assert!(d.mission_energy_j.is_some());
         assert!(d.points[0].trim.point.rpm > 0.0);
     }
@@ -285,13 +295,14 @@ fn found_points_agree_with_the_analyze_path() {
     let run = run_mission(&a, &c);
     let prepared = c[0].design.prepare();
     for d in &run.designs {
-        let mode = match d.hold {
-            Hold::Free => freepitch::batch::BladeMode::Free {
-                stop_min: (-30f64).to_radians(),
-                stop_max: 40f64.to_radians(),
-            },
-            Hold::Fixed => freepitch::batch::BladeMode::Fixed { dbeta: 0.0 },
-        };
+        let mode = d.hold;
+        if let Hold::Free { stop_min, stop_max } = mode {
+            // The design's stops, [-30, 40] deg.
+            assert_eq!(
+                (stop_min, stop_max),
+                ((-30f64).to_radians(), 40f64.to_radians())
+            );
+        }
         for p in d.points.iter().filter(|p| p.case == Case::Speed) {
             let r = p.trim.point;
             let again =

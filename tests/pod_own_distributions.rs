@@ -25,7 +25,7 @@ fn solve(js: Vec<f64>) -> (Run, Vec<f64>) {
     let req = AnalyzeRequest {
         rpm: 5000.0,
         axis: SpeedAxis::J(js.clone()),
-        fixed_dbeta: None,
+        hold: freepitch::batch::Hold::free_between(design.stops_deg),
         sections: true,
     };
     let a = analyze(&design, &req).unwrap();

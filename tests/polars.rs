@@ -3,7 +3,7 @@
 //! and the DA4052 blade rotation.
 
 use freepitch::analyze::{analyze, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::{rotor_speeds, solve_speeds, BladeMode, PointResult};
+use freepitch::batch::{rotor_speeds, solve_speeds, Hold, PointResult};
 use freepitch::design::geometry::PolarStation;
 use freepitch::design::polars::{fit_linear, load_polar, read_polar_file};
 use freepitch::design::{load_design, Design};
@@ -31,7 +31,7 @@ fn clark_y() -> Polar {
     load_polar(&clark_y_files(), 0.25, DEFAULT_CD_MAX).unwrap()
 }
 
-fn run(d: &Design, rpm: f64, js: &[f64], mode: BladeMode) -> Vec<PointResult> {
+fn run(d: &Design, rpm: f64, js: &[f64], mode: Hold) -> Vec<PointResult> {
     let blade = d.prepare().blade;
     let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
     let speeds: Vec<f64> = js.iter().map(|j| j * nd).collect();
@@ -165,11 +165,11 @@ fn rel(a: f64, b: f64, scale: f64) -> f64 {
 
 /// Whether no panel of the linear design's solution at a point lies within 0.5° of the linear
 /// model's stall angles (where cl_lin·PG crosses clmin or clmax), the jumps of its cd.
-fn clear_of_stall_jumps(d: &Design, rpm: f64, j: f64, fixed_dbeta: Option<f64>) -> bool {
+fn clear_of_stall_jumps(d: &Design, rpm: f64, j: f64, hold: Hold) -> bool {
     let req = AnalyzeRequest {
         rpm,
         axis: SpeedAxis::J(vec![j]),
-        fixed_dbeta,
+        hold,
         sections: true,
     };
     let a = analyze(d, &req).unwrap();
@@ -186,7 +186,7 @@ fn clear_of_stall_jumps(d: &Design, rpm: f64, j: f64, fixed_dbeta: Option<f64>) 
 /// Worst differences (|ΔT|/max|T|, |ΔQ|/max|Q|, |Δδβ| deg) between the linear design and its
 /// table twin over J in `js` (only points clear of the stall jumps, when `clear_only`), and the
 /// number of points compared; statuses asserted equal everywhere.
-fn round_trip(d: &Design, js: &[f64], mode: BladeMode, clear_only: bool) -> ([f64; 3], usize) {
+fn round_trip(d: &Design, js: &[f64], mode: Hold, clear_only: bool) -> ([f64; 3], usize) {
     // Re tables a factor 2^(1/4) apart over 1e4..3e6: cd's power law is exact between them
     // except in stall, where the linear model adds a Re-independent 2 sin²(α - α_cd0).
     let re: Vec<f64> = (0..=32).map(|k| 1e4 * 2f64.powf(k as f64 / 4.0)).collect();
@@ -195,15 +195,11 @@ fn round_trip(d: &Design, js: &[f64], mode: BladeMode, clear_only: bool) -> ([f6
     let b = run(&t, 5000.0, js, mode);
     let t_scale = a.iter().map(|p| p.thrust.abs()).fold(0.0, f64::max);
     let q_scale = a.iter().map(|p| p.torque.abs()).fold(0.0, f64::max);
-    let fixed = match mode {
-        BladeMode::Fixed { dbeta } => Some(dbeta),
-        BladeMode::Free { .. } => None,
-    };
     let mut worst = [0.0f64; 3];
     let mut compared = 0;
     for (p, q) in a.iter().zip(&b) {
         assert_eq!(p.status, q.status, "J {}", p.j);
-        if clear_only && !clear_of_stall_jumps(d, 5000.0, p.j, fixed) {
+        if clear_only && !clear_of_stall_jumps(d, 5000.0, p.j, mode) {
             continue;
         }
         compared += 1;
@@ -219,7 +215,7 @@ fn table_sampled_from_the_linear_model_reproduces_it() {
     let d = load_design(&root().join("designs/graupner-cam-10x8.toml")).unwrap();
     let mut incompressible = d.clone();
     incompressible.fluid.speed_of_sound = 1e9;
-    let fixed = BladeMode::Fixed { dbeta: 0.0 };
+    let fixed = Hold::Fixed { dbeta: 0.0 };
     let js: Vec<f64> = (1..=40).map(|i| 0.05 * i as f64).collect();
     let show = |what: &str, (w, n): ([f64; 3], usize)| {
         println!(
@@ -235,12 +231,7 @@ fn table_sampled_from_the_linear_model_reproduces_it() {
     for (what, design) in [("M real", &d), ("M = 0", &incompressible)] {
         let (w, _) = show(
             &format!("free, all J, {what}"),
-            round_trip(
-                design,
-                &js,
-                BladeMode::free_between(design.stops_deg),
-                false,
-            ),
+            round_trip(design, &js, Hold::free_between(design.stops_deg), false),
         );
         assert!(w[0] < 1e-3 && w[1] < 1e-3 && w[2] < 0.01, "{what}: {w:?}");
     }
@@ -320,11 +311,11 @@ fn blade_rotation_reproduces_the_family_member_at_a_coarser_pitch() {
         &d,
         5000.0,
         &js,
-        BladeMode::Fixed {
+        Hold::Fixed {
             dbeta: 3f64.to_radians(),
         },
     );
-    let b = run(&coarser, 5000.0, &js, BladeMode::Fixed { dbeta: 0.0 });
+    let b = run(&coarser, 5000.0, &js, Hold::Fixed { dbeta: 0.0 });
     for (p, q) in a.iter().zip(&b) {
         assert_eq!(p.status, PointStatus::Ok);
         assert!(
@@ -339,7 +330,7 @@ fn blade_rotation_reproduces_the_family_member_at_a_coarser_pitch() {
         );
     }
     // And it is a real change: 3 deg coarser gives more thrust at J 0.5.
-    let base = run(&d, 5000.0, &[0.5], BladeMode::Fixed { dbeta: 0.0 });
+    let base = run(&d, 5000.0, &[0.5], Hold::Fixed { dbeta: 0.0 });
     assert!(
         a[6].thrust > 1.2 * base[0].thrust,
         "{} vs {}",
@@ -410,7 +401,7 @@ fn free_blade_trims_on_tables_with_reynolds_dependent_cm() {
     // The Clark Y CAM design: every point solved, trimmed points have a stable zero moment.
     let d = load_design(&root().join("designs/graupner-cam-10x8-polar.toml")).unwrap();
     let js: Vec<f64> = (1..=40).map(|i| 0.05 * i as f64).collect();
-    let pts = run(&d, 5000.0, &js, BladeMode::free_between(d.stops_deg));
+    let pts = run(&d, 5000.0, &js, Hold::free_between(d.stops_deg));
     let ok = pts.iter().filter(|p| p.status == PointStatus::Ok).count();
     assert!(ok >= 38, "{ok} of 40 ok");
     for p in pts.iter().filter(|p| p.status == PointStatus::Ok) {
@@ -422,12 +413,7 @@ fn free_blade_trims_on_tables_with_reynolds_dependent_cm() {
     // cm about c/4 is about -0.08, nose down) trims to a finer pitch.
     let mut plain = d.clone();
     plain.cm0 = Some(0.0);
-    let q = run(
-        &plain,
-        5000.0,
-        &[0.6],
-        BladeMode::free_between(plain.stops_deg),
-    );
+    let q = run(&plain, 5000.0, &[0.6], Hold::free_between(plain.stops_deg));
     assert!(
         q[0].dbeta < pts[11].dbeta - 1f64.to_radians(),
         "{} vs {}",

@@ -3,7 +3,7 @@
 //! thrusting point (issue 2). The solve is the same, so we hold it to about 3x the differences measured
 //! (thrust 6.3e-6, torque 3.3e-5, δβ sweep 2.6e-6): what is left is QPROP's own 1e-6 ψ tolerance.
 
-use freepitch::batch::{solve_speeds, BladeMode};
+use freepitch::batch::{solve_speeds, Hold};
 use freepitch::design::{load_design, Design};
 use std::path::Path;
 
@@ -45,7 +45,7 @@ fn fixed_pitch_speed_sweep_matches_qprop() {
         &d.fluid,
         12000.0,
         &speeds,
-        BladeMode::Fixed { dbeta: 0.0 },
+        Hold::Fixed { dbeta: 0.0 },
     );
     let mut worst = (0.0f64, 0.0f64);
     for (p, r) in pts.iter().zip(&rows) {
@@ -83,7 +83,7 @@ fn blade_rotation_sweep_matches_qprop() {
             &d.fluid,
             r[1],
             &[r[0]],
-            BladeMode::Fixed {
+            Hold::Fixed {
                 dbeta: r[2].to_radians(),
             },
         )[0];

@@ -10,7 +10,7 @@
 
 mod sim_common;
 
-use freepitch::dynamics::{simulate, Mode, Trajectory};
+use freepitch::dynamics::{simulate, Trajectory};
 use sim_common::*;
 
 /// The shipped design with a stall-free airfoil, written into `dir`.
@@ -61,7 +61,7 @@ fn free_run_converges_with_tolerance() {
     let mut sim = load(dir.path(), "conv.sim.toml", &text);
     let run = |tol: f64, sim: &mut freepitch::simulate::Simulation| {
         sim.settings.tolerance = tol;
-        simulate(&sim.model, Mode::Free, &sim.settings).unwrap()
+        simulate(&sim.model, sim.model.free(), &sim.settings).unwrap()
     };
     let reference = run(1e-11, &mut sim);
     assert!(reference.ended_early.is_none());
@@ -95,10 +95,10 @@ fn output_step_does_not_steer_the_solution() {
     sim.settings.tolerance = 1e-9;
     sim.settings.output_step = 0.001;
     sim.settings.max_step = 0.001;
-    let fine = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let fine = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     sim.settings.output_step = 0.01;
     sim.settings.max_step = 0.01;
-    let coarse = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let coarse = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     for c in &coarse.samples {
         let f = at(&fine, c.t);
         assert!((f.t - c.t).abs() < 1e-12);
@@ -118,11 +118,11 @@ fn stall_crossings_leave_a_small_error_floor() {
     let dir = tempfile::tempdir().unwrap();
     let mut sim = load(dir.path(), "conv.sim.toml", &profile());
     sim.settings.tolerance = 1e-11;
-    let reference = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let reference = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     for tol in [1e-5, 1e-7] {
         sim.settings.tolerance = tol;
         let d = deviation(
-            &simulate(&sim.model, Mode::Free, &sim.settings).unwrap(),
+            &simulate(&sim.model, sim.model.free(), &sim.settings).unwrap(),
             &reference,
         );
         eprintln!(

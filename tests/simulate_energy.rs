@@ -5,7 +5,8 @@
 
 mod sim_common;
 
-use freepitch::dynamics::{simulate, Mode, Trajectory};
+use freepitch::batch::Hold;
+use freepitch::dynamics::{simulate, Trajectory};
 use freepitch::simulate::Simulation;
 use sim_common::*;
 
@@ -67,11 +68,11 @@ fn check_blade(t: &Trajectory) {
 fn energy_balances_free_and_fixed() {
     let dir = tempfile::tempdir().unwrap();
     let sim = load(dir.path(), "energy.sim.toml", &transient(""));
-    let free = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let free = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     check_disk(&sim, &free);
     check_blade(&free);
     assert_eq!(free.stats.samples_on_stop, 0);
-    let fixed = simulate(&sim.model, Mode::Fixed { dbeta: 0.0 }, &sim.settings).unwrap();
+    let fixed = simulate(&sim.model, Hold::Fixed { dbeta: 0.0 }, &sim.settings).unwrap();
     check_disk(&sim, &fixed);
     assert_eq!(fixed.energy.pivot_work, 0.0);
 }
@@ -85,7 +86,7 @@ fn energy_balances_with_stop_contacts() {
         "stops.sim.toml",
         &transient("\n[stops]\nstops_deg = [-8, 2]\n"),
     );
-    let free = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let free = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     check_disk(&sim, &free);
     check_blade(&free);
     assert!(free.stats.samples_on_stop > 0, "the stops must be touched");

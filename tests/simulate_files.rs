@@ -256,14 +256,14 @@ fn cli_refuses_a_bad_file_with_one_line() {
 
 #[test]
 fn library_refuses_invalid_settings() {
-    use freepitch::dynamics::{simulate, Mode};
+    use freepitch::dynamics::simulate;
     let dir = tempfile::tempdir().unwrap();
     let mut sim = load(dir.path(), "good.sim.toml", &good());
     sim.settings.output_step = 0.0;
-    let e = simulate(&sim.model, Mode::Free, &sim.settings).unwrap_err();
+    let e = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap_err();
     assert!(e.to_string().contains("output step"), "{e}");
     let mut sim = load(dir.path(), "good.sim.toml", &good());
     sim.model.disk_inertia = -1.0;
-    let e = simulate(&sim.model, Mode::Free, &sim.settings).unwrap_err();
+    let e = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap_err();
     assert!(e.to_string().contains("disk inertia"), "{e}");
 }

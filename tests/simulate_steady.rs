@@ -3,7 +3,8 @@
 
 mod sim_common;
 
-use freepitch::dynamics::{simulate, Mode, Sample};
+use freepitch::batch::Hold;
+use freepitch::dynamics::{simulate, Sample};
 use freepitch::physics::{solve_trim, PointStatus, PsiCache, TrimSettings};
 use freepitch::simulate::Simulation;
 use sim_common::*;
@@ -36,7 +37,7 @@ fn free_blade_settles_on_the_static_trim_electric() {
         "steady.sim.toml",
         &steady(ELECTRIC, 30.0, 5000.0, 1.5, ""),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let t = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     assert!(t.ended_early.is_none(), "{:?}", t.ended_early);
     let s = last(&t);
     let trim = check_trim(&sim, s);
@@ -71,7 +72,7 @@ fn free_blade_settles_on_the_static_trim_ic() {
         "steady.sim.toml",
         &steady(IC, 45.0, 7000.0, 1.5, ""),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let t = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     let s = last(&t);
     let trim = check_trim(&sim, s);
     assert!((s.dbeta - trim.dbeta).to_degrees().abs() < 0.1);
@@ -94,7 +95,7 @@ fn fixed_blade_settles_where_the_torques_balance() {
     );
     let t = simulate(
         &sim.model,
-        Mode::Fixed {
+        Hold::Fixed {
             dbeta: sim.fixed_dbeta,
         },
         &sim.settings,
@@ -122,7 +123,7 @@ fn blade_rests_on_a_stop() {
         "stop.sim.toml",
         &steady(ELECTRIC, 45.0, 6000.0, 1.5, stops),
     );
-    let t = simulate(&sim.model, Mode::Free, &sim.settings).unwrap();
+    let t = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
     assert!(t.ended_early.is_none(), "{:?}", t.ended_early);
     let s = last(&t);
     assert_eq!(s.status, PointStatus::StopMax);

@@ -1,7 +1,7 @@
 //! The free blade's trim (PHYSICS.md §5) on the seed paper's case: Graupner CAM 10x8, CM0 0.06,
 //! static margin 0.10 (designs/graupner-cam-10x8.toml), 5000 rpm, J 0…2.
 
-use freepitch::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use freepitch::batch::{condition, rotor_speeds, solve_points, solve_speeds, Hold, PointResult};
 use freepitch::design::{load_design, Design};
 use freepitch::metrics::metrics;
 use freepitch::physics::{PointStatus, PsiCache};
@@ -14,7 +14,7 @@ fn graupner() -> Design {
         .unwrap()
 }
 
-fn run(d: &Design, mode: BladeMode) -> Vec<PointResult> {
+fn run(d: &Design, mode: Hold) -> Vec<PointResult> {
     let blade = d.prepare().blade;
     let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
     let speeds: Vec<f64> = (0..=40).map(|i| 0.05 * i as f64 * nd).collect();
@@ -25,7 +25,7 @@ fn run(d: &Design, mode: BladeMode) -> Vec<PointResult> {
 fn trimmed_points_have_zero_moment_and_are_stable() {
     let d = graupner();
     let prepared = d.prepare();
-    let pts = run(&d, BladeMode::free_between(d.stops_deg));
+    let pts = run(&d, Hold::free_between(d.stops_deg));
     for p in &pts {
         assert_eq!(p.status, PointStatus::Ok, "J {}", p.j);
         let c = condition(&prepared.blade, &d.fluid, RPM, p.v);
@@ -72,8 +72,8 @@ fn analytic_moment_derivative_matches_finite_difference() {
 #[test]
 fn seed_result_blade_rotation_and_envelope() {
     let d = graupner();
-    let free_pts = run(&d, BladeMode::free_between(d.stops_deg));
-    let fixed_pts = run(&d, BladeMode::Fixed { dbeta: 0.0 });
+    let free_pts = run(&d, Hold::free_between(d.stops_deg));
+    let fixed_pts = run(&d, Hold::Fixed { dbeta: 0.0 });
     // Seed (Heinzen et al., §II): δβ rises with J from about −0.25 rad at J = 0 to +0.42 rad at J = 2.
     for w in free_pts.windows(2) {
         assert!(
@@ -113,7 +113,7 @@ fn blade_rests_on_the_stop_it_is_pushed_to() {
     let (lo, hi) = (-5f64.to_radians(), 5f64.to_radians());
     let pts = run(
         &d,
-        BladeMode::Free {
+        Hold::Free {
             stop_min: lo,
             stop_max: hi,
         },
@@ -137,7 +137,7 @@ fn trim_does_not_depend_on_the_start() {
     // Warm start (the J sweep) and a cold start from either stop land on the same root.
     let d = graupner();
     let blade = d.prepare().blade;
-    let swept = run(&d, BladeMode::free_between(d.stops_deg));
+    let swept = run(&d, Hold::free_between(d.stops_deg));
     let p = &swept[20];
     for start in [-0.5, 0.0, 0.6] {
         let c = condition(&blade, &d.fluid, RPM, p.v);
@@ -173,10 +173,10 @@ fn trim_on_two_root_sections_does_not_depend_on_the_path() {
     .unwrap();
     for (id, k) in [(45, 29), (192, 2), (9, 10)] {
         let (job, _) = design_job(&space, &space.params(id), false);
-        let BladeMode::Free { stop_min, stop_max } = job.mode else {
+        let Hold::Free { stop_min, stop_max } = job.hold else {
             unreachable!()
         };
-        let swept = solve_speeds(&job.blade, &job.fluid, job.rpm, &job.speeds, job.mode);
+        let swept = solve_points(&job.blade, &job.fluid, job.rpm, &job.points, job.hold);
         let p = &swept[k];
         assert_eq!(p.status, PointStatus::Ok, "design {id}");
         let c = condition(&job.blade, &job.fluid, job.rpm, p.v);
@@ -218,7 +218,7 @@ fn blade_rests_at_a_jump_of_the_moment_with_the_sides_mixed() {
     )
     .unwrap();
     let (job, _) = design_job(&space, &space.params(9), false);
-    let swept = solve_speeds(&job.blade, &job.fluid, job.rpm, &job.speeds, job.mode);
+    let swept = solve_points(&job.blade, &job.fluid, job.rpm, &job.points, job.hold);
     let p = &swept[10];
     assert_eq!(p.status, PointStatus::Ok);
     let c = condition(&job.blade, &job.fluid, job.rpm, p.v);

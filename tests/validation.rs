@@ -30,7 +30,7 @@ fn predict(d: &Design, rpm: f64, js: &[f64]) -> Vec<(f64, f64, f64)> {
     let req = AnalyzeRequest {
         rpm,
         axis: SpeedAxis::J(js.to_vec()),
-        fixed_dbeta: Some(0.0),
+        hold: freepitch::batch::Hold::TWIN,
         sections: false,
     };
     analyze(d, &req)

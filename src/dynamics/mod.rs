@@ -26,7 +26,7 @@ pub mod motor;
 pub mod run;
 pub mod schedule;
 
-pub use model::{Contact, DynamicModel, Evaluation, Mode, StopContact, Workspace};
+pub use model::{Contact, DynamicModel, Evaluation, StopContact, Workspace};
 pub use motor::Motor;
 pub use run::{simulate, Energy, RunSettings, RunStats, Sample, Trajectory};
 pub use schedule::Schedule;

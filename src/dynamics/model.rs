@@ -4,6 +4,7 @@
 use super::aero::pitch_damping;
 use super::motor::Motor;
 use super::schedule::Schedule;
+use crate::batch::Hold;
 use crate::design::Fluid;
 use crate::physics::{Airfoil, Blade, Condition, Loads, PointStatus, PsiCache, SectionRecord};
 
@@ -106,28 +107,6 @@ impl StopContact {
     }
 }
 
-/// How the blades are held.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Mode {
-    /// Free to pitch about the pivot.
-    Free,
-    /// Locked at a blade rotation [rad].
-    Fixed {
-        /// δβ [rad].
-        dbeta: f64,
-    },
-}
-
-impl Mode {
-    /// `free` or `fixed`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Mode::Free => "free",
-            Mode::Fixed { .. } => "fixed",
-        }
-    }
-}
-
 /// Everything the right-hand side needs: rotor, air, motor, schedules, inertias, damping, stops.
 #[derive(Clone, Debug)]
 pub struct DynamicModel {
@@ -155,6 +134,16 @@ pub struct DynamicModel {
     pub aero_pitch_damping: bool,
     /// The stops.
     pub stops: StopContact,
+}
+
+impl DynamicModel {
+    /// The blade free between this model's stops (the stops of a free run are the contact's).
+    pub fn free(&self) -> Hold {
+        Hold::Free {
+            stop_min: self.stops.min,
+            stop_max: self.stops.max,
+        }
+    }
 }
 
 /// Scratch reused between right-hand-side evaluations: the ψ warm starts and the panel records.
@@ -268,7 +257,7 @@ impl DynamicModel {
         Ok(())
     }
 
-    /// The derivatives at state `y` with flight speed `v` [m/s] and `throttle`, in `mode`.
+    /// The derivatives at state `y` with flight speed `v` [m/s] and `throttle`, held as `hold`.
     ///
     /// - I_blade·θ'' = M_pivot(θ, Ω, V) − (b_b + c_θ)·θ' + M_stop(θ, θ')
     /// - I_disk·Ω' = throttle·τ_motor(Ω) − Q(θ, Ω, V) − b_d·Ω
@@ -277,16 +266,16 @@ impl DynamicModel {
     /// solve at this state. In fixed mode θ is held and θ' = 0.
     pub fn evaluate(
         &self,
-        mode: Mode,
+        hold: Hold,
         v: f64,
         throttle: f64,
         y: &State,
         ws: &mut Workspace,
     ) -> Evaluation {
-        let free = mode == Mode::Free;
-        let (theta, rate) = match mode {
-            Mode::Free => (y[THETA], y[THETA_RATE]),
-            Mode::Fixed { dbeta } => (dbeta, 0.0),
+        let free = hold.is_free();
+        let (theta, rate) = match hold {
+            Hold::Free { .. } => (y[THETA], y[THETA_RATE]),
+            Hold::Fixed { dbeta } => (dbeta, 0.0),
         };
         let omega = y[OMEGA];
         let cond = self.condition(omega, v);

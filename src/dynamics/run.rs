@@ -1,8 +1,9 @@
-//! A time-domain run of one mode: cut the time axis at breakpoints and output times, integrate each
+//! A time-domain run of one hold (free or fixed blade): cut the time axis at breakpoints and output times, integrate each
 //! piece with Dormand–Prince, record a sample at every output time.
 
 use super::dopri::{Dopri5, Failure, Tolerance};
 use super::model::*;
+use crate::batch::Hold;
 use crate::error::Error;
 use crate::physics::{solve_trim, PointStatus, PsiCache, TrimSettings};
 use std::f64::consts::PI;
@@ -203,8 +204,8 @@ pub struct RunStats {
 /// The result of one run.
 #[derive(Clone, Debug)]
 pub struct Trajectory {
-    /// The mode.
-    pub mode: Mode,
+    /// How the blade was held.
+    pub hold: Hold,
     /// One sample per output time, from t = 0.
     pub samples: Vec<Sample>,
     /// Energy bookkeeping.
@@ -289,17 +290,24 @@ pub fn initial_dbeta(model: &DynamicModel, settings: &RunSettings) -> f64 {
     solve_trim(&model.blade, &c, 0.0, &s, &mut PsiCache::new()).dbeta
 }
 
-/// Runs `model` in `mode` from t = 0 to the end time. Refuses an invalid model or settings (the
+/// Runs `model` held as `hold` from t = 0 to the end time. Refuses an invalid model or settings (the
 /// message names the setting); a run that fails numerically is returned up to where it stopped, with
 /// [`Trajectory::ended_early`] saying why.
 pub fn simulate(
     model: &DynamicModel,
-    mode: Mode,
+    hold: Hold,
     settings: &RunSettings,
 ) -> crate::error::Result<Trajectory> {
     model.validate().map_err(Error::invalid)?;
     settings.validate().map_err(Error::invalid)?;
-    if let Mode::Fixed { dbeta } = mode {
+    if let Hold::Free { stop_min, stop_max } = hold {
+        if (stop_min, stop_max) != (model.stops.min, model.stops.max) {
+            return Err(Error::invalid(
+                "a free run's stops are the model's stop contact: hold it as DynamicModel::free()",
+            ));
+        }
+    }
+    if let Hold::Fixed { dbeta } = hold {
         if !dbeta.is_finite() {
             return Err(Error::invalid(
                 "the fixed blade rotation must be a finite number",
@@ -308,9 +316,9 @@ pub fn simulate(
     }
     let mut y = [0.0; STATE_LEN];
     y[OMEGA] = settings.initial_omega;
-    y[THETA] = match mode {
-        Mode::Free => initial_dbeta(model, settings),
-        Mode::Fixed { dbeta } => dbeta,
+    y[THETA] = match hold {
+        Hold::Free { .. } => initial_dbeta(model, settings),
+        Hold::Fixed { dbeta } => dbeta,
     };
     let y0 = y;
     let marks = breakpoints(model, settings.end_time, settings.output_step);
@@ -327,7 +335,7 @@ pub fn simulate(
     let record =
         |t: f64, y: &State, ws: &mut Workspace, samples: &mut Vec<Sample>, stats: &mut RunStats| {
             let e = model.evaluate(
-                mode,
+                hold,
                 model.velocity.value_at(t),
                 model.throttle.value_at(t),
                 y,
@@ -349,7 +357,7 @@ pub fn simulate(
         let vseg = model.velocity.segment(t, t1);
         let thr = model.throttle.segment(t, t1);
         let mut f = |tt: f64, yy: &State| {
-            let e = model.evaluate(mode, vseg.eval(tt), thr.eval(tt), yy, &mut ws);
+            let e = model.evaluate(hold, vseg.eval(tt), thr.eval(tt), yy, &mut ws);
             unconverged += u64::from(e.loads.unconverged_sections > 0);
             e.derivative
         };
@@ -400,7 +408,7 @@ pub fn simulate(
     stats.evaluations = dp.stats.evaluations;
     stats.unconverged_evaluations = unconverged;
     Ok(Trajectory {
-        mode,
+        hold,
         samples,
         energy,
         stats,

@@ -69,6 +69,10 @@ pub const KIND_LINEAR: u32 = 0;
 /// `PanelGpu::kind` of tabulated polars (`inner_*`, `outer_*`, `outer_weight`, `cm0` as the
 /// offset to the tables' cm, `alpha0`).
 pub const KIND_TABLE: u32 = 1;
+/// `DesignGpu::mode` of a free blade (`Hold::Free`; the shader's `MODE_FREE`).
+pub const MODE_FREE: u32 = 0;
+/// `DesignGpu::mode` of a locked blade (`Hold::Fixed`).
+pub const MODE_FIXED: u32 = 1;
 
 /// One job: a blade at its rpm, free or fixed.
 #[repr(C)]
@@ -84,7 +88,7 @@ pub struct DesignGpu {
     pub stop_min: f32,
     pub stop_max: f32,
     pub dbeta_fixed: f32,
-    /// 0 free, 1 fixed.
+    /// How the blade is held: [`MODE_FREE`] or [`MODE_FIXED`].
     pub mode: u32,
     pub panel_offset: u32,
     pub n_panels: u32,

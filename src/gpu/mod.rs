@@ -5,11 +5,14 @@
 
 pub mod layout;
 
-use crate::batch::{point_result, BladeMode, PointResult};
+use crate::batch::backend::{Backend, BackendError, Job};
+use crate::batch::{point_result, Hold, PointResult};
 use crate::physics::{Airfoil, Loads, PointStatus, Polar, SectionModel, Solved};
-use crate::sweep::backend::{Backend, Job};
 use bytemuck::Zeroable;
-use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE};
+use layout::{
+    DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE, MODE_FIXED,
+    MODE_FREE,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -332,9 +335,9 @@ impl GpuContext {
 
     /// Solves the jobs on the GPU; an error (device lost, out of memory, a limit) leaves nothing
     /// half-done: the caller can redo the jobs on the CPU.
-    pub fn solve_jobs(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String> {
+    pub fn solve_jobs(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
         if self.lost.load(Ordering::SeqCst) {
-            return Err("the GPU device was lost".into());
+            return Err(BackendError::DeviceLost);
         }
         let t0 = Instant::now();
         let mut panels = Vec::new();
@@ -342,9 +345,9 @@ impl GpuContext {
         let mut points = Vec::new();
         let mut polars = PolarPack::default();
         for (k, j) in jobs.iter().enumerate() {
-            let (mode, dbeta_fixed, stop_min, stop_max) = match j.mode {
-                BladeMode::Free { stop_min, stop_max } => (0, 0.0, stop_min, stop_max),
-                BladeMode::Fixed { dbeta } => (1, dbeta, 0.0, 0.0),
+            let (mode, dbeta_fixed, stop_min, stop_max) = match j.hold {
+                Hold::Free { stop_min, stop_max } => (MODE_FREE, 0.0, stop_min, stop_max),
+                Hold::Fixed { dbeta } => (MODE_FIXED, dbeta, 0.0, 0.0),
             };
             designs.push(DesignGpu {
                 rho: j.fluid.rho as f32,
@@ -360,7 +363,7 @@ impl GpuContext {
                 panel_offset: panels.len() as u32,
                 n_panels: j.blade.panels.len() as u32,
                 point_offset: points.len() as u32,
-                n_points: j.speeds.len() as u32,
+                n_points: j.points.len() as u32,
                 _pad0: 0,
                 _pad1: 0,
             });
@@ -391,17 +394,18 @@ impl GpuContext {
                     }
                     Airfoil::Table(t) => {
                         g.kind = KIND_TABLE;
-                        (g.inner_offset, g.inner_n_re) = polars.block(&t.inner)?;
-                        (g.outer_offset, g.outer_n_re) = polars.block(&t.outer)?;
+                        let mut block = |p| polars.block(p).map_err(BackendError::OverLimit);
+                        (g.inner_offset, g.inner_n_re) = block(&t.inner)?;
+                        (g.outer_offset, g.outer_n_re) = block(&t.outer)?;
                         g.outer_weight = t.outer_weight as f32;
                         g.cm0 = t.cm_offset as f32;
                     }
                 }
                 panels.push(g);
             }
-            points.extend(j.speeds.iter().map(|&v| PointGpu {
+            points.extend(j.points.iter().map(|at| PointGpu {
                 design: k as u32,
-                v: v as f32,
+                v: at.v as f32,
             }));
         }
         if points.is_empty() {
@@ -423,17 +427,19 @@ impl GpuContext {
         if largest > self.max_binding {
             // Split the jobs so every buffer fits the adapter's storage-binding limit.
             if jobs.len() < 2 {
-                return Err(format!(
+                return Err(BackendError::OverLimit(format!(
                     "one job needs a {largest} byte buffer (its polars' tables: {} bytes), over the adapter's {} byte storage binding",
                     bytes[3], self.max_binding
-                ));
+                )));
             }
             let (a, b) = jobs.split_at(jobs.len() / 2);
             let mut out = self.solve_jobs(a)?;
             out.extend(self.solve_jobs(b)?);
             return Ok(out);
         }
-        let pipeline = self.pipeline_for(has_tables)?;
+        let pipeline = self
+            .pipeline_for(has_tables)
+            .map_err(BackendError::Unavailable)?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope_v = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let guard = self.ensure_buffers(bytes, points.len() as u64);
@@ -485,7 +491,7 @@ impl GpuContext {
         // run into lavapipe's cap on an invocation's loop iterations.
         let per_design = has_tables;
         let (items, steps) = if per_design {
-            let longest = jobs.iter().map(|j| j.speeds.len()).max().unwrap_or(0);
+            let longest = jobs.iter().map(|j| j.points.len()).max().unwrap_or(0);
             (jobs.len(), longest)
         } else {
             (points.len(), 1)
@@ -537,7 +543,7 @@ impl GpuContext {
         }
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("GPU compute failed: {e}"))?;
+            .map_err(|e| BackendError::Failed(format!("GPU compute failed: {e}")))?;
         let t_compute = t1.elapsed().as_secs_f64();
         let t2 = Instant::now();
         let mut enc = self
@@ -556,26 +562,27 @@ impl GpuContext {
             });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("GPU readback failed: {e}"))?;
+            .map_err(|e| BackendError::Failed(format!("GPU readback failed: {e}")))?;
         if let Some(e) = pollster::block_on(scope_v.pop()) {
-            return Err(format!("GPU validation error: {}", one_line(e)));
+            let msg = format!("GPU validation error: {}", one_line(e));
+            return Err(BackendError::Failed(msg));
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!("GPU out of memory: {}", one_line(e)));
+            return Err(BackendError::OutOfMemory(one_line(e)));
         }
         match mapped.lock().expect("map flag").take() {
             Some(Ok(())) => {}
-            Some(Err(e)) => return Err(format!("GPU readback failed: {e}")),
-            None => return Err("GPU readback did not complete".into()),
+            Some(Err(e)) => return Err(BackendError::Failed(format!("GPU readback failed: {e}"))),
+            None => return Err(BackendError::Failed("GPU readback did not complete".into())),
         }
         if self.lost.load(Ordering::SeqCst) {
-            return Err("the GPU device was lost".into());
+            return Err(BackendError::DeviceLost);
         }
         let raw: Vec<PointOutGpu> = {
             let view = buf
                 .staging
                 .get_mapped_range(0..out_bytes)
-                .map_err(|e| format!("GPU readback failed: {e}"))?;
+                .map_err(|e| BackendError::Failed(format!("GPU readback failed: {e}")))?;
             bytemuck::cast_slice(&view).to_vec()
         };
         buf.staging.unmap();
@@ -583,8 +590,8 @@ impl GpuContext {
         let mut out = Vec::with_capacity(jobs.len());
         let mut k = 0;
         for j in jobs {
-            let mut pts = Vec::with_capacity(j.speeds.len());
-            for &v in &j.speeds {
+            let mut pts = Vec::with_capacity(j.points.len());
+            for &at in &j.points {
                 let r = raw[k];
                 k += 1;
                 let status = match r.status {
@@ -611,7 +618,7 @@ impl GpuContext {
                     &solved,
                     &j.fluid,
                     j.rpm,
-                    v,
+                    at,
                     j.blade.tip_radius,
                 ));
             }
@@ -707,7 +714,7 @@ impl Backend for GpuBackend {
         )
     }
 
-    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String> {
+    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
         self.context.solve_jobs(jobs)
     }
 
@@ -715,78 +722,32 @@ impl Backend for GpuBackend {
         Some(4096)
     }
 
-    fn gpu(&self) -> Option<&GpuContext> {
-        Some(&self.context)
+    fn provenance(&self) -> serde_json::Value {
+        let a = &self.context.adapter;
+        let t = self.context.timings();
+        serde_json::json!({
+            "adapter": a.name,
+            "driver": a.driver,
+            "wgpu_backend": a.backend,
+            "device_type": a.device_type,
+            "software_rasteriser": a.software,
+            "upload_s": t.upload_s,
+            "compute_s": t.compute_s,
+            "readback_s": t.readback_s,
+            "points": t.points,
+        })
+    }
+
+    fn software_adapter(&self) -> Option<String> {
+        let a = &self.context.adapter;
+        a.software.then(|| a.name.clone())
     }
 }
 
-/// Which backend a run asked for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BackendChoice {
-    /// The CPU path.
-    Cpu,
-    /// The GPU path; an error if no adapter.
-    Gpu,
-    /// A real GPU when there is one; between a software adapter and the CPU, the faster on a
-    /// calibration sample; the CPU path when there is no adapter.
-    Auto,
-}
-
-/// Picks the backend; returns it with a one-line explanation of the choice.
-pub fn choose_backend(
-    choice: BackendChoice,
-    calibration: &[Job],
-) -> Result<(Box<dyn Backend>, String), String> {
-    use crate::sweep::backend::CpuBackend;
-    match choice {
-        BackendChoice::Cpu => Ok((Box::new(CpuBackend), "backend cpu".into())),
-        BackendChoice::Gpu => {
-            let context = GpuContext::new()?;
-            let b = GpuBackend { context };
-            let note = format!("backend {}", b.describe());
-            Ok((Box::new(b), note))
-        }
-        BackendChoice::Auto => {
-            let context = match GpuContext::new() {
-                Ok(c) => c,
-                Err(e) => {
-                    return Ok((
-                        Box::new(CpuBackend),
-                        format!("backend auto: {e}; using the CPU path"),
-                    ))
-                }
-            };
-            let gpu = GpuBackend { context };
-            if !gpu.context.adapter.software {
-                let note = format!("backend auto: {}", gpu.describe());
-                return Ok((Box::new(gpu), note));
-            }
-            // A software rasteriser runs on the same CPU: measure which path is faster here.
-            let time = |b: &dyn Backend| -> Option<f64> {
-                let t = Instant::now();
-                b.solve(calibration).ok()?;
-                Some(t.elapsed().as_secs_f64())
-            };
-            let cpu_s = time(&CpuBackend).unwrap_or(f64::INFINITY);
-            match time(&gpu) {
-                Some(gpu_s) if gpu_s < cpu_s => {
-                    let note = format!(
-                        "backend auto: software adapter {} took {gpu_s:.3} s vs the CPU path's {cpu_s:.3} s on a calibration sample: using it",
-                        gpu.context.adapter.name
-                    );
-                    Ok((Box::new(gpu), note))
-                }
-                gpu_s => Ok((
-                    Box::new(CpuBackend),
-                    format!(
-                        "backend auto: only a software adapter ({}); the CPU path was faster on a calibration sample ({cpu_s:.3} s vs {}): using the CPU path",
-                        gpu.context.adapter.name,
-                        gpu_s.map_or("failed".to_string(), |s| format!("{s:.3} s"))
-                    ),
-                )),
-            }
-        }
-    }
+/// Opens the GPU backend on the best adapter, for [`crate::batch::backend::choose_backend`].
+pub fn open_backend() -> Result<Box<dyn Backend>, BackendError> {
+    let context = GpuContext::new().map_err(BackendError::Unavailable)?;
+    Ok(Box::new(GpuBackend { context }))
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ pub use aircraft::{
 };
 pub use solve::{static_thrust, trim_rpm, Infeasible, RpmTrim, StaticThrust};
 
-use crate::batch::BladeMode;
+pub use crate::batch::Hold;
 use crate::design::Design;
 use crate::sweep::pareto;
 use rayon::prelude::*;
@@ -28,25 +28,6 @@ pub struct Candidate {
     pub name: String,
     /// The design.
     pub design: Design,
-}
-
-/// How the blades are held.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Hold {
-    /// Free to pitch between the design's stops, trimmed.
-    Free,
-    /// The fixed-pitch twin: locked at δβ = 0.
-    Fixed,
-}
-
-impl Hold {
-    /// The CSV spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Hold::Free => "free",
-            Hold::Fixed => "fixed",
-        }
-    }
 }
 
 /// What a point is for.
@@ -125,17 +106,13 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
     let prepared = c.design.prepare();
     let blade = &prepared.blade;
     let fluid = aircraft.fluid;
-    let mode = match hold {
-        Hold::Free => BladeMode::free_between(c.design.stops_deg),
-        Hold::Fixed => BladeMode::Fixed { dbeta: 0.0 },
-    };
     let n = aircraft.n_props as f64;
     let mut points = Vec::new();
     let mut dbeta = 0.0;
     let solve = |case: Case, v: f64, climb: f64, dbeta: &mut f64| {
         let drag = aircraft.drag(v, climb);
         let t = drag.thrust_required_n / n;
-        let mut trim = trim_rpm(blade, &fluid, mode, aircraft, v, t, *dbeta);
+        let mut trim = trim_rpm(blade, &fluid, hold, aircraft, v, t, *dbeta);
         if trim.point.status != crate::physics::PointStatus::NotConverged {
             *dbeta = trim.point.dbeta;
         }
@@ -191,7 +168,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
     let (max_speed_mps, max_speed_evaluations) = match (aircraft.max_speed, listed_max) {
         (MaxSpeedMethod::Bisect, Some((v, dbeta))) => {
             let above = aircraft.speeds.iter().copied().find(|&u| u > v);
-            let (v, n) = bisect_max_speed(aircraft, blade, mode, v, above, dbeta);
+            let (v, n) = bisect_max_speed(aircraft, blade, hold, v, above, dbeta);
             (Some(v), n)
         }
         (_, m) => (m.map(|m| m.0), 0),
@@ -201,7 +178,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
         name: c.name.clone(),
         hold,
         points,
-        static_thrust: static_thrust(blade, &fluid, mode, aircraft),
+        static_thrust: static_thrust(blade, &fluid, hold, aircraft),
         mission_energy_j: energy,
         max_speed_mps,
         max_speed_evaluations,
@@ -216,7 +193,7 @@ pub fn fly(aircraft: &Aircraft, c: &Candidate, hold: Hold) -> DesignOutcome {
 fn bisect_max_speed(
     aircraft: &Aircraft,
     blade: &crate::physics::Blade<crate::physics::Airfoil>,
-    mode: BladeMode,
+    hold: Hold,
     feasible: f64,
     above: Option<f64>,
     dbeta: f64,
@@ -226,7 +203,7 @@ fn bisect_max_speed(
     let mut evaluations = 0u32;
     let mut ok = |u: f64, dbeta: &mut f64| {
         let t = aircraft.drag(u, 0.0).thrust_required_n / n;
-        let r = trim_rpm(blade, &aircraft.fluid, mode, aircraft, u, t, *dbeta);
+        let r = trim_rpm(blade, &aircraft.fluid, hold, aircraft, u, t, *dbeta);
         evaluations += r.evaluations;
         if r.infeasible.is_none() {
             *dbeta = r.point.dbeta;
@@ -325,8 +302,9 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         .iter()
         .enumerate()
         .flat_map(|(i, c)| {
-            let free = c.design.has_pitching_data().then_some((i, Hold::Free));
-            let fixed = (twin_of[i] == i).then_some((i, Hold::Fixed));
+            let free = (c.design.has_pitching_data())
+                .then_some((i, Hold::free_between(c.design.stops_deg)));
+            let fixed = (twin_of[i] == i).then_some((i, Hold::TWIN));
             free.into_iter().chain(fixed)
         })
         .collect();
@@ -347,13 +325,13 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         .sum();
     let mut fixed_of = vec![None; candidates.len()];
     for (i, d) in &flown {
-        if d.hold == Hold::Fixed {
+        if !d.hold.is_free() {
             fixed_of[*i] = Some(d.clone());
         }
     }
     let mut designs: Vec<DesignOutcome> = flown
         .iter()
-        .filter(|(_, d)| d.hold == Hold::Free)
+        .filter(|(_, d)| d.hold.is_free())
         .map(|(_, d)| d.clone())
         .collect();
     for (i, c) in candidates.iter().enumerate() {
@@ -364,7 +342,7 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
         twin.name = c.name.clone();
         designs.push(twin);
     }
-    designs.sort_by_key(|a| (a.design_id, a.hold));
+    designs.sort_by_key(|a| (a.design_id, !a.hold.is_free())); // free before fixed
     let objs: Vec<Vec<f64>> = designs
         .iter()
         .map(|d| objectives(d, aircraft.n_props))

@@ -3,7 +3,7 @@
 //! that rpm. Nested solve: Brent's method on rpm outside, the blade trim (`solve_trim`) inside.
 
 use super::aircraft::Aircraft;
-use crate::batch::{condition, point_result, BladeMode, PointResult};
+use crate::batch::{condition, point_result, Hold, OperatingPoint, PointResult};
 use crate::design::Fluid;
 use crate::physics::{
     solve_fixed, solve_trim, Airfoil, Blade, PointStatus, PsiCache, TrimSettings,
@@ -61,7 +61,7 @@ pub struct RpmTrim {
 struct Rotor<'a> {
     blade: &'a Blade<Airfoil>,
     fluid: &'a Fluid,
-    mode: BladeMode,
+    hold: Hold,
     cache: PsiCache,
     dbeta: f64,
     evaluations: u32,
@@ -73,9 +73,9 @@ impl Rotor<'_> {
         // Each rpm starts every section from QPROP's own ψ₀ (as `solve_speeds` does per point); the
         // trim then warm-starts from it and from the last δβ.
         self.cache.clear();
-        let s = match self.mode {
-            BladeMode::Fixed { dbeta } => solve_fixed(self.blade, &c, dbeta, Some(&mut self.cache)),
-            BladeMode::Free { stop_min, stop_max } => solve_trim(
+        let s = match self.hold {
+            Hold::Fixed { dbeta } => solve_fixed(self.blade, &c, dbeta, Some(&mut self.cache)),
+            Hold::Free { stop_min, stop_max } => solve_trim(
                 self.blade,
                 &c,
                 self.dbeta,
@@ -87,7 +87,8 @@ impl Rotor<'_> {
         if s.status != PointStatus::NotConverged && s.dbeta.is_finite() {
             self.dbeta = s.dbeta;
         }
-        point_result(&s, self.fluid, rpm, v, self.blade.tip_radius)
+        let at = OperatingPoint::at_speed(rpm, self.blade.tip_radius, v);
+        point_result(&s, self.fluid, rpm, at, self.blade.tip_radius)
     }
 }
 
@@ -181,11 +182,11 @@ pub const THRUST_TOLERANCE: f64 = 1e-10;
 pub const THRUST_ACCEPT: f64 = 1e-7;
 
 /// The rpm at which one rotor gives `thrust_n` [N] at `v` [m/s] within the aircraft's limits, the
-/// blade held as `mode`; `start_dbeta` [rad] seeds the first trim.
+/// blade held as `hold`; `start_dbeta` [rad] seeds the first trim.
 pub fn trim_rpm(
     blade: &Blade<Airfoil>,
     fluid: &Fluid,
-    mode: BladeMode,
+    hold: Hold,
     aircraft: &Aircraft,
     v: f64,
     thrust_n: f64,
@@ -195,7 +196,7 @@ pub fn trim_rpm(
     let mut rotor = Rotor {
         blade,
         fluid,
-        mode,
+        hold,
         cache: PsiCache::new(),
         dbeta: start_dbeta,
         evaluations: 0,
@@ -286,14 +287,14 @@ pub struct StaticThrust {
 pub fn static_thrust(
     blade: &Blade<Airfoil>,
     fluid: &Fluid,
-    mode: BladeMode,
+    hold: Hold,
     aircraft: &Aircraft,
 ) -> StaticThrust {
     let lim = aircraft.limits;
     let mut rotor = Rotor {
         blade,
         fluid,
-        mode,
+        hold,
         cache: PsiCache::new(),
         dbeta: 0.0,
         evaluations: 0,

@@ -5,7 +5,8 @@
 pub mod file;
 pub mod plot;
 
-use crate::dynamics::{simulate, DynamicModel, Mode, RunSettings, Sample, Trajectory};
+use crate::batch::Hold;
+use crate::dynamics::{simulate, DynamicModel, RunSettings, Sample, Trajectory};
 use crate::error::Result;
 use crate::output::{fmt_f64, write_atomic, AtomicFile};
 use crate::physics::PivotGeometry;
@@ -94,12 +95,12 @@ pub fn default_out_dir(path: &Path) -> PathBuf {
 
 /// Runs the free and the fixed blade (on two threads; each run is sequential and deterministic).
 pub fn run(sim: &Simulation) -> Result<SimulationResult> {
-    let fixed_mode = Mode::Fixed {
+    let fixed = Hold::Fixed {
         dbeta: sim.fixed_dbeta,
     };
     let (free, fixed) = std::thread::scope(|s| {
-        let h = s.spawn(|| simulate(&sim.model, fixed_mode, &sim.settings));
-        let free = simulate(&sim.model, Mode::Free, &sim.settings);
+        let h = s.spawn(|| simulate(&sim.model, fixed, &sim.settings));
+        let free = simulate(&sim.model, sim.model.free(), &sim.settings);
         (free, h.join().expect("the fixed run does not panic"))
     });
     Ok(SimulationResult {
@@ -244,10 +245,10 @@ fn run_summary<'a>(t: &'a Trajectory) -> RunSummary<'a> {
     let (dmin, dmax) = fold(s, |x| x.dbeta.to_degrees());
     let (qmin, qmax) = fold(s, |x| x.load_torque);
     RunSummary {
-        mode: t.mode.name(),
-        fixed_dbeta_deg: match t.mode {
-            Mode::Fixed { dbeta } => Some(dbeta.to_degrees()),
-            Mode::Free => None,
+        mode: t.hold.as_str(),
+        fixed_dbeta_deg: match t.hold {
+            Hold::Fixed { dbeta } => Some(dbeta.to_degrees()),
+            Hold::Free { .. } => None,
         },
         initial_dbeta_deg: s.first().map(|x| x.dbeta.to_degrees()).unwrap_or(f64::NAN),
         samples: s.len(),
@@ -374,9 +375,9 @@ pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
         .collect();
     corners.dedup();
     for t in [&r.free, &r.fixed] {
-        let label = match t.mode {
-            Mode::Free => "free ".to_string(),
-            Mode::Fixed { dbeta } => format!("fixed at dbeta {:.2} deg", dbeta.to_degrees()),
+        let label = match t.hold {
+            Hold::Free { .. } => "free ".to_string(),
+            Hold::Fixed { dbeta } => format!("fixed at dbeta {:.2} deg", dbeta.to_degrees()),
         };
         out += &format!(
             "  {label}: {} steps ({} rejected), {} blade-element evaluations{}\n",
@@ -409,7 +410,7 @@ pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
                 s.status.as_str()
             );
         }
-        if let (Mode::Free, Some(s)) = (t.mode, t.samples.last()) {
+        if let (Hold::Free { .. }, Some(s)) = (t.hold, t.samples.last()) {
             if let Some((f, zeta)) = pitch_mode(m, s) {
                 out += &format!("    pitch mode at the end: {f:.1} Hz, damping ratio {zeta:.3}\n");
             }

@@ -1,8 +1,8 @@
 //! Throughput of the backends on a space's own work, for `freepitch bench`. Timings, not tests:
 //! nothing here asserts a speed.
 
-use super::backend::{Backend, Job};
 use super::space::Space;
+use crate::batch::backend::{Backend, BackendError, Job};
 use std::time::Instant;
 
 /// The space's jobs: every design free (trimmed), or every design's blade fixed at δβ = 0.
@@ -16,8 +16,8 @@ pub fn throughput(
     backend: &dyn Backend,
     jobs: &[Job],
     min_seconds: f64,
-) -> Result<(f64, u64, f64), String> {
-    let per_pass: u64 = jobs.iter().map(|j| j.speeds.len() as u64).sum();
+) -> Result<(f64, u64, f64), BackendError> {
+    let per_pass: u64 = jobs.iter().map(|j| j.points.len() as u64).sum();
     let t0 = Instant::now();
     let mut points = 0;
     loop {

@@ -5,14 +5,15 @@
 //! `pareto.csv` by design_id. Every number is printed round-trip exact, so the bytes depend only on the
 //! inputs: not on the thread count, the chunk size, the shard split or an interruption and `--resume`.
 
-pub mod backend;
 pub mod bench;
 pub mod merge;
 pub mod pareto;
 pub mod space;
 
 use crate::analyze::{push_point_fields, POINT_COLUMNS};
-use crate::batch::{rotor_speeds, BladeMode, PointResult};
+/// The backends live in the batch layer; this path is kept for callers written before it.
+pub use crate::batch::backend;
+use crate::batch::{Hold, OperatingPoint, PointResult};
 use crate::design::params::{self, Param};
 use crate::error::{Error, Result};
 use crate::metrics::{metrics, Metrics, METRIC_NAMES};
@@ -346,11 +347,9 @@ pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Re
 /// Solves one design of the space along its J grid (the rows `analyze SPACE --design-id` writes).
 pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<PointResult>) {
     let (job, pivot) = design_job(space, p, false);
-    let mut pts = backend::CpuBackend
-        .solve(std::slice::from_ref(&job))
-        .expect("the CPU path does not fail")
+    let pts = backend::CpuBackend
+        .solve_all(std::slice::from_ref(&job))
         .remove(0);
-    fix_j(&mut pts, &space.j);
     (pivot, pts)
 }
 
@@ -359,30 +358,25 @@ pub fn design_job(space: &Space, p: &DesignParams, fixed: bool) -> (Job, PivotGe
     let d = space.design(p);
     let prepared = d.prepare();
     let rpm = space.rpm_of(p);
-    let (_, nd) = rotor_speeds(rpm, prepared.blade.tip_radius);
-    let mode = if fixed {
-        BladeMode::Fixed { dbeta: 0.0 }
+    let tip_radius = prepared.blade.tip_radius;
+    let hold = if fixed {
+        Hold::TWIN
     } else {
-        BladeMode::free_between(d.stops_deg)
+        Hold::free_between(d.stops_deg)
     };
     let job = Job {
         blade: prepared.blade,
         fluid: space.base.fluid,
         rpm,
-        speeds: space.j.iter().map(|j| j * nd).collect(),
-        mode,
+        points: (space.j.iter())
+            .map(|&j| OperatingPoint::at_j(rpm, tip_radius, j))
+            .collect(),
+        hold,
     };
     (
         job,
         prepared.pivot.expect("space designs always have a pivot"),
     )
-}
-
-/// Report the J the space lists (V/(nD) can differ in the last bit).
-fn fix_j(pts: &mut [PointResult], js: &[f64]) {
-    for (p, j) in pts.iter_mut().zip(js) {
-        p.j = *j;
-    }
 }
 
 /// Rows of one design for `points.csv`.
@@ -622,7 +616,7 @@ pub fn run_sweep(
             let (next, done) = rayon::join(
                 || {
                     next.map(|ch| {
-                        let (results, failure) = solve_chunk(active, &ch, &space.j, obs);
+                        let (results, failure) = solve_chunk(active, &ch, obs);
                         (ch, results, failure)
                     })
                 },
@@ -684,20 +678,7 @@ pub fn run_sweep(
         "backend": backend.describe(),
         "backend_fallback": fallback,
         "chunk_designs": chunk,
-        "gpu": backend.gpu().map(|g| {
-            let t = g.timings();
-            serde_json::json!({
-                "adapter": g.adapter.name,
-                "driver": g.adapter.driver,
-                "wgpu_backend": g.adapter.backend,
-                "device_type": g.adapter.device_type,
-                "software_rasteriser": g.adapter.software,
-                "upload_s": t.upload_s,
-                "compute_s": t.compute_s,
-                "readback_s": t.readback_s,
-                "points": t.points,
-            })
-        }),
+        "gpu": backend.provenance(),
         "threads": rayon::current_num_threads(),
         "simd_kernel": crate::physics::lanes::kernel_name(),
         "designs_total": space.len(),
@@ -794,10 +775,9 @@ fn chunk_jobs(
 fn solve_chunk(
     active: &dyn Backend,
     ch: &ChunkJobs,
-    js: &[f64],
     obs: &dyn Observer,
 ) -> (Vec<Vec<PointResult>>, Option<String>) {
-    let (mut results, failure) = match active.solve(&ch.jobs) {
+    match active.solve(&ch.jobs) {
         Ok(r) => (r, None),
         Err(e) => {
             let msg = format!(
@@ -807,16 +787,9 @@ fn solve_chunk(
                 ch.hi
             );
             obs.notice(&msg);
-            let r = backend::CpuBackend
-                .solve(&ch.jobs)
-                .expect("the CPU path does not fail");
-            (r, Some(msg))
+            (backend::CpuBackend.solve_all(&ch.jobs), Some(msg))
         }
-    };
-    for r in results.iter_mut() {
-        fix_j(r, js);
     }
-    (results, failure)
 }
 
 /// What every chunk's formatting needs.

@@ -1,5 +1,9 @@
-//! Backend-neutral evaluation of operating points: one design's blade along a list of speeds, free
-//! (trimmed, warm-started along the list) or fixed. The sweep's backends call this per design.
+//! The batch layer, below sweep, mission, simulate and analyze: how a blade is held ([`Hold`]),
+//! operating points and their results, one design's blade solved along a list of points (free:
+//! trimmed, warm-started along the list; or fixed), and the backends that solve batches of such
+//! jobs ([`backend`]: the trait, the CPU path, typed errors, the choice between backends).
+
+pub mod backend;
 
 use crate::design::Fluid;
 use crate::physics::{
@@ -8,9 +12,9 @@ use crate::physics::{
 };
 use std::f64::consts::PI;
 
-/// How the blade is held.
+/// How the blade is held: the one name for it in every command.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum BladeMode {
+pub enum Hold {
     /// Free to pitch between stops [rad].
     Free {
         /// Lower stop [rad].
@@ -25,12 +29,51 @@ pub enum BladeMode {
     },
 }
 
-impl BladeMode {
+impl Hold {
     /// Free between a design's stops, given in degrees (`Design::stops_deg`).
     pub fn free_between(stops_deg: (f64, f64)) -> Self {
-        BladeMode::Free {
+        Hold::Free {
             stop_min: stops_deg.0.to_radians(),
             stop_max: stops_deg.1.to_radians(),
+        }
+    }
+    /// The fixed-pitch twin of a free blade: locked at δβ = 0.
+    pub const TWIN: Hold = Hold::Fixed { dbeta: 0.0 };
+    /// True for a free blade.
+    pub fn is_free(&self) -> bool {
+        matches!(self, Hold::Free { .. })
+    }
+    /// `free` or `fixed` (the CSV spelling).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Hold::Free { .. } => "free",
+            Hold::Fixed { .. } => "fixed",
+        }
+    }
+}
+
+/// An operating point of a rotor at a known rpm: the advance ratio and the flight speed, carried
+/// together so the J a caller asked for is the J reported (V/(nD) can differ in the last bit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatingPoint {
+    /// Advance ratio V/(nD).
+    pub j: f64,
+    /// Flight speed [m/s].
+    pub v: f64,
+}
+
+impl OperatingPoint {
+    /// The point at advance ratio `j` of a rotor of `tip_radius` [m] at `rpm`.
+    pub fn at_j(rpm: f64, tip_radius: f64, j: f64) -> Self {
+        let (_, nd) = rotor_speeds(rpm, tip_radius);
+        OperatingPoint { j, v: j * nd }
+    }
+    /// The point at flight speed `v` [m/s] (J = V/(nD)).
+    pub fn at_speed(rpm: f64, tip_radius: f64, v: f64) -> Self {
+        let n = rpm / 60.0;
+        OperatingPoint {
+            j: v / (n * (2.0 * tip_radius)),
+            v,
         }
     }
 }
@@ -90,12 +133,12 @@ pub fn condition<A>(blade: &Blade<A>, fluid: &Fluid, rpm: f64, v: f64) -> Condit
     }
 }
 
-/// Adds J and the coefficients to a solved point.
+/// Adds the operating point and the coefficients to a solved point.
 pub fn point_result(
     solved: &Solved,
     fluid: &Fluid,
     rpm: f64,
-    v: f64,
+    at: OperatingPoint,
     tip_radius: f64,
 ) -> PointResult {
     let n = rpm / 60.0;
@@ -103,8 +146,9 @@ pub fn point_result(
     let omega = 2.0 * PI * n;
     let l = solved.loads;
     let power = l.torque * omega;
+    let v = at.v;
     PointResult {
-        j: v / (n * d),
+        j: at.j,
         v,
         rpm,
         dbeta: solved.dbeta,
@@ -126,47 +170,63 @@ pub fn point_result(
     }
 }
 
-/// Solves `blade` at each speed of `speeds` [m/s] in order. A free blade starts from the previous
-/// points' δβ (0 for the first, or after a failed point), so the trim follows one branch.
+/// Solves `blade` at each speed of `speeds` [m/s] in order (J from each speed): [`solve_points`].
 pub fn solve_speeds<A: SectionModel>(
     blade: &Blade<A>,
     fluid: &Fluid,
     rpm: f64,
     speeds: &[f64],
-    mode: BladeMode,
+    hold: Hold,
+) -> Vec<PointResult> {
+    let points: Vec<OperatingPoint> = speeds
+        .iter()
+        .map(|&v| OperatingPoint::at_speed(rpm, blade.tip_radius, v))
+        .collect();
+    solve_points(blade, fluid, rpm, &points, hold)
+}
+
+/// Solves `blade` at each point in order. A free blade starts from the previous points' δβ (0 for
+/// the first, or after a failed point), so the trim follows one branch.
+pub fn solve_points<A: SectionModel>(
+    blade: &Blade<A>,
+    fluid: &Fluid,
+    rpm: f64,
+    points: &[OperatingPoint],
+    hold: Hold,
 ) -> Vec<PointResult> {
     // Every evaluation gives every section QPROP's own root (the one its ψ₀ leads to), so where a
     // section has several roots the loads at a given δβ are QPROP's whatever the trim evaluated
     // before: the GPU kernel, which solves each point on its own from δβ = 0, then trims the same
     // function of δβ. (Warm starts along the trim landed on other roots than QPROP's, depending on
     // the path: issue 4.)
-    solve_speeds_with(blade, fluid, rpm, speeds, mode, PsiCache::cold())
+    solve_points_with(blade, fluid, rpm, points, hold, PsiCache::cold())
 }
 
-/// [`solve_speeds`] with a given (cold) ψ cache: [`PsiCache::strictly_cold`] is the reference the
+/// [`solve_points`] with a given (cold) ψ cache: [`PsiCache::strictly_cold`] is the reference the
 /// anchored starts of [`PsiCache::cold`] are checked against.
-pub fn solve_speeds_with<A: SectionModel>(
+pub fn solve_points_with<A: SectionModel>(
     blade: &Blade<A>,
     fluid: &Fluid,
     rpm: f64,
-    speeds: &[f64],
-    mode: BladeMode,
+    points: &[OperatingPoint],
+    hold: Hold,
     mut cache: PsiCache,
 ) -> Vec<PointResult> {
-    let mut out = Vec::with_capacity(speeds.len());
+    let mut out = Vec::with_capacity(points.len());
     // Trim start: the previous point's δβ, extrapolated along V from the two before it when both
     // trimmed freely (a first-order predictor saves about one blade evaluation per point).
     let mut history: Vec<(f64, f64)> = Vec::new();
-    for &v in speeds {
+    for &at in points {
+        let v = at.v;
         let start = match history.as_slice() {
             [.., (v0, d0), (v1, d1)] if v1 != v0 => d1 + (d1 - d0) * (v - v1) / (v1 - v0),
             [.., (_, d1)] => *d1,
             [] => 0.0,
         };
         let c = condition(blade, fluid, rpm, v);
-        let solved = match mode {
-            BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
-            BladeMode::Free { stop_min, stop_max } => {
+        let solved = match hold {
+            Hold::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
+            Hold::Free { stop_min, stop_max } => {
                 let s = solve_trim(
                     blade,
                     &c,
@@ -182,7 +242,7 @@ pub fn solve_speeds_with<A: SectionModel>(
                 s
             }
         };
-        out.push(point_result(&solved, fluid, rpm, v, blade.tip_radius));
+        out.push(point_result(&solved, fluid, rpm, at, blade.tip_radius));
     }
     out
 }
