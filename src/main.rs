@@ -553,6 +553,8 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         distributions: a.distributions,
     };
     let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
+    // The figures are the report layer's, drawn from the finished files.
+    freepitch::plot::write_sweep_figures(&out, &space.name)?;
     if let Some(b) = &observer.0 {
         b.finish_and_clear();
     }
@@ -706,6 +708,8 @@ fn run_report(a: ReportArgs) -> anyhow::Result<()> {
 
 fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     let n = merge(&a.dirs, &a.out)?;
+    let name = (a.out.file_name()).map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    freepitch::plot::write_sweep_figures(&a.out, &name)?;
     println!(
         "merged {} shards, {n} designs, into {}",
         a.dirs.len(),

@@ -12,7 +12,7 @@
 // them to the nearest f64), so they can be checked against the source.
 #![allow(clippy::excessive_precision)]
 
-use super::real::{Mask, Real};
+use super::real::{Lanes, Mask, Real};
 use std::marker::PhantomData;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -749,6 +749,23 @@ fn atan2<K: Kernel>(y: F64x8<K>, x: F64x8<K>) -> F64x8<K> {
     let angle = F64x8::select(origin, F64x8::select(x_neg, F64x8::cst(PI), zero), angle);
     let y_neg = y.sign_negative();
     F64x8::select(y_neg, -angle, angle)
+}
+
+// Here rather than beside the trait so that real.rs does not depend on this module.
+impl<K: Kernel> Lanes for F64x8<K> {
+    const COUNT: usize = LANES;
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn mask_lane(m: M8<K>, i: usize) -> bool {
+        m.get(i)
+    }
+    #[inline(always)]
+    fn mask_splat(b: bool) -> M8<K> {
+        M8::splat(b)
+    }
 }
 
 /// Arc tangent.

@@ -1,13 +1,12 @@
 //! A minimal scalar abstraction so the section physics is written once and evaluated in plain `f64`
 //! (the fast path), in forward-mode dual numbers (exact derivatives for the Newton solves and for
-//! dM/dδβ, which a finite difference would only approximate), or on a [`F64x8`] of eight sections at
+//! dM/dδβ, which a finite difference would only approximate), or on a [`F64x8`](super::lanes::F64x8) of eight sections at
 //! once (the batched solve, [`super::lanes`]). Branches of the physics are lane-wise selects, so the
 //! same code serves one section or eight.
 
-use super::lanes::{F64x8, Kernel, LANES, M8};
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Lane-wise booleans: `bool` for one section, [`M8`] for eight.
+/// Lane-wise booleans: `bool` for one section, [`M8`](super::lanes::M8) for eight.
 pub trait Mask:
     Copy + std::fmt::Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
 {
@@ -22,7 +21,7 @@ impl Mask for bool {
     }
 }
 
-/// Scalar used by the physics kernels: `f64`, [`F64x8`], or a [`Dual`] number over either.
+/// Scalar used by the physics kernels: `f64`, [`F64x8`](super::lanes::F64x8), or a [`Dual`] number over either.
 pub trait Real:
     Copy
     + std::fmt::Debug
@@ -32,7 +31,7 @@ pub trait Real:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
-    /// The value type without derivatives (`f64` or [`F64x8`]): what panel constants are made of.
+    /// The value type without derivatives (`f64` or [`F64x8`](super::lanes::F64x8)): what panel constants are made of.
     type Base: Real<Base = Self::Base, Mask = Self::Mask>;
     /// Lane-wise booleans of the value.
     type Mask: Mask;
@@ -202,7 +201,7 @@ impl Real for f64 {
     }
 }
 
-/// Forward-mode dual number with `N` derivative directions over `f64` or [`F64x8`].
+/// Forward-mode dual number with `N` derivative directions over `f64` or [`F64x8`](super::lanes::F64x8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dual<const N: usize, S = f64> {
     /// Value.
@@ -396,7 +395,7 @@ impl<const N: usize, S: Real<Base = S>> Real for Dual<N, S> {
     }
 }
 
-/// A value type of one or more lanes (`f64`: one; [`F64x8`]: eight) and access to each lane.
+/// A value type of one or more lanes (`f64`: one; [`F64x8`](super::lanes::F64x8): eight) and access to each lane.
 pub trait Lanes: Real<Base = Self> {
     /// Number of lanes.
     const COUNT: usize;
@@ -421,22 +420,6 @@ impl Lanes for f64 {
     #[inline(always)]
     fn mask_splat(b: bool) -> bool {
         b
-    }
-}
-
-impl<K: Kernel> Lanes for F64x8<K> {
-    const COUNT: usize = LANES;
-    #[inline(always)]
-    fn lane(self, i: usize) -> f64 {
-        self.0[i]
-    }
-    #[inline(always)]
-    fn mask_lane(m: M8<K>, i: usize) -> bool {
-        m.get(i)
-    }
-    #[inline(always)]
-    fn mask_splat(b: bool) -> M8<K> {
-        M8::splat(b)
     }
 }
 

@@ -4,8 +4,8 @@
 //! cell. A prediction contracts one axis at a time with that axis's interpolation weights, so it costs
 //! O(cells · K) whatever the dimension.
 
+use super::dimension::Dimension;
 use super::interp::{Interp1, Kind};
-use super::surrogate::Dimension;
 use rayon::prelude::*;
 
 pub(crate) struct Grid {

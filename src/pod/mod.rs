@@ -33,6 +33,7 @@
 //! The file formats and options are described in `docs/pod.md`.
 
 mod basis;
+mod dimension;
 mod grid;
 pub mod integrated;
 mod interp;

@@ -16,8 +16,8 @@
 //! that a fit through the [`NEIGHBOURS`] nearest configurations serves each query (O(m) search plus a
 //! small dense solve), widened while those neighbours lie on a hyperplane.
 
+use super::dimension::Dimension;
 use super::snapshots::Snapshots;
-use super::surrogate::Dimension;
 use crate::error::{Error, Result};
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, MatRef};

@@ -6,6 +6,7 @@
 //! the coefficients are interpolated by tensor-product not-a-knot cubic splines (or linear), one axis at a
 //! time; otherwise by radial basis functions (see `rbf`). `Auto` takes the grid when there is one.
 
+pub use super::dimension::{Constant, Dimension};
 use super::grid::Grid;
 use super::interp::Kind;
 use super::rbf::Rbf;
@@ -41,34 +42,6 @@ impl std::str::FromStr for SurrogateChoice {
             ))),
         }
     }
-}
-
-/// One parameter that varies: its range and levels.
-#[derive(Clone, Debug, Serialize)]
-pub struct Dimension {
-    /// Parameter name.
-    pub param: String,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-    /// Number of distinct values (levels).
-    pub levels: usize,
-    #[serde(skip)]
-    pub(crate) index: usize,
-    #[serde(skip)]
-    pub(crate) level_values: Vec<f64>,
-    #[serde(skip)]
-    pub(crate) level_of: Vec<usize>,
-}
-
-/// A parameter with one value in every configuration.
-#[derive(Clone, Debug, Serialize)]
-pub struct Constant {
-    /// Parameter name.
-    pub param: String,
-    /// Its value.
-    pub value: f64,
 }
 
 /// What the surrogate is, as recorded in `surrogate.json`.

@@ -195,11 +195,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         }
     }
     write_ranked(out, &records, first.resolution)?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    crate::plot::write_sweep_figures(out, &name)?;
     let run = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),

@@ -1,0 +1,202 @@
+//! The sweep's columns: parameter and geometry columns from the parameter table, the rows of
+//! `points.csv`, `fixed_points.csv` and `designs.csv`, and the spanwise distribution files.
+
+use super::*;
+
+/// Reads one quantity off a panel of the radial dump.
+pub type SectionValue = fn(&crate::physics::SectionRecord) -> f64;
+
+/// The spanwise quantities `--distributions` writes, one file each, and how to read them off a panel.
+pub const DISTRIBUTIONS: [(&str, SectionValue); 5] = [
+    ("cl", |r| r.cl),
+    ("alpha_deg", |r| r.alpha.to_degrees()),
+    ("dT_dr_N_per_m", |r| r.dt_dr),
+    ("dQ_dr_N", |r| r.dq_dr),
+    ("dM_dr_N", |r| r.dm_dr),
+];
+
+/// Header of a distribution file: a text case id (so POD skips it), the space's varying axes and J
+/// (the `--params` of `freepitch pod`), then one column per panel named by its r/R.
+pub(super) fn distribution_header(
+    space: &Space,
+    blade: &crate::physics::Blade<crate::physics::Airfoil>,
+) -> String {
+    let mut h = vec!["case".to_string()];
+    h.extend(varying_axes(space).iter().map(|p| p.spec().key.to_string()));
+    h.push("J".into());
+    h.extend(
+        blade
+            .panels
+            .iter()
+            .map(|p| format!("rR{:.4}", p.r / blade.tip_radius)),
+    );
+    h.join(",")
+}
+
+/// `panel_widths.csv`: the integration weights of the distribution columns (dr [m] of each panel), for
+/// `freepitch pod --weights`. Written when every design of the space has the same panels (no
+/// diameter axis); otherwise the widths differ per geometry and the file is not written.
+pub(super) fn write_panel_widths(
+    space: &Space,
+    dir: &Path,
+    blade: &crate::physics::Blade<crate::physics::Airfoil>,
+) -> Result<()> {
+    let path = dir.join("panel_widths.csv");
+    if space.axis(Param::Diameter).is_some_and(|a| a.varies()) {
+        let _ = std::fs::remove_file(&path);
+        return Ok(());
+    }
+    let header: Vec<String> = blade
+        .panels
+        .iter()
+        .map(|p| format!("rR{:.4}", p.r / blade.tip_radius))
+        .collect();
+    let row: Vec<String> = blade.panels.iter().map(|p| fmt_f64(p.dr)).collect();
+    write_atomic(&path, &format!("{}\n{}\n", header.join(","), row.join(",")))
+}
+
+/// The parameters the space varies, in grid order (the parameters a surrogate interpolates over).
+pub fn varying_axes(space: &Space) -> Vec<Param> {
+    space
+        .axes
+        .iter()
+        .filter(|a| a.varies())
+        .map(|a| a.param)
+        .collect()
+}
+
+/// The parameter columns shared by `points.csv` and `designs.csv`: the ids, then every parameter.
+pub fn param_columns() -> String {
+    format!("design_id,geometry_id,{}", params::columns(false))
+}
+
+/// Geometry columns of `fixed_points.csv`: the geometry id, then the geometry parameters.
+pub fn geometry_columns() -> String {
+    format!("geometry_id,{}", params::columns(true))
+}
+
+/// Appends the [`param_columns`] fields of a design to `out`.
+pub(super) fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
+    use std::fmt::Write;
+    write!(out, "{},{}", p.design_id, p.geometry_id).expect("writing into a String does not fail");
+    for spec in &params::PARAMS {
+        out.push(',');
+        push_f64(out, p.values.written(spec, pivot));
+    }
+}
+
+/// Appends the [`geometry_columns`] fields of a design to `out`.
+pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
+    use std::fmt::Write;
+    write!(out, "{}", p.geometry_id).expect("writing into a String does not fail");
+    for spec in params::PARAMS.iter().filter(|s| s.changes_geometry) {
+        out.push(',');
+        push_f64(out, p.values.value(spec.param));
+    }
+}
+
+/// Header of `designs.csv`.
+pub fn designs_header() -> String {
+    let mut h = vec![param_columns(), "pivot_x_m,mean_chord_m,rpm".into()];
+    h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
+    h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
+    h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
+    h.push("pareto_rank,crowding".into());
+    h.join(",")
+}
+
+/// Header of `points.csv`.
+pub fn points_header() -> String {
+    format!("{},{POINT_COLUMNS}", param_columns())
+}
+
+pub(super) fn design_row(
+    p: &DesignParams,
+    pivot: &PivotGeometry,
+    rpm: f64,
+    free: &Metrics,
+    fixed: &Metrics,
+) -> String {
+    let mut row = String::with_capacity(512);
+    push_param_fields(p, pivot, &mut row);
+    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm]
+        .into_iter()
+        .chain(free.values())
+        .chain(fixed.values())
+        .chain([
+            free.envelope_width_j - fixed.envelope_width_j,
+            free.eta_peak - fixed.eta_peak,
+            free.j_windmill - fixed.j_windmill,
+        ]);
+    for x in numbers {
+        row.push(',');
+        push_f64(&mut row, x);
+    }
+    row
+}
+
+/// Rows of one design for `points.csv`.
+pub fn design_point_rows(
+    p: &DesignParams,
+    pivot: &PivotGeometry,
+    pts: &[PointResult],
+    out: &mut String,
+) {
+    let mut prefix = String::with_capacity(160);
+    push_param_fields(p, pivot, &mut prefix);
+    prefix.push(',');
+    push_prefixed_rows(&prefix, pts, out);
+}
+
+/// One row per point: `prefix` (ending in a comma), then the point's [`POINT_COLUMNS`] fields.
+pub(super) fn push_prefixed_rows(prefix: &str, pts: &[PointResult], out: &mut String) {
+    out.reserve(pts.len() * (prefix.len() + 200));
+    for pt in pts {
+        out.push_str(prefix);
+        push_point_fields(pt, out);
+        out.push('\n');
+    }
+}
+
+/// The distribution rows of one chunk's free points, one text per quantity of [`DISTRIBUTIONS`]: each
+/// point's sections evaluated exactly at its roots (as `analyze --sections`).
+pub(super) fn distribution_rows(
+    space: &Space,
+    params: &[DesignParams],
+    jobs: &[Job],
+    results: &[Vec<PointResult>],
+) -> Vec<String> {
+    use rayon::prelude::*;
+    let axes = varying_axes(space);
+    let per_design: Vec<Vec<String>> = params
+        .par_iter()
+        .zip(jobs.par_iter().zip(results.par_iter()))
+        .map(|(p, (job, pts))| {
+            let mut texts = vec![String::new(); DISTRIBUTIONS.len()];
+            let mut rec = Vec::new();
+            for pt in pts {
+                let c = crate::batch::condition(&job.blade, &job.fluid, job.rpm, pt.v);
+                job.blade.loads(&c, pt.dbeta, None, false, Some(&mut rec));
+                let mut prefix = format!("d{}-J{}", p.design_id, fmt_f64(pt.j));
+                for &k in &axes {
+                    prefix.push(',');
+                    prefix.push_str(&fmt_f64(p.values.value(k)));
+                }
+                prefix.push(',');
+                prefix.push_str(&fmt_f64(pt.j));
+                for (t, (_, get)) in texts.iter_mut().zip(DISTRIBUTIONS.iter()) {
+                    t.push_str(&prefix);
+                    for r in &rec {
+                        t.push(',');
+                        t.push_str(&fmt_f64(get(r)));
+                    }
+                    t.push('\n');
+                }
+            }
+            texts
+        })
+        .collect();
+    (0..DISTRIBUTIONS.len())
+        .map(|k| per_design.iter().map(|t| t[k].as_str()).collect())
+        .collect()
+}

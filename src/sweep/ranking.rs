@@ -1,0 +1,112 @@
+//! Ranking: design records with their objective values, rounded to the ranking resolution, sorted
+//! into fronts (NSGA-II, [`super::pareto`]) and written as `designs.csv` and `pareto.csv`.
+
+use super::*;
+
+/// A design row without its rank, and its objective values (maximised).
+#[derive(Clone, Debug)]
+pub struct DesignRecord {
+    /// The row up to (not including) `pareto_rank`.
+    pub row: String,
+    /// Objective values, negated where minimised.
+    pub objectives: Vec<f64>,
+}
+
+/// Column indexes of the objectives in a `designs.csv` header.
+pub fn objective_indexes(header: &str, objectives: &[Objective]) -> Result<Vec<(usize, bool)>> {
+    let cols: Vec<&str> = header.split(',').collect();
+    objectives
+        .iter()
+        .map(|o| {
+            cols.iter()
+                .position(|c| *c == o.column)
+                .map(|i| (i, o.maximise))
+                .ok_or_else(|| {
+                    Error::invalid(format!(
+                        "objective column '{}' is not in designs.csv",
+                        o.column
+                    ))
+                })
+        })
+        .collect()
+}
+
+/// Parses the objective values out of a design row.
+pub fn record_from_row(
+    row: String,
+    idx: &[(usize, bool)],
+    path: &Path,
+    line: usize,
+) -> Result<DesignRecord> {
+    let fields: Vec<&str> = row.split(',').collect();
+    let objectives = idx
+        .iter()
+        .map(|&(i, max)| {
+            let v: f64 = fields.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
+                Error::parse(
+                    path,
+                    line,
+                    format!("column {} is missing or not a number", i + 1),
+                )
+            })?;
+            Ok(if max { v } else { -v })
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(DesignRecord { row, objectives })
+}
+
+/// Objective values rounded to `resolution` of each objective's range over the records, so designs
+/// that differ only by round-off (a pitch offset that the free blade trims away, f32 against f64)
+/// tie instead of dominating each other by the last bit.
+pub fn quantize(records: &[DesignRecord], resolution: f64) -> Vec<Vec<f64>> {
+    let m = records.first().map_or(0, |r| r.objectives.len());
+    let mut lo = vec![f64::INFINITY; m];
+    let mut hi = vec![f64::NEG_INFINITY; m];
+    for r in records {
+        for (k, &x) in r.objectives.iter().enumerate() {
+            lo[k] = lo[k].min(x);
+            hi[k] = hi[k].max(x);
+        }
+    }
+    records
+        .iter()
+        .map(|r| {
+            r.objectives
+                .iter()
+                .enumerate()
+                .map(|(k, &x)| {
+                    let span = hi[k] - lo[k];
+                    if resolution > 0.0 && span > 0.0 {
+                        ((x - lo[k]) / (span * resolution)).round()
+                    } else {
+                        x
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Ranks the records and writes `designs.csv` and `pareto.csv` into `dir`. Returns rank-1 indices.
+pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Result<Vec<usize>> {
+    let objs = quantize(records, resolution);
+    let (rank, crowd) = pareto::rank(&objs);
+    let header = designs_header();
+    // Streamed: a big sweep's designs.csv need not fit in memory twice.
+    let mut all = crate::output::AtomicFile::create(&dir.join("designs.csv"))?;
+    let mut front = crate::output::AtomicFile::create(&dir.join("pareto.csv"))?;
+    all.line(&header)?;
+    front.line(&header)?;
+    let mut pareto_ids = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        let line = format!("{},{},{}", r.row, rank[i], fmt_f64(crowd[i]));
+        if rank[i] == 1 {
+            front.line(&line)?;
+            pareto_ids.push(i);
+        }
+        all.line(&line)?;
+    }
+    all.commit()?;
+    front.commit()?;
+    Ok(pareto_ids)
+}
