@@ -66,7 +66,9 @@ fn sbatch(dir: &Path, space: &str, array: Option<&str>) -> String {
         .to_string()
 }
 
-fn wait_for(job: &str, limit: Duration) {
+/// Waits until `job` has left the queue and every shard of `dir` (0..tasks) has its run.json (a
+/// requeued task can be briefly absent from squeue while Slurm requeues it).
+fn wait_for(job: &str, dir: &Path, tasks: usize, limit: Duration) {
     let t0 = Instant::now();
     loop {
         let o = Command::new("squeue")
@@ -74,12 +76,14 @@ fn wait_for(job: &str, limit: Duration) {
             .output()
             .unwrap();
         let s = String::from_utf8_lossy(&o.stdout).trim().to_string();
-        if s.is_empty() {
+        let done = (0..tasks).all(|k| dir.join(format!("shards/{k}/run.json")).exists());
+        if s.is_empty() && done {
             return;
         }
         assert!(
             t0.elapsed() < limit,
-            "job {job} still queued after {limit:?}: {s}"
+            "job {job} not done after {limit:?}: squeue '{s}'; logs:\n{}",
+            log_of(dir)
         );
         std::thread::sleep(Duration::from_millis(200));
     }
@@ -160,7 +164,7 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
     std::fs::write(dir.join("job.sh"), &script).unwrap();
     let shipped = format!("{ROOT}/designs/heinzen-graupner-10x8.space.toml");
     let job = sbatch(dir, &shipped, None);
-    wait_for(&job, Duration::from_secs(300));
+    wait_for(&job, dir, 4, Duration::from_secs(300));
     merge_and_compare(dir, &shipped, 4);
 
     // 2. A longer array of 2; task 0 is requeued (killed) once it has recorded a chunk.
@@ -216,10 +220,10 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
         "scontrol update: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    wait_for(&job, Duration::from_secs(600));
-    let run: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("shards/0/run.json")).unwrap())
-            .unwrap();
+    wait_for(&job, dir, 2, Duration::from_secs(600));
+    let text = std::fs::read_to_string(dir.join("shards/0/run.json"))
+        .unwrap_or_else(|e| panic!("shards/0/run.json: {e}; task logs:\n{}", log_of(dir)));
+    let run: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert!(
         run["resumed_chunks"].as_u64().unwrap_or(0) > 0,
         "the requeued task started afresh instead of resuming: {run}"
