@@ -334,93 +334,29 @@ impl GpuContext {
     }
 
     /// Solves the jobs on the GPU; an error (device lost, out of memory, a limit) leaves nothing
-    /// half-done: the caller can redo the jobs on the CPU.
+    /// half-done: the caller can redo the jobs on the CPU. Pack, split to the binding limit,
+    /// upload, dispatch, read back, decode.
     pub fn solve_jobs(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
         if self.lost.load(Ordering::SeqCst) {
             return Err(BackendError::DeviceLost);
         }
         let t0 = Instant::now();
-        let mut panels = Vec::new();
-        let mut designs = Vec::with_capacity(jobs.len());
-        let mut points = Vec::new();
-        let mut polars = PolarPack::default();
-        for (k, j) in jobs.iter().enumerate() {
-            let (mode, dbeta_fixed, stop_min, stop_max) = match j.hold {
-                Hold::Free { stop_min, stop_max } => (MODE_FREE, 0.0, stop_min, stop_max),
-                Hold::Fixed { dbeta } => (MODE_FIXED, dbeta, 0.0, 0.0),
-            };
-            designs.push(DesignGpu {
-                rho: j.fluid.rho as f32,
-                mu: j.fluid.mu as f32,
-                speed_of_sound: j.fluid.speed_of_sound as f32,
-                blades: j.blade.blades as f32,
-                tip_radius: j.blade.tip_radius as f32,
-                omega: (j.rpm * std::f64::consts::PI / 30.0) as f32,
-                stop_min: stop_min as f32,
-                stop_max: stop_max as f32,
-                dbeta_fixed: dbeta_fixed as f32,
-                mode,
-                panel_offset: panels.len() as u32,
-                n_panels: j.blade.panels.len() as u32,
-                point_offset: points.len() as u32,
-                n_points: j.points.len() as u32,
-                _pad0: 0,
-                _pad1: 0,
-            });
-            for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
-                let mut g = PanelGpu {
-                    r: p.r as f32,
-                    dr: p.dr as f32,
-                    chord: p.chord as f32,
-                    beta: p.beta as f32,
-                    arm: p.arm as f32,
-                    alpha0: a.alpha_zero_lift() as f32,
-                    ..PanelGpu::zeroed()
-                };
-                match a {
-                    Airfoil::Linear(a) => {
-                        g.kind = KIND_LINEAR;
-                        g.cl0 = a.cl0 as f32;
-                        g.cla = a.cla as f32;
-                        g.clmin = a.clmin as f32;
-                        g.clmax = a.clmax as f32;
-                        g.cd0 = a.cd0 as f32;
-                        g.cd2u = a.cd2u as f32;
-                        g.cd2l = a.cd2l as f32;
-                        g.clcd0 = a.clcd0 as f32;
-                        g.reref = a.reref as f32;
-                        g.reexp = a.reexp as f32;
-                        g.cm0 = a.cm0 as f32;
-                    }
-                    Airfoil::Table(t) => {
-                        g.kind = KIND_TABLE;
-                        let mut block = |p| polars.block(p).map_err(BackendError::OverLimit);
-                        (g.inner_offset, g.inner_n_re) = block(&t.inner)?;
-                        (g.outer_offset, g.outer_n_re) = block(&t.outer)?;
-                        g.outer_weight = t.outer_weight as f32;
-                        g.cm0 = t.cm_offset as f32;
-                    }
-                }
-                panels.push(g);
-            }
-            points.extend(j.points.iter().map(|at| PointGpu {
-                design: k as u32,
-                v: at.v as f32,
-            }));
-        }
-        if points.is_empty() {
+        let mut packed = pack(jobs)?;
+        if packed.points.is_empty() {
             return Ok(jobs.iter().map(|_| Vec::new()).collect());
         }
         // A binding may not be empty: a dispatch without tables binds one zero.
-        let has_tables = !polars.tables.is_empty();
+        let has_tables = !packed.polars.tables.is_empty();
         if !has_tables {
-            polars.tables.push([0.0; 4]);
+            packed.polars.tables.push([0.0; 4]);
         }
+        let (panels, designs, points) = (&packed.panels, &packed.designs, &packed.points);
+        let tables = &packed.polars.tables;
         let bytes = [
             std::mem::size_of_val(panels.as_slice()) as u64,
             std::mem::size_of_val(designs.as_slice()) as u64,
             std::mem::size_of_val(points.as_slice()) as u64,
-            std::mem::size_of_val(polars.tables.as_slice()) as u64,
+            std::mem::size_of_val(tables.as_slice()) as u64,
         ];
         let out_bytes = (points.len() * std::mem::size_of::<PointOutGpu>()) as u64;
         let largest = bytes.iter().chain([&out_bytes]).copied().max().unwrap_or(0);
@@ -445,14 +381,33 @@ impl GpuContext {
         let guard = self.ensure_buffers(bytes, points.len() as u64);
         let buf = guard.as_ref().expect("buffers made");
         self.queue
-            .write_buffer(&buf.panels, 0, bytemuck::cast_slice(&panels));
+            .write_buffer(&buf.panels, 0, bytemuck::cast_slice(panels));
         self.queue
-            .write_buffer(&buf.designs, 0, bytemuck::cast_slice(&designs));
+            .write_buffer(&buf.designs, 0, bytemuck::cast_slice(designs));
         self.queue
-            .write_buffer(&buf.points, 0, bytemuck::cast_slice(&points));
+            .write_buffer(&buf.points, 0, bytemuck::cast_slice(points));
         self.queue
-            .write_buffer(&buf.tables, 0, bytemuck::cast_slice(&polars.tables));
-        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            .write_buffer(&buf.tables, 0, bytemuck::cast_slice(tables));
+        let bind = self.bind_group(buf);
+        let t_upload = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        self.dispatch(pipeline, &bind, jobs, points.len(), has_tables)?;
+        let t_compute = t1.elapsed().as_secs_f64();
+        let t2 = Instant::now();
+        let raw = self.read_back(buf, out_bytes, scope, scope_v)?;
+        drop(guard);
+        let out = decode(jobs, &raw);
+        let mut t = self.timings.lock().expect("timings lock");
+        t.upload_s += t_upload;
+        t.compute_s += t_compute;
+        t.readback_s += t2.elapsed().as_secs_f64();
+        t.points += points.len() as u64;
+        Ok(out)
+    }
+
+    /// The bind group of a dispatch: the parameters and the five storage buffers.
+    fn bind_group(&self, buf: &Buffers) -> wgpu::BindGroup {
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trim"),
             layout: &self.layout,
             entries: &[
@@ -481,20 +436,29 @@ impl GpuContext {
                     resource: buf.tables.as_entire_binding(),
                 },
             ],
-        });
-        let t_upload = t0.elapsed().as_secs_f64();
-        // Dispatches of at most MAX_POINTS_PER_DISPATCH points; the host packs and queues the next
-        // while the GPU runs the previous (wgpu's single queue runs copies and compute in order).
-        // With tables, one dispatch per J, one invocation per design, each trim starting from the
-        // design's previous points as the CPU path does (a table's moment curve can hold several
-        // stable trims: the one continuous in J is taken). A loop over J inside the kernel would
-        // run into lavapipe's cap on an invocation's loop iterations.
+        })
+    }
+
+    /// Queues the dispatches and waits for them: at most MAX_POINTS_PER_DISPATCH points each; the
+    /// host packs and queues the next while the GPU runs the previous (wgpu's single queue runs
+    /// copies and compute in order). With tables, one dispatch per J, one invocation per design,
+    /// each trim starting from the design's previous points as the CPU path does (a table's moment
+    /// curve can hold several stable trims: the one continuous in J is taken). A loop over J inside
+    /// the kernel would run into lavapipe's cap on an invocation's loop iterations.
+    fn dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+        jobs: &[Job],
+        n_points: usize,
+        has_tables: bool,
+    ) -> Result<(), BackendError> {
         let per_design = has_tables;
         let (items, steps) = if per_design {
             let longest = jobs.iter().map(|j| j.points.len()).max().unwrap_or(0);
             (jobs.len(), longest)
         } else {
-            (points.len(), 1)
+            (n_points, 1)
         };
         let mut dispatches = Vec::new();
         for j_index in 0..steps {
@@ -505,7 +469,6 @@ impl GpuContext {
                 offset += n;
             }
         }
-        let t1 = Instant::now();
         for (j_index, offset, n) in dispatches {
             let groups = (n as u32).div_ceil(WORKGROUP);
             let (gx, gy) = if groups <= 65_535 {
@@ -536,7 +499,7 @@ impl GpuContext {
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bind, &[]);
+                pass.set_bind_group(0, bind, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
             self.queue.submit([enc.finish()]);
@@ -544,8 +507,18 @@ impl GpuContext {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| BackendError::Failed(format!("GPU compute failed: {e}")))?;
-        let t_compute = t1.elapsed().as_secs_f64();
-        let t2 = Instant::now();
+        Ok(())
+    }
+
+    /// Copies the results to the staging buffer, maps and unpacks them, after checking the error
+    /// scopes and the device.
+    fn read_back(
+        &self,
+        buf: &Buffers,
+        out_bytes: u64,
+        scope: wgpu::ErrorScopeGuard,
+        scope_v: wgpu::ErrorScopeGuard,
+    ) -> Result<Vec<PointOutGpu>, BackendError> {
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -586,51 +559,150 @@ impl GpuContext {
             bytemuck::cast_slice(&view).to_vec()
         };
         buf.staging.unmap();
-        drop(guard);
-        let mut out = Vec::with_capacity(jobs.len());
-        let mut k = 0;
-        for j in jobs {
-            let mut pts = Vec::with_capacity(j.points.len());
-            for &at in &j.points {
-                let r = raw[k];
-                k += 1;
-                let status = match r.status {
-                    0 => PointStatus::Ok,
-                    1 => PointStatus::StopMin,
-                    2 => PointStatus::StopMax,
-                    3 => PointStatus::ReversedFlow,
-                    _ => PointStatus::NotConverged,
-                };
-                let solved = Solved {
-                    dbeta: r.dbeta as f64,
-                    loads: Loads {
-                        thrust: r.thrust as f64,
-                        torque: r.torque as f64,
-                        moment: r.moment as f64,
-                        dmoment_ddbeta: r.dmoment as f64,
-                        reversed_sections: r.reversed,
-                        ..Loads::default()
-                    },
-                    status,
-                    evaluations: r.evaluations,
-                };
-                pts.push(point_result(
-                    &solved,
-                    &j.fluid,
-                    j.rpm,
-                    at,
-                    j.blade.tip_radius,
-                ));
-            }
-            out.push(pts);
-        }
-        let mut t = self.timings.lock().expect("timings lock");
-        t.upload_s += t_upload;
-        t.compute_s += t_compute;
-        t.readback_s += t2.elapsed().as_secs_f64();
-        t.points += points.len() as u64;
-        Ok(out)
+        Ok(raw)
     }
+}
+
+/// The jobs as the kernel's structs: panels, designs, points, and the polars' tables.
+struct Packed {
+    panels: Vec<PanelGpu>,
+    designs: Vec<DesignGpu>,
+    points: Vec<PointGpu>,
+    polars: PolarPack,
+}
+
+/// Packs the jobs: each job's design record, its panels (polars packed once), its points.
+fn pack(jobs: &[Job]) -> Result<Packed, BackendError> {
+    let mut panels = Vec::new();
+    let mut designs = Vec::with_capacity(jobs.len());
+    let mut points = Vec::new();
+    let mut polars = PolarPack::default();
+    for (k, j) in jobs.iter().enumerate() {
+        designs.push(design_gpu(j, panels.len(), points.len()));
+        for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
+            panels.push(panel_gpu(p, a, &mut polars)?);
+        }
+        points.extend(j.points.iter().map(|at| PointGpu {
+            design: k as u32,
+            v: at.v as f32,
+        }));
+    }
+    Ok(Packed {
+        panels,
+        designs,
+        points,
+        polars,
+    })
+}
+
+/// A job's design record: air, rotor, how the blade is held, where its panels and points are.
+fn design_gpu(j: &Job, panel_offset: usize, point_offset: usize) -> DesignGpu {
+    let (mode, dbeta_fixed, stop_min, stop_max) = match j.hold {
+        Hold::Free { stop_min, stop_max } => (MODE_FREE, 0.0, stop_min, stop_max),
+        Hold::Fixed { dbeta } => (MODE_FIXED, dbeta, 0.0, 0.0),
+    };
+    DesignGpu {
+        rho: j.fluid.rho as f32,
+        mu: j.fluid.mu as f32,
+        speed_of_sound: j.fluid.speed_of_sound as f32,
+        blades: j.blade.blades as f32,
+        tip_radius: j.blade.tip_radius as f32,
+        omega: (j.rpm * std::f64::consts::PI / 30.0) as f32,
+        stop_min: stop_min as f32,
+        stop_max: stop_max as f32,
+        dbeta_fixed: dbeta_fixed as f32,
+        mode,
+        panel_offset: panel_offset as u32,
+        n_panels: j.blade.panels.len() as u32,
+        point_offset: point_offset as u32,
+        n_points: j.points.len() as u32,
+        _pad0: 0,
+        _pad1: 0,
+    }
+}
+
+/// One panel with its section model (linear constants, or its two stations' table blocks).
+fn panel_gpu(
+    p: &crate::physics::Panel,
+    a: &Airfoil,
+    polars: &mut PolarPack,
+) -> Result<PanelGpu, BackendError> {
+    let mut g = PanelGpu {
+        r: p.r as f32,
+        dr: p.dr as f32,
+        chord: p.chord as f32,
+        beta: p.beta as f32,
+        arm: p.arm as f32,
+        alpha0: a.alpha_zero_lift() as f32,
+        ..PanelGpu::zeroed()
+    };
+    match a {
+        Airfoil::Linear(a) => {
+            g.kind = KIND_LINEAR;
+            g.cl0 = a.cl0 as f32;
+            g.cla = a.cla as f32;
+            g.clmin = a.clmin as f32;
+            g.clmax = a.clmax as f32;
+            g.cd0 = a.cd0 as f32;
+            g.cd2u = a.cd2u as f32;
+            g.cd2l = a.cd2l as f32;
+            g.clcd0 = a.clcd0 as f32;
+            g.reref = a.reref as f32;
+            g.reexp = a.reexp as f32;
+            g.cm0 = a.cm0 as f32;
+        }
+        Airfoil::Table(t) => {
+            g.kind = KIND_TABLE;
+            let mut block = |p| polars.block(p).map_err(BackendError::OverLimit);
+            (g.inner_offset, g.inner_n_re) = block(&t.inner)?;
+            (g.outer_offset, g.outer_n_re) = block(&t.outer)?;
+            g.outer_weight = t.outer_weight as f32;
+            g.cm0 = t.cm_offset as f32;
+        }
+    }
+    Ok(g)
+}
+
+/// The results per job, in job order, with each job's operating points.
+fn decode(jobs: &[Job], raw: &[PointOutGpu]) -> Vec<Vec<PointResult>> {
+    let mut out = Vec::with_capacity(jobs.len());
+    let mut k = 0;
+    for j in jobs {
+        let mut pts = Vec::with_capacity(j.points.len());
+        for &at in &j.points {
+            let r = raw[k];
+            k += 1;
+            let status = match r.status {
+                0 => PointStatus::Ok,
+                1 => PointStatus::StopMin,
+                2 => PointStatus::StopMax,
+                3 => PointStatus::ReversedFlow,
+                _ => PointStatus::NotConverged,
+            };
+            let solved = Solved {
+                dbeta: r.dbeta as f64,
+                loads: Loads {
+                    thrust: r.thrust as f64,
+                    torque: r.torque as f64,
+                    moment: r.moment as f64,
+                    dmoment_ddbeta: r.dmoment as f64,
+                    reversed_sections: r.reversed,
+                    ..Loads::default()
+                },
+                status,
+                evaluations: r.evaluations,
+            };
+            pts.push(point_result(
+                &solved,
+                &j.fluid,
+                j.rpm,
+                at,
+                j.blade.tip_radius,
+            ));
+        }
+        out.push(pts);
+    }
+    out
 }
 
 /// Reynolds numbers one polar may hold on the GPU (`MAX_RE` in the shader: two vec4 of ln Re).

@@ -346,16 +346,50 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let base = design::load_design(&base_path)?;
     let bad = |m: String| Error::file(path, m);
     let axes = read_axes(path, &text, &f.axes, &base)?;
-    let sampling = match f.sampling.mode.as_deref().unwrap_or("grid") {
+    let sampling = read_sampling(path, &f.sampling)?;
+    let (rpm, j) = read_operating(path, &f.operating, &base)?;
+    let (objectives, envelope_fraction, rank_resolution) = read_ranking(path, &f.ranking)?;
+    let chunk_designs = f.run.chunk_designs.unwrap_or(64);
+    if chunk_designs == 0 {
+        return Err(bad("run.chunk_designs: must be at least 1".into()));
+    }
+    let base_text = files::read_text(&base_path)?;
+    let geometry_text = geometry_file_text(&base_path, &base_text);
+    let name = space_name(path, f.name)?;
+    Ok(Space {
+        name,
+        source: path.to_path_buf(),
+        space_sha256: sha256_hex(&[text.as_bytes()]),
+        inputs_sha256: sha256_hex(&[
+            text.as_bytes(),
+            base_text.as_bytes(),
+            geometry_text.as_bytes(),
+            polar_text(&base).as_bytes(),
+        ]),
+        base,
+        axes,
+        sampling,
+        rpm,
+        j,
+        objectives,
+        envelope_fraction,
+        rank_resolution,
+        chunk_designs,
+    })
+}
+
+/// `[sampling]`: the grid, or a seeded Latin hypercube of `n` designs.
+fn read_sampling(path: &Path, sampling: &SamplingFile) -> Result<Sampling> {
+    let bad = |m: String| Error::file(path, m);
+    Ok(match sampling.mode.as_deref().unwrap_or("grid") {
         "grid" => {
-            if f.sampling.n.is_some() {
+            if sampling.n.is_some() {
                 return Err(bad("sampling.n: only for mode = \"lhs\"".into()));
             }
             Sampling::Grid
         }
         "lhs" | "latin_hypercube" => {
-            let n = f
-                .sampling
+            let n = sampling
                 .n
                 .ok_or_else(|| bad("sampling.n: needed for mode = \"lhs\"".into()))?;
             if n == 0 {
@@ -363,12 +397,21 @@ pub fn load_space(path: &Path) -> Result<Space> {
             }
             Sampling::LatinHypercube {
                 n,
-                seed: f.sampling.seed.unwrap_or(1),
+                seed: sampling.seed.unwrap_or(1),
             }
         }
         m => return Err(bad(format!("sampling.mode: '{m}' is not one of grid, lhs"))),
-    };
-    let rpm = match (f.operating.rpm, f.operating.tip_mach) {
+    })
+}
+
+/// `[operating]`: the rpm (or tip Mach, else the base design's rpm) and the J grid.
+fn read_operating(
+    path: &Path,
+    operating: &OperatingFile,
+    base: &Design,
+) -> Result<(RpmSpec, Vec<f64>)> {
+    let bad = |m: String| Error::file(path, m);
+    let rpm = match (operating.rpm, operating.tip_mach) {
         (Some(_), Some(_)) => return Err(bad("operating: give rpm or tip_mach, not both".into())),
         (Some(r), None) if r.is_finite() && r > 0.0 => RpmSpec::Rpm(r),
         (Some(r), None) => return Err(bad(format!("operating.rpm: {r} must be positive"))),
@@ -383,7 +426,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             None => return Err(bad("operating: give rpm or tip_mach".into())),
         },
     };
-    let j = axis_values(path, "j", &f.operating.j).map_err(|e| match e {
+    let j = axis_values(path, "j", &operating.j).map_err(|e| match e {
         Error::File { msg, .. } => bad(msg.replace("axes.j", "operating.j")),
         e => e,
     })?;
@@ -392,8 +435,15 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "operating.j: values must be >= 0 and strictly increasing".into(),
         ));
     }
+    Ok((rpm, j))
+}
+
+/// `[ranking]`: the objectives (columns of `designs.csv`), the envelope fraction and the ranking
+/// resolution.
+fn read_ranking(path: &Path, ranking: &RankingFile) -> Result<(Vec<Objective>, f64, f64)> {
+    let bad = |m: String| Error::file(path, m);
     let names = objective_columns();
-    let objectives = match &f.ranking.objectives {
+    let objectives = match &ranking.objectives {
         None => ["envelope_width_j", "eta_peak", "ct_static"]
             .iter()
             .map(|c| Objective {
@@ -428,8 +478,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             })
             .collect::<Result<Vec<_>>>()?,
     };
-    let envelope_fraction = f
-        .ranking
+    let envelope_fraction = ranking
         .envelope_fraction
         .unwrap_or(DEFAULT_ENVELOPE_FRACTION);
     if !(envelope_fraction > 0.0 && envelope_fraction < 1.0) {
@@ -437,19 +486,19 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "ranking.envelope_fraction: {envelope_fraction} must be within (0, 1)"
         )));
     }
-    let rank_resolution = f.ranking.resolution.unwrap_or(DEFAULT_RANK_RESOLUTION);
+    let rank_resolution = ranking.resolution.unwrap_or(DEFAULT_RANK_RESOLUTION);
     if !(0.0..0.1).contains(&rank_resolution) {
         return Err(bad(format!(
             "ranking.resolution: {rank_resolution} must be within [0, 0.1)"
         )));
     }
-    let chunk_designs = f.run.chunk_designs.unwrap_or(64);
-    if chunk_designs == 0 {
-        return Err(bad("run.chunk_designs: must be at least 1".into()));
-    }
-    let base_text = files::read_text(&base_path)?;
-    let geometry_text = geometry_file_text(&base_path, &base_text);
-    let name = f.name.unwrap_or_else(|| {
+    Ok((objectives, envelope_fraction, rank_resolution))
+}
+
+/// The space's name (its output folder): `name`, else the file name without `.space.toml`.
+fn space_name(path: &Path, name: Option<String>) -> Result<String> {
+    let bad = |m: String| Error::file(path, m);
+    let name = name.unwrap_or_else(|| {
         let stem = path
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -463,26 +512,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "name: '{name}' must be a non-empty plain name (it names the output folder)"
         )));
     }
-    Ok(Space {
-        name,
-        source: path.to_path_buf(),
-        space_sha256: sha256_hex(&[text.as_bytes()]),
-        inputs_sha256: sha256_hex(&[
-            text.as_bytes(),
-            base_text.as_bytes(),
-            geometry_text.as_bytes(),
-            polar_text(&base).as_bytes(),
-        ]),
-        base,
-        axes,
-        sampling,
-        rpm,
-        j,
-        objectives,
-        envelope_fraction,
-        rank_resolution,
-        chunk_designs,
-    })
+    Ok(name)
 }
 
 /// The space file's `[axes]` as one axis per parameter the space uses, in grid order: each
