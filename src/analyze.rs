@@ -213,16 +213,18 @@ pub fn summary(design: &Design, req: &AnalyzeRequest, a: &Analysis) -> String {
     } else {
         s += "  no thrusting point with V > 0: no propulsive efficiency\n";
     }
+    // Thrust positive to the end of the grid: the windmill J lies beyond it, a bound, not a value.
+    let windmill = if a.points.iter().all(|p| p.thrust > 0.0) {
+        format!(
+            "windmill J > {:.3} (thrust positive to the end of the grid)",
+            m.j_windmill
+        )
+    } else {
+        format!("windmill J {:.3}", m.j_windmill)
+    };
     s += &format!(
-        "  dbeta range {:.3} .. {:.3} deg; windmill J {:.3}{}\n",
-        m.dbeta_min_deg,
-        m.dbeta_max_deg,
-        m.j_windmill,
-        if a.points.iter().all(|p| p.thrust > 0.0) {
-            " (thrust positive to the end of the grid)"
-        } else {
-            ""
-        }
+        "  dbeta range {:.3} .. {:.3} deg; {windmill}\n",
+        m.dbeta_min_deg, m.dbeta_max_deg,
     );
     s
 }

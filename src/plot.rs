@@ -558,7 +558,7 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
         .map(|r| {
             (
                 field(&dh, r, "pareto_rank"),
-                field(&dh, r, "mission_energy_wh"),
+                field(&dh, r, "mission_energy_Wh"),
                 text(&dh, r, "design_id").to_string(),
                 text(&dh, r, "design").to_string(),
             )
@@ -575,12 +575,12 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     })?;
     let v_max = pts
         .iter()
-        .map(|r| field(&ph, r, "v_mps"))
+        .map(|r| field(&ph, r, "V_mps"))
         .fold(1.0f64, f64::max)
         * 1.05;
     let p_max = pts
         .iter()
-        .map(|r| field(&ph, r, "power_total_w"))
+        .map(|r| field(&ph, r, "power_total_W"))
         .filter(|x| x.is_finite())
         .fold(1.0f64, f64::max)
         * 1.1;
@@ -613,7 +613,7 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
                 let mut line: Vec<(f64, f64)> = pts
                     .iter()
                     .filter(|r| text(&ph, r, "design_id") == id && text(&ph, r, "blade") == blade)
-                    .map(|r| (field(&ph, r, "v_mps"), field(&ph, r, "power_total_w")))
+                    .map(|r| (field(&ph, r, "V_mps"), field(&ph, r, "power_total_W")))
                     .collect();
                 line.sort_by(|a, b| a.0.total_cmp(&b.0));
                 chart

@@ -122,16 +122,27 @@ fn mission_command_end_to_end() {
     let designs = std::fs::read_to_string(out.join("mission_designs.csv")).unwrap();
     assert_eq!(points.lines().count(), 1 + 2 * 6);
     assert_eq!(designs.lines().count(), 1 + 2);
+    let point_head: Vec<&str> = points.lines().next().unwrap().split(',').collect();
+    for col in [
+        "V_mps",
+        "drag_N",
+        "thrust_per_prop_N",
+        "J",
+        "torque_per_prop_Nm",
+        "power_total_W",
+    ] {
+        assert!(point_head.contains(&col), "{col} in {point_head:?}");
+    }
     let head: Vec<&str> = designs.lines().next().unwrap().split(',').collect();
     for col in [
-        "mission_energy_j",
-        "power_total_w_v22",
-        "power_total_w_v36p7",
-        "power_total_w_v51p4",
-        "power_total_w_leg_cruise",
+        "mission_energy_J",
+        "power_total_W_v22",
+        "power_total_W_v36p7",
+        "power_total_W_v51p4",
+        "power_total_W_leg_cruise",
         "max_speed_mps",
         "max_speed_method",
-        "static_thrust_n",
+        "static_thrust_N",
         "pareto_rank",
     ] {
         assert!(head.contains(&col), "{col} in {head:?}");

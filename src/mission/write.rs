@@ -6,8 +6,10 @@ use crate::output::{fmt_f64, write_atomic};
 use std::path::Path;
 
 /// Header of `mission_points.csv`.
-pub const POINTS_HEADER: &str = "design_id,design,blade,case,leg,v_mps,climb_rate_mps,cl,cd,drag_n,\
-thrust_required_n,thrust_per_prop_n,rpm,j,dbeta_deg,torque_per_prop_nm,power_per_prop_w,power_total_w,\
+/// Column names follow one rule across commands (as `analyze`'s `V_mps`, `thrust_N`, `power_W`): the
+/// symbol as in the physics, then the SI unit as SI writes it (`N`, `W`, `Nm`, `J`, `Wh`, `mps`).
+pub const POINTS_HEADER: &str = "design_id,design,blade,case,leg,V_mps,climb_rate_mps,cl,cd,drag_N,\
+thrust_required_N,thrust_per_prop_N,rpm,J,dbeta_deg,torque_per_prop_Nm,power_per_prop_W,power_total_W,\
 eta,tip_mach,status,feasible,reason,evaluations";
 
 fn csv_text(s: &str) -> String {
@@ -84,26 +86,26 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
         "design",
         "blade",
         "mission_feasible",
-        "mission_energy_j",
-        "mission_energy_wh",
+        "mission_energy_J",
+        "mission_energy_Wh",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
     for &v in &aircraft.speeds {
-        head.push(format!("power_total_w_v{}", speed_tag(v)));
+        head.push(format!("power_total_W_v{}", speed_tag(v)));
     }
     for l in &aircraft.legs {
-        head.push(format!("power_total_w_leg_{}", l.name));
+        head.push(format!("power_total_W_leg_{}", l.name));
     }
     head.extend(
         [
             "infeasible_points",
             "max_speed_mps",
             "max_speed_method",
-            "static_thrust_n",
+            "static_thrust_N",
             "static_rpm",
-            "static_power_total_w",
+            "static_power_total_W",
             "static_limit",
             "pareto_rank",
             "crowding",
@@ -178,7 +180,7 @@ pub fn provenance_json(aircraft: &Aircraft, candidates: &[Candidate], run: &Miss
         "legs_from_file": aircraft.legs_given,
         "designs": designs,
         "ranking": {
-            "objectives": ["min:mission_energy_j", "max:max_speed_mps", "max:static_thrust_n"],
+            "objectives": ["min:mission_energy_J", "max:max_speed_mps", "max:static_thrust_N"],
             "resolution": RANK_RESOLUTION,
         },
         "max_speed_method": aircraft.max_speed.as_str(),
@@ -217,7 +219,7 @@ pub fn write_mission(
 pub fn summary(aircraft: &Aircraft, run: &MissionRun) -> String {
     let n = aircraft.n_props as f64;
     let mut s = format!(
-        "{}: {} kg, {} propellers, rho {} kg/m^3; {} designs x {} holds\n",
+        "{}: {} kg, {} propellers, rho {:.4} kg/m^3; {} designs x {} holds\n",
         aircraft.name,
         aircraft.mass_kg,
         aircraft.n_props,
@@ -239,7 +241,7 @@ pub fn summary(aircraft: &Aircraft, run: &MissionRun) -> String {
             d.mission_energy_j
                 .map_or("infeasible".into(), |e| format!("{:.1} Wh", e / 3600.0)),
             d.max_speed_mps
-                .map_or("none".into(), |v| format!("{v} m/s")),
+                .map_or("none".into(), |v| format!("{v:.2} m/s")),
             d.static_thrust.point.thrust * n
         ));
         for p in d.points.iter().filter(|p| p.case == Case::Speed) {
