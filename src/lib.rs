@@ -4,6 +4,7 @@
 
 pub mod analyze;
 pub mod batch;
+pub mod derivatives;
 pub mod design;
 pub mod dynamics;
 pub mod error;

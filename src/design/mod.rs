@@ -3,6 +3,7 @@
 
 pub mod files;
 pub mod geometry;
+pub mod overrides;
 pub mod polars;
 pub mod spline;
 

@@ -8,6 +8,7 @@ pub mod pivot;
 pub mod polar;
 pub mod real;
 pub mod section;
+pub mod sensitivity;
 pub mod trim;
 
 pub use airfoil::{Airfoil, LinearAirfoil, SectionModel, TableSection};

@@ -1,0 +1,62 @@
+//! Point derivatives of an analysis with respect to design parameters (`freepitch.analyze(...,
+//! derivatives=[...])`): the physics in [`crate::physics::sensitivity`], applied to every point.
+
+use crate::analyze::{Analysis, AnalyzeRequest, SpeedAxis};
+use crate::batch::condition;
+use crate::design::Design;
+use crate::error::{Error, Result};
+use crate::physics::sensitivity::{
+    blade_partials, point_derivatives, Parameter, PointDerivatives, PointState,
+};
+use crate::physics::PointStatus;
+use rayon::prelude::*;
+
+/// The derivatives of every point of `a` (the analysis of `design` under `req`) with respect to
+/// each of `params`: `result[k][i]` is point `i`'s with respect to `params[k]`. A point that did not
+/// converge gets NaN. Derivatives with respect to rpm are at fixed J, so they need the points as J.
+pub fn analysis_derivatives(
+    design: &Design,
+    req: &AnalyzeRequest,
+    a: &Analysis,
+    params: &[Parameter],
+) -> Result<Vec<Vec<PointDerivatives>>> {
+    if params.contains(&Parameter::Rpm) && matches!(req.axis, SpeedAxis::V(_)) {
+        return Err(Error::invalid(
+            "derivatives with respect to rpm are taken at fixed J: give the points as j=..., not v=...",
+        ));
+    }
+    let mean_chord_m = match a.prepared.pivot {
+        Some(p) => p.mean_chord_m,
+        None if params.contains(&Parameter::StaticMargin) => return Err(Error::invalid(format!(
+            "{}: no pivot, so no static_margin derivative: give static_margin (or pivot_x_over_c)",
+            design.source.display()
+        ))),
+        None => 0.0,
+    };
+    let blade = &a.prepared.blade;
+    let per_point: Vec<Vec<PointDerivatives>> = a
+        .points
+        .par_iter()
+        .map(|p| {
+            if p.status == PointStatus::NotConverged {
+                return vec![PointDerivatives::nan(); params.len()];
+            }
+            let c = condition(blade, &design.fluid, req.rpm, p.v);
+            let partials = blade_partials(blade, &c, p.dbeta, mean_chord_m);
+            let state = PointState {
+                thrust: p.thrust,
+                torque: p.torque,
+                v: p.v,
+                rpm: req.rpm,
+                trims: req.fixed_dbeta.is_none() && !p.status.on_stop(),
+            };
+            params
+                .iter()
+                .map(|&k| point_derivatives(&partials, &state, k))
+                .collect()
+        })
+        .collect();
+    Ok((0..params.len())
+        .map(|k| per_point.iter().map(|d| d[k]).collect())
+        .collect())
+}
