@@ -27,10 +27,12 @@ pub fn analysis_derivatives(
     }
     let mean_chord_m = match a.prepared.pivot {
         Some(p) => p.mean_chord_m,
-        None if params.contains(&Parameter::StaticMargin) => return Err(Error::invalid(format!(
+        None if params.contains(&Parameter::StaticMargin) => {
+            return Err(Error::invalid(format!(
             "{}: no pivot, so no static_margin derivative: give static_margin (or pivot_x_over_c)",
             design.source.display()
-        ))),
+        )))
+        }
         None => 0.0,
     };
     let blade = &a.prepared.blade;
@@ -48,7 +50,7 @@ pub fn analysis_derivatives(
                 torque: p.torque,
                 v: p.v,
                 rpm: req.rpm,
-                trims: req.fixed_dbeta.is_none() && !p.status.on_stop(),
+                trims: req.hold.is_free() && !p.status.on_stop(),
             };
             params
                 .iter()

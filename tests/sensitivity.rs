@@ -3,6 +3,7 @@
 //! CAM 10x8 designs, free and fixed, including a point on a stop.
 
 use freepitch::analyze::{analyze, AnalyzeRequest, SpeedAxis};
+use freepitch::batch::Hold;
 use freepitch::derivatives::analysis_derivatives;
 use freepitch::design::overrides::Overrides;
 use freepitch::design::{load_design, Design};
@@ -77,7 +78,10 @@ fn check(
     let req = AnalyzeRequest {
         rpm,
         axis: SpeedAxis::J(js.to_vec()),
-        fixed_dbeta: fixed.then_some(0.0),
+        hold: match fixed {
+            true => Hold::TWIN,
+            false => Hold::free_between(design.stops_deg),
+        },
         sections: false,
     };
     let a = analyze(&design, &req).expect("analysis");

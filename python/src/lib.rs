@@ -3,10 +3,11 @@
 //! results into plain lists (the Python layer, `freepitch/__init__.py`, makes arrays and frames).
 
 use freepitch::analyze::{analyze as run_analyze, AnalyzeRequest, SpeedAxis};
+use freepitch::batch::backend::{choose_backend, BackendChoice};
+use freepitch::batch::Hold;
 use freepitch::derivatives::analysis_derivatives;
 use freepitch::design::overrides::Overrides;
 use freepitch::design::{load_design, parse_design_toml, Design};
-use freepitch::gpu::{choose_backend, BackendChoice};
 use freepitch::physics::sensitivity::Parameter;
 use freepitch::sweep::{run_sweep, Silent, SweepOptions};
 use pyo3::create_exception;
@@ -265,7 +266,12 @@ fn analyze<'py>(
     let req = AnalyzeRequest {
         rpm,
         axis,
-        fixed_dbeta: fixed.then(|| dbeta_deg.to_radians()),
+        hold: match fixed {
+            true => Hold::Fixed {
+                dbeta: dbeta_deg.to_radians(),
+            },
+            false => Hold::free_between(design.stops_deg),
+        },
         sections: false,
     };
     let cols = run_engine(py, || analysis_columns(&design, &req, &params)).map_err(py_err)?;
@@ -315,7 +321,7 @@ fn sweep(
     };
     run_engine(py, || -> PyResult<String> {
         let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
-        let (b, note) = choose_backend(choice, &calibration)
+        let (b, note) = choose_backend(choice, &calibration, &freepitch::gpu::open_backend)
             .map_err(|e| invalid(format!("backend {backend}: {e}")))?;
         run_sweep(&space, &opts, b.as_ref(), &Silent).map_err(py_err)?;
         Ok(note)
