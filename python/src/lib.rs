@@ -139,7 +139,10 @@ fn overrides_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Overrides> {
 
 /// Columns of an analysis: the `points.csv` columns, then `d<output>/d<parameter>` per parameter.
 struct Columns {
+    /// The number columns of points.csv (before `status`).
     numbers: Vec<(String, Vec<f64>)>,
+    /// The derivative columns.
+    derivatives: Vec<(String, Vec<f64>)>,
     status: Vec<String>,
     counts: Vec<(String, Vec<u32>)>,
 }
@@ -153,7 +156,7 @@ fn analysis_columns(
     let derivs = analysis_derivatives(design, req, &a, params)?;
     let pts = &a.points;
     let col = |f: fn(&freepitch::batch::PointResult) -> f64| pts.iter().map(f).collect::<Vec<_>>();
-    let mut numbers = vec![
+    let numbers = vec![
         ("J".to_string(), col(|p| p.j)),
         ("V_mps".into(), col(|p| p.v)),
         ("rpm".into(), col(|p| p.rpm)),
@@ -171,11 +174,12 @@ fn analysis_columns(
         ("M_pivot_Nm".into(), col(|p| p.moment)),
         ("dM_ddbeta_Nm_per_rad".into(), col(|p| p.dmoment_ddbeta)),
     ];
+    let mut derivatives = Vec::new();
     for (k, per_point) in params.iter().zip(&derivs) {
         let name = k.as_str();
         let mut add =
             |out: &str, f: fn(&freepitch::physics::sensitivity::PointDerivatives) -> f64| {
-                numbers.push((format!("d{out}/d{name}"), per_point.iter().map(f).collect()));
+                derivatives.push((format!("d{out}/d{name}"), per_point.iter().map(f).collect()));
             };
         add("thrust_N", |d| d.thrust);
         add("torque_Nm", |d| d.torque);
@@ -185,6 +189,7 @@ fn analysis_columns(
     }
     Ok(Columns {
         numbers,
+        derivatives,
         status: pts.iter().map(|p| p.status.as_str().to_string()).collect(),
         counts: vec![
             (
@@ -276,15 +281,14 @@ fn analyze<'py>(
     };
     let cols = run_engine(py, || analysis_columns(&design, &req, &params)).map_err(py_err)?;
     let out = PyDict::new(py);
-    let (points_csv, derivs) = cols.numbers.split_at(12);
-    for (k, x) in points_csv {
+    for (k, x) in cols.numbers {
         out.set_item(k, x)?;
     }
     out.set_item("status", cols.status)?;
     for (k, x) in cols.counts {
         out.set_item(k, x)?;
     }
-    for (k, x) in derivs {
+    for (k, x) in cols.derivatives {
         out.set_item(k, x)?;
     }
     Ok(out)
