@@ -102,6 +102,40 @@ pub fn analyze(design: &Design, req: &AnalyzeRequest) -> Result<Analysis> {
 /// The `analyze` point columns, shared with the sweep's `points.csv`.
 pub const POINT_COLUMNS: &str = "J,V_mps,rpm,dbeta_deg,thrust_N,torque_Nm,power_W,CT,CP,eta,M_pivot_Nm,dM_ddbeta_Nm_per_rad,status,reversed_sections,evaluations";
 
+/// The columns a design with a `[mass]` table adds after [`POINT_COLUMNS`] (massless runs keep
+/// today's columns, byte for byte): the parts of `M_pivot_Nm` (M_aero + M_ctm + M_cw), the pivot
+/// friction torque and the friction dead band's edges (both `dbeta_deg` without friction).
+pub const MASS_POINT_COLUMNS: &str =
+    "M_aero_Nm,M_ctm_Nm,M_cw_Nm,friction_Nm,dbeta_band_lo_deg,dbeta_band_hi_deg";
+
+/// The point columns of a run with (`mass`) or without a mass model.
+pub fn point_columns(mass: bool) -> String {
+    if mass {
+        format!("{POINT_COLUMNS},{MASS_POINT_COLUMNS}")
+    } else {
+        POINT_COLUMNS.to_string()
+    }
+}
+
+/// Appends `p`'s [`point_columns`] fields (with or without the mass columns) to `out`.
+pub fn push_point_row(p: &PointResult, mass: bool, out: &mut String) {
+    push_point_fields(p, out);
+    if mass {
+        let i = &p.inertial;
+        for x in [
+            p.moment - i.ctm - i.counterweight,
+            i.ctm,
+            i.counterweight,
+            i.friction,
+            crate::list::tidy(p.band.0.to_degrees()),
+            crate::list::tidy(p.band.1.to_degrees()),
+        ] {
+            out.push(',');
+            push_f64(out, x);
+        }
+    }
+}
+
 /// One point as CSV fields in [`POINT_COLUMNS`] order.
 pub fn point_fields(p: &PointResult) -> String {
     let mut s = String::with_capacity(256);
@@ -137,40 +171,50 @@ pub fn push_point_fields(p: &PointResult, out: &mut String) {
 
 /// The radial-dump columns.
 pub const SECTION_COLUMNS: &str = "J,r_m,chord_m,beta_deg,alpha_deg,cl,cd,cm,W_mps,Re,Mach,dT_dr_N_per_m,dQ_dr_N,dM_dr_N,converged,reversed";
+/// The radial-dump column a design with a `[mass]` table adds: the CTM per unit radius.
+pub const MASS_SECTION_COLUMNS: &str = "dM_ctm_dr_N";
 
 /// Writes `points.csv` (and `sections.csv` when present) into `dir`, atomically.
 pub fn write_analysis(dir: &Path, a: &Analysis) -> Result<()> {
+    let mass = a.prepared.blade.mass.is_some();
     let mut f = AtomicFile::create(&dir.join("points.csv"))?;
-    f.line(POINT_COLUMNS)?;
+    f.line(&point_columns(mass))?;
     for p in &a.points {
-        f.line(&point_fields(p))?;
+        let mut row = String::with_capacity(320);
+        push_point_row(p, mass, &mut row);
+        f.line(&row)?;
     }
     if !a.sections.is_empty() {
         let mut s = AtomicFile::create(&dir.join("sections.csv"))?;
-        s.line(SECTION_COLUMNS)?;
+        if mass {
+            s.line(&format!("{SECTION_COLUMNS},{MASS_SECTION_COLUMNS}"))?;
+        } else {
+            s.line(SECTION_COLUMNS)?;
+        }
         for (p, recs) in a.points.iter().zip(&a.sections) {
             for r in recs {
-                s.line(
-                    &[
-                        fmt_f64(p.j),
-                        fmt_f64(r.r),
-                        fmt_f64(r.chord),
-                        fmt_f64(r.beta.to_degrees()),
-                        fmt_f64(r.alpha.to_degrees()),
-                        fmt_f64(r.cl),
-                        fmt_f64(r.cd),
-                        fmt_f64(r.cm),
-                        fmt_f64(r.w),
-                        fmt_f64(r.re),
-                        fmt_f64(r.mach),
-                        fmt_f64(r.dt_dr),
-                        fmt_f64(r.dq_dr),
-                        fmt_f64(r.dm_dr),
-                        u8::from(r.converged).to_string(),
-                        u8::from(r.reversed).to_string(),
-                    ]
-                    .join(","),
-                )?;
+                let mut fields = vec![
+                    fmt_f64(p.j),
+                    fmt_f64(r.r),
+                    fmt_f64(r.chord),
+                    fmt_f64(r.beta.to_degrees()),
+                    fmt_f64(r.alpha.to_degrees()),
+                    fmt_f64(r.cl),
+                    fmt_f64(r.cd),
+                    fmt_f64(r.cm),
+                    fmt_f64(r.w),
+                    fmt_f64(r.re),
+                    fmt_f64(r.mach),
+                    fmt_f64(r.dt_dr),
+                    fmt_f64(r.dq_dr),
+                    fmt_f64(r.dm_dr),
+                    u8::from(r.converged).to_string(),
+                    u8::from(r.reversed).to_string(),
+                ];
+                if mass {
+                    fields.push(fmt_f64(r.dm_ctm_dr));
+                }
+                s.line(&fields.join(","))?;
             }
         }
         s.commit()?;

@@ -2,9 +2,10 @@
 //! (trimmed, warm-started along the list) or fixed. The sweep's backends call this per design.
 
 use crate::design::Fluid;
+use crate::physics::trim::dead_band;
 use crate::physics::{
-    solve_fixed, solve_trim, Blade, Condition, PointStatus, PsiCache, SectionModel, Solved,
-    TrimSettings,
+    solve_fixed, solve_trim, Blade, Condition, InertialMoments, PointStatus, PsiCache,
+    SectionModel, Solved, TrimSettings,
 };
 use std::f64::consts::PI;
 
@@ -62,6 +63,11 @@ pub struct PointResult {
     pub moment: f64,
     /// dM/dδβ [N·m/rad] (free blades; 0 for fixed).
     pub dmoment_ddbeta: f64,
+    /// The inertial parts of `moment` (CTM, counterweight) and the friction torque; zero without a
+    /// mass model.
+    pub inertial: InertialMoments,
+    /// The friction dead band's edges [rad] (both `dbeta` without friction or for a fixed blade).
+    pub band: (f64, f64),
     /// Outcome.
     pub status: PointStatus,
     /// Sections with reversed wake flow.
@@ -120,6 +126,8 @@ pub fn point_result(
         },
         moment: l.moment,
         dmoment_ddbeta: l.dmoment_ddbeta,
+        inertial: l.inertial,
+        band: (solved.dbeta, solved.dbeta),
         status: solved.status,
         reversed_sections: l.reversed_sections,
         evaluations: solved.evaluations,
@@ -164,16 +172,15 @@ pub fn solve_speeds_with<A: SectionModel>(
             [] => 0.0,
         };
         let c = condition(blade, fluid, rpm, v);
+        let mut band = None;
         let solved = match mode {
             BladeMode::Fixed { dbeta } => solve_fixed(blade, &c, dbeta, Some(&mut cache)),
             BladeMode::Free { stop_min, stop_max } => {
-                let s = solve_trim(
-                    blade,
-                    &c,
-                    start,
-                    &TrimSettings::with_stops(stop_min, stop_max),
-                    &mut cache,
-                );
+                let settings = TrimSettings::with_stops(stop_min, stop_max);
+                let s = solve_trim(blade, &c, start, &settings, &mut cache);
+                if blade.mass.as_ref().is_some_and(|m| m.friction.is_some()) {
+                    band = Some(dead_band(blade, &c, s.dbeta, &settings, &mut cache));
+                }
                 match s.status {
                     PointStatus::Ok => history.push((v, s.dbeta)),
                     PointStatus::NotConverged => history.clear(),
@@ -182,7 +189,11 @@ pub fn solve_speeds_with<A: SectionModel>(
                 s
             }
         };
-        out.push(point_result(&solved, fluid, rpm, v, blade.tip_radius));
+        let mut p = point_result(&solved, fluid, rpm, v, blade.tip_radius);
+        if let Some(b) = band {
+            p.band = b;
+        }
+        out.push(p);
     }
     out
 }

@@ -88,6 +88,9 @@ struct MissionArgs {
     /// No summary on stdout.
     #[arg(long, short)]
     quiet: bool,
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    #[arg(long)]
+    no_mass: bool,
 }
 
 #[derive(Args)]
@@ -100,6 +103,9 @@ struct SimulateArgs {
     /// No summary on stdout.
     #[arg(long)]
     quiet: bool,
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    #[arg(long)]
+    no_mass: bool,
 }
 
 #[derive(Args)]
@@ -119,6 +125,9 @@ struct BenchArgs {
     /// Skip the GPU path.
     #[arg(long)]
     cpu_only: bool,
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    #[arg(long)]
+    no_mass: bool,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -154,6 +163,9 @@ struct SweepArgs {
     /// DIR/distributions/, wide CSVs ready for `freepitch pod`.
     #[arg(long)]
     distributions: bool,
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    #[arg(long)]
+    no_mass: bool,
 }
 
 #[derive(Args)]
@@ -231,6 +243,9 @@ struct AnalyzeArgs {
     /// No summary on stdout.
     #[arg(long, short)]
     quiet: bool,
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    #[arg(long)]
+    no_mass: bool,
 }
 
 #[derive(Args)]
@@ -444,7 +459,10 @@ fn is_space(path: &std::path::Path) -> bool {
 }
 
 fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
-    let space = load_space(&a.design)?;
+    let mut space = load_space(&a.design)?;
+    if a.no_mass {
+        space.drop_mass();
+    }
     let id = a.design_id.ok_or_else(|| {
         Error::invalid(format!(
             "{}: a space file needs --design-id N (0..{})",
@@ -462,8 +480,9 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
     let p = space.params(id);
     let (pivot, pts) = solve_design(&space, &p);
     prepare_out_dir(&a.out, "--out")?;
-    let mut text = points_header() + "\n";
-    design_point_rows(&p, &pivot, &pts, &mut text);
+    let mass = space.base.mass.is_some();
+    let mut text = points_header(mass) + "\n";
+    design_point_rows(&p, &pivot, &pts, mass, &mut text);
     write_atomic(&a.out.join("points.csv"), &text)?;
     if !a.quiet {
         let m = freepitch::metrics::metrics(&pts, space.envelope_fraction);
@@ -503,7 +522,10 @@ fn backend_choice(b: BackendArg) -> BackendChoice {
 }
 
 fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
-    let space = load_space(&a.space)?;
+    let mut space = load_space(&a.space)?;
+    if a.no_mass {
+        space.drop_mass();
+    }
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| {
         let base = PathBuf::from("results").join(&space.name);
@@ -571,7 +593,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
         return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
     }
-    let space = load_space(&a.space)?;
+    let mut space = load_space(&a.space)?;
+    if a.no_mass {
+        space.drop_mass();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()
@@ -715,6 +740,9 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         return Err(Error::invalid("--design-id needs a space file (*.space.toml)").into());
     }
     let mut design = load_design(&a.design)?;
+    if a.no_mass {
+        design.mass = None;
+    }
     apply_overrides(&mut design, &a)?;
     let rpm = design
         .rpm
@@ -806,7 +834,7 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
 
 fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let sim = simulate::load_simulation(&a.sim)?;
+    let sim = simulate::load_simulation_with(&a.sim, !a.no_mass)?;
     let out = a.out.unwrap_or_else(|| simulate::default_out_dir(&a.sim));
     prepare_out_dir(&out, "--out")?;
     let result = simulate::run(&sim)?;
@@ -864,7 +892,12 @@ fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
         }
         _ => None,
     };
-    let candidates = mission::load_candidates_with(&a.designs, only.as_deref())?;
+    let mut candidates = mission::load_candidates_with(&a.designs, only.as_deref())?;
+    if a.no_mass {
+        for c in &mut candidates {
+            c.design.mass = None;
+        }
+    }
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));

@@ -185,6 +185,8 @@ mod tests {
             eta,
             moment: 0.0,
             dmoment_ddbeta: 0.0,
+            inertial: Default::default(),
+            band: (0.0, 0.0),
             status: PointStatus::Ok,
             reversed_sections: 0,
             evaluations: 1,

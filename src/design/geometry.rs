@@ -181,6 +181,7 @@ impl Geometry {
             airfoils,
             blades: self.blades,
             tip_radius: self.tip_radius,
+            mass: None,
         }
     }
 }

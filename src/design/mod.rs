@@ -3,6 +3,7 @@
 
 pub mod files;
 pub mod geometry;
+pub mod mass;
 pub mod polars;
 pub mod spline;
 
@@ -78,6 +79,8 @@ pub struct Design {
     pub j: Option<Vec<f64>>,
     /// Default speeds [m/s].
     pub v_mps: Option<Vec<f64>>,
+    /// The blade's mass model (`[mass]`, PHYSICS.md §4b); `None`: massless.
+    pub mass: Option<mass::MassSpec>,
 }
 
 /// A discretised design: the blade with its pivot placed.
@@ -156,6 +159,9 @@ impl Design {
                 return bad(format!("rpm {rpm} must be positive"));
             }
         }
+        if let Some(m) = &self.mass {
+            m.check().or_else(|m| bad(format!("[mass] {m}")))?;
+        }
         Ok(())
     }
 
@@ -171,6 +177,9 @@ impl Design {
                 spec,
             )
         });
+        if let Some(m) = &self.mass {
+            blade.mass = Some(std::sync::Arc::new(m.blade_mass(&blade)));
+        }
         Prepared { blade, pivot }
     }
 }
@@ -188,6 +197,7 @@ struct DesignFile {
     operating: Option<OperatingSection>,
     fluid: Option<Fluid>,
     solver: Option<SolverSection>,
+    mass: Option<toml::Spanned<mass::MassFile>>,
 }
 
 #[derive(Deserialize)]
@@ -374,6 +384,7 @@ pub fn load_design(path: &Path) -> Result<Design> {
         rpm: None,
         j: None,
         v_mps: None,
+        mass: None,
     };
     design.validate()?;
     Ok(design)
@@ -522,6 +533,10 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         (None, None) => None,
     };
     let op = f.operating.unwrap_or_default();
+    let mass = match f.mass {
+        Some(m) => Some(mass::parse_mass(path, text, m, &geometry)?),
+        None => None,
+    };
     let design = Design {
         source: path.to_path_buf(),
         geometry,
@@ -537,6 +552,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         rpm: op.rpm,
         j: list_spec(path, "operating.j", op.j)?,
         v_mps: list_spec(path, "operating.v_mps", op.v_mps)?,
+        mass,
     };
     design.validate()?;
     Ok(design)

@@ -336,6 +336,9 @@ impl GpuContext {
         if self.lost.load(Ordering::SeqCst) {
             return Err("the GPU device was lost".into());
         }
+        if jobs.iter().any(|j| j.blade.mass.is_some()) {
+            return Err("the GPU kernel has no blade-mass terms (PHYSICS.md §4b) yet".into());
+        }
         let t0 = Instant::now();
         let mut panels = Vec::new();
         let mut designs = Vec::with_capacity(jobs.len());

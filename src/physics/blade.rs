@@ -4,6 +4,7 @@
 use super::airfoil::LinearConsts;
 use super::airfoil::SectionModel;
 use super::lanes::{F64x8, Kernel, Portable, LANES, M8};
+use super::mass::{ctm_per_span, BladeMass, InertialMoments};
 use super::real::Mask;
 use super::section::{
     bracket_section, newton_lanes, newton_section, qprop_psi_start, section_state, solve_section,
@@ -21,6 +22,8 @@ pub struct Blade<A> {
     pub blades: u32,
     /// Tip radius R [m].
     pub tip_radius: f64,
+    /// The blade's mass model (PHYSICS.md §4b); `None` is the aerodynamic-only model.
+    pub mass: Option<std::sync::Arc<BladeMass>>,
 }
 
 /// Integrated loads of the rotor at one condition and blade rotation.
@@ -30,10 +33,13 @@ pub struct Loads {
     pub thrust: f64,
     /// Torque Q, all blades [N·m].
     pub torque: f64,
-    /// Pitching moment of one blade about its pivot, nose-up positive [N·m].
+    /// Pitching moment of one blade about its pivot, nose-up positive [N·m]: aerodynamic plus the
+    /// inertial moments of §4b.
     pub moment: f64,
-    /// dM/dδβ [N·m/rad] (zero unless derivatives were asked for).
+    /// dM/dδβ [N·m/rad] (zero unless derivatives were asked for; the inertial part always).
     pub dmoment_ddbeta: f64,
+    /// The inertial parts of `moment` (zero without a mass model).
+    pub inertial: InertialMoments,
     /// dT/dδβ [N/rad] (zero unless derivatives were asked for).
     pub dthrust_ddbeta: f64,
     /// dQ/dδβ [N·m/rad] (zero unless derivatives were asked for).
@@ -71,8 +77,10 @@ pub struct SectionRecord {
     pub dt_dr: f64,
     /// Torque per unit radius, all blades [N].
     pub dq_dr: f64,
-    /// Pivot moment per unit radius, one blade [N].
+    /// Aerodynamic pivot moment per unit radius, one blade [N].
     pub dm_dr: f64,
+    /// Centrifugal twisting moment per unit radius, one blade [N] (0 without a mass model).
+    pub dm_ctm_dr: f64,
     /// ψ solve converged.
     pub converged: bool,
     /// Reversed wake flow.
@@ -443,6 +451,10 @@ impl<A: SectionModel> Blade<A> {
                     dt_dr: b * st.fa,
                     dq_dr: b * st.ft * p.r,
                     dm_dr: st.dm,
+                    dm_ctm_dr: self
+                        .mass
+                        .as_ref()
+                        .map_or(0.0, |m| ctm_per_span(&m.panels[i], c.omega, p.beta + dbeta)),
                     converged: sol.converged,
                     reversed: st.reversed,
                 });
@@ -467,6 +479,11 @@ impl<A: SectionModel> Blade<A> {
                 self.solve_one::<1>(i, c, dbeta, cache)
             };
             add(i, sol);
+        }
+        if let Some(mass) = &self.mass {
+            out.inertial = mass.moments(&self.panels, c.omega, dbeta);
+            out.moment += out.inertial.ctm + out.inertial.counterweight;
+            out.dmoment_ddbeta += out.inertial.dctm_ddbeta + out.inertial.dcounterweight_ddbeta;
         }
         out
     }

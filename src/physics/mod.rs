@@ -4,6 +4,7 @@
 pub mod airfoil;
 pub mod blade;
 pub mod lanes;
+pub mod mass;
 pub mod pivot;
 pub mod polar;
 pub mod real;
@@ -12,6 +13,7 @@ pub mod trim;
 
 pub use airfoil::{Airfoil, LinearAirfoil, SectionModel, TableSection};
 pub use blade::{Blade, Loads, PsiCache, SectionRecord};
+pub use mass::{BladeMass, Counterweight, InertialMoments, PanelMass, PivotFriction};
 pub use pivot::{PivotGeometry, PivotSpec};
 pub use polar::{Polar, PolarData};
 pub use section::{Condition, Panel};

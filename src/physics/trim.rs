@@ -12,6 +12,7 @@
 
 use super::airfoil::SectionModel;
 use super::blade::{Blade, Loads, PsiCache};
+use super::mass::InertialMoments;
 use super::section::Condition;
 
 /// Outcome class of one solved point; written to every CSV as `status`.
@@ -116,6 +117,7 @@ fn balance(a: f64, la: &Loads, b: f64, lb: &Loads) -> (f64, Loads) {
         0.5
     };
     let mix = |p: f64, q: f64| p + w * (q - p);
+    let (ia, ib) = (la.inertial, lb.inertial);
     (
         mix(a, b),
         Loads {
@@ -125,6 +127,13 @@ fn balance(a: f64, la: &Loads, b: f64, lb: &Loads) -> (f64, Loads) {
             dmoment_ddbeta: mix(la.dmoment_ddbeta, lb.dmoment_ddbeta),
             dthrust_ddbeta: mix(la.dthrust_ddbeta, lb.dthrust_ddbeta),
             dtorque_ddbeta: mix(la.dtorque_ddbeta, lb.dtorque_ddbeta),
+            inertial: InertialMoments {
+                ctm: mix(ia.ctm, ib.ctm),
+                dctm_ddbeta: mix(ia.dctm_ddbeta, ib.dctm_ddbeta),
+                counterweight: mix(ia.counterweight, ib.counterweight),
+                dcounterweight_ddbeta: mix(ia.dcounterweight_ddbeta, ib.dcounterweight_ddbeta),
+                friction: ia.friction,
+            },
             unconverged_sections: la.unconverged_sections.max(lb.unconverged_sections),
             reversed_sections: la.reversed_sections.max(lb.reversed_sections),
         },
@@ -156,10 +165,48 @@ pub fn solve_trim<A: SectionModel>(
     s: &TrimSettings,
     cache: &mut PsiCache,
 ) -> Solved {
+    solve_moment(blade, c, start, s, cache, 0.0)
+}
+
+/// The friction dead band (PHYSICS.md §4b) around a trim at `trim` [rad]: the δβ interval where
+/// |M| ≤ `friction` [N·m], i.e. from the δβ where M = +M_f (below the stable trim, M falling with δβ)
+/// to where M = −M_f; an edge with no such δβ inside the stops is the stop the blade would reach.
+pub fn dead_band<A: SectionModel>(
+    blade: &Blade<A>,
+    c: &Condition,
+    trim: f64,
+    s: &TrimSettings,
+    cache: &mut PsiCache,
+) -> (f64, f64) {
+    let friction = blade
+        .mass
+        .as_ref()
+        .map_or(0.0, |m| m.friction_torque(&blade.panels, c.omega));
+    if friction <= 0.0 {
+        return (trim, trim);
+    }
+    let lo = solve_moment(blade, c, trim, s, cache, friction).dbeta;
+    let hi = solve_moment(blade, c, trim, s, cache, -friction).dbeta;
+    (lo, hi)
+}
+
+/// [`solve_trim`] of M(δβ) = `target` [N·m]: the returned loads' moment is M − target.
+fn solve_moment<A: SectionModel>(
+    blade: &Blade<A>,
+    c: &Condition,
+    start: f64,
+    s: &TrimSettings,
+    cache: &mut PsiCache,
+    target: f64,
+) -> Solved {
     let mut x = if start.is_finite() { start } else { 0.0 }.clamp(s.stop_min, s.stop_max);
     let mut eval = |x: f64, n: &mut u32| {
         *n += 1;
-        blade.loads(c, x, Some(cache), true, None)
+        let mut l = blade.loads(c, x, Some(cache), true, None);
+        if target != 0.0 {
+            l.moment -= target;
+        }
+        l
     };
     let mut n = 0;
     let mut l = eval(x, &mut n);
@@ -194,10 +241,16 @@ pub fn solve_trim<A: SectionModel>(
             && lo.is_none_or(|a| target > a)
             && hi.is_none_or(|b| target < b);
         if dm < 0.0 && step.abs() < s.accept_step && inside && l.unconverged_sections == 0 {
+            let i = l.inertial;
             let corrected = Loads {
                 thrust: l.thrust + step * l.dthrust_ddbeta,
                 torque: l.torque + step * l.dtorque_ddbeta,
                 moment: l.moment + step * dm,
+                inertial: InertialMoments {
+                    ctm: i.ctm + step * i.dctm_ddbeta,
+                    counterweight: i.counterweight + step * i.dcounterweight_ddbeta,
+                    ..i
+                },
                 ..l
             };
             return done(target, corrected, PointStatus::Ok, n);

@@ -195,6 +195,11 @@ fn rpm_to_rad(rpm: f64) -> f64 {
 
 /// Reads and validates a simulation file; the design it names is read relative to it.
 pub fn load_simulation(path: &Path) -> Result<Simulation> {
+    load_simulation_with(path, true)
+}
+
+/// [`load_simulation`], with the design's `[mass]` table kept or dropped (`--no-mass`).
+pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> {
     let text = crate::design::files::read_text(path)?;
     let f: SimFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     let cx = Ctx { path, text: &text };
@@ -203,8 +208,11 @@ pub fn load_simulation(path: &Path) -> Result<Simulation> {
         .parent()
         .unwrap_or(Path::new("."))
         .join(f.design.get_ref());
-    let design =
+    let mut design =
         load_design(&design_path).map_err(|e| cx.err(&f.design, format!("design: {e}")))?;
+    if !keep_mass {
+        design.mass = None;
+    }
     if !design.has_pitching_data() {
         return Err(cx.err(
             &f.design,

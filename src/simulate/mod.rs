@@ -12,7 +12,7 @@ use crate::physics::PivotGeometry;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-pub use file::load_simulation;
+pub use file::{load_simulation, load_simulation_with};
 
 /// Where an inertia came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

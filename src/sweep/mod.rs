@@ -11,7 +11,7 @@ pub mod merge;
 pub mod pareto;
 pub mod space;
 
-use crate::analyze::{push_point_fields, POINT_COLUMNS};
+use crate::analyze::{point_columns, push_point_row};
 use crate::batch::{rotor_speeds, BladeMode, PointResult};
 use crate::error::{Error, Result};
 use crate::list::tidy;
@@ -228,9 +228,9 @@ pub fn designs_header() -> String {
     h.join(",")
 }
 
-/// Header of `points.csv`.
-pub fn points_header() -> String {
-    format!("{PARAM_COLUMNS},{POINT_COLUMNS}")
+/// Header of `points.csv` (with the mass columns when the space's designs have a `[mass]` table).
+pub fn points_header(mass: bool) -> String {
+    format!("{PARAM_COLUMNS},{}", point_columns(mass))
 }
 
 /// A design row without its rank, and its objective values (maximised).
@@ -413,20 +413,21 @@ pub fn design_point_rows(
     p: &DesignParams,
     pivot: &PivotGeometry,
     pts: &[PointResult],
+    mass: bool,
     out: &mut String,
 ) {
     let mut prefix = String::with_capacity(160);
     push_param_fields(p, pivot, &mut prefix);
     prefix.push(',');
-    push_prefixed_rows(&prefix, pts, out);
+    push_prefixed_rows(&prefix, pts, mass, out);
 }
 
-/// One row per point: `prefix` (ending in a comma), then the point's [`POINT_COLUMNS`] fields.
-fn push_prefixed_rows(prefix: &str, pts: &[PointResult], out: &mut String) {
+/// One row per point: `prefix` (ending in a comma), then the point's [`point_columns`] fields.
+fn push_prefixed_rows(prefix: &str, pts: &[PointResult], mass: bool, out: &mut String) {
     out.reserve(pts.len() * (prefix.len() + 200));
     for pt in pts {
         out.push_str(prefix);
-        push_point_fields(pt, out);
+        push_point_row(pt, mass, out);
         out.push('\n');
     }
 }
@@ -568,8 +569,9 @@ pub fn run_sweep(
         ));
     }
     if first_chunk == 0 {
-        points.write(&(points_header() + "\n"))?;
-        fixed.write(&format!("{GEOMETRY_COLUMNS},{POINT_COLUMNS}\n"))?;
+        let mass = space.base.mass.is_some();
+        points.write(&(points_header(mass) + "\n"))?;
+        fixed.write(&format!("{GEOMETRY_COLUMNS},{}\n", point_columns(mass)))?;
     }
     let header = designs_header();
     let idx = objective_indexes(&header, &space.objectives)?;
@@ -900,7 +902,7 @@ impl ChunkContext<'_> {
                     let mut prefix = String::with_capacity(64);
                     push_geometry_fields(p, &mut prefix);
                     prefix.push(',');
-                    push_prefixed_rows(&prefix, pts, &mut text);
+                    push_prefixed_rows(&prefix, pts, space.base.mass.is_some(), &mut text);
                 }
                 (metrics(pts, space.envelope_fraction), text)
             })
@@ -921,7 +923,7 @@ impl ChunkContext<'_> {
             .enumerate()
             .map(|(i, ((p, (pivot, &rpm)), pts))| {
                 let mut text = String::new();
-                design_point_rows(p, pivot, pts, &mut text);
+                design_point_rows(p, pivot, pts, space.base.mass.is_some(), &mut text);
                 let m = metrics(pts, space.envelope_fraction);
                 let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id]);
                 let line = records_before + i + 2;

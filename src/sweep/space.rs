@@ -234,6 +234,11 @@ fn axis_values(path: &Path, key: &str, spec: &Option<AxisSpec>, default: f64) ->
 }
 
 impl Space {
+    /// Drops the base design's `[mass]` table (`--no-mass`): every design massless.
+    pub fn drop_mass(&mut self) {
+        self.base.mass = None;
+    }
+
     /// Number of designs.
     pub fn len(&self) -> usize {
         match self.sampling {

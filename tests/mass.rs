@@ -1,0 +1,359 @@
+//! Blade mass in the moment balance (PHYSICS.md §4b, issue 15): the centrifugal twisting moment
+//! against its closed form, the counterweight against −½mL²Ω²sin2(φ₀+δβ), the total against XROTOR's
+//! MPREC form (xbend.f, STLOAD), derivatives against central differences, the trim with the total
+//! moment, the friction dead band, and bad `[mass]` input refused with file:line.
+
+use freepitch::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use freepitch::design::{parse_design_toml, Design};
+use freepitch::physics::{PointStatus, PsiCache};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const RPM: f64 = 5000.0;
+const RHO_NYLON: f64 = 1200.0;
+const TAU: f64 = 0.10;
+
+fn omega() -> f64 {
+    RPM * PI / 30.0
+}
+
+/// The shipped Graupner design with extra TOML (a `[mass]` table), pivot moved when `pivot` is given.
+fn graupner_with(extra: &str, pivot_quarter_chord: bool) -> Design {
+    let path = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    if pivot_quarter_chord {
+        text = text.replace("static_margin = 0.10", "pivot_x_over_c = 0.25");
+    }
+    text.push_str(extra);
+    parse_design_toml(&path, &text).unwrap()
+}
+
+fn solid() -> String {
+    format!("\n[mass]\ndensity_kgm3 = {RHO_NYLON}\nthickness_ratio = {TAU}\n")
+}
+
+/// Closed form of §4b for a solid section with its centroid `e` aft of the pivot [N per m of span].
+fn ctm_closed(chord: f64, e: f64, theta: f64) -> f64 {
+    let c4 = chord.powi(4);
+    let ixx = RHO_NYLON * TAU * c4 * 0.0378 + 0.6851 * RHO_NYLON * TAU * chord * chord * e * e;
+    let izz = 0.0394 * RHO_NYLON * TAU.powi(3) * c4;
+    -omega().powi(2) * (ixx - izz) * theta.sin() * theta.cos()
+}
+
+/// A rectangular, untwisted (flat) blade: the CTM integrates in closed form over the span.
+#[test]
+fn rectangular_flat_blade_ctm_matches_the_closed_form() {
+    let text = format!(
+        "[geometry]\nblades = 2\ndiameter_m = 0.5\nr_over_R = [0.2, 0.6, 1.0]\nc_over_R = [0.1, 0.1, 0.1]\nbeta_deg = [20.0, 20.0, 20.0]\n\
+         [pitch]\ncm0 = 0.06\npivot_x_over_c = 0.25\nstraight_chord_fraction = 0.25\n{}",
+        solid()
+    );
+    let d = parse_design_toml(Path::new("flat.toml"), &text).unwrap();
+    let blade = d.prepare().blade;
+    let (c, span) = (0.025, 0.2);
+    // Pivot and a.c. on the quarter-chord line: the centroid sits (0.4204 − 0.25)·c aft of it.
+    let e = (0.4204 - 0.25) * c;
+    for dbeta_deg in [-10.0, 0.0, 15.0] {
+        let dbeta = f64::to_radians(dbeta_deg);
+        let cond = condition(&blade, &d.fluid, RPM, 10.0);
+        let l = blade.loads(&cond, dbeta, None, true, None);
+        let expect = ctm_closed(c, e, 20f64.to_radians() + dbeta) * span;
+        assert!(
+            (l.inertial.ctm - expect).abs() < 1e-12 * expect.abs(),
+            "dbeta {dbeta_deg}: {} vs {expect}",
+            l.inertial.ctm
+        );
+        assert_eq!(l.inertial.counterweight, 0.0);
+    }
+}
+
+/// The Graupner 10x8 as a solid nylon blade (t/c 0.10, 1200 kg/m³), pivot on the quarter-chord line,
+/// 5000 rpm, δβ = 0: per panel the §4b closed form from the panel's chord and angle; in total the
+/// issue's ≈ −0.012 N·m per blade (we get −0.01211; 5 % band for the issue's rounding).
+#[test]
+fn graupner_ctm_per_panel_and_total() {
+    let d = graupner_with(&solid(), true);
+    let blade = d.prepare().blade;
+    let cond = condition(
+        &blade,
+        &d.fluid,
+        RPM,
+        0.6 * rotor_speeds(RPM, blade.tip_radius).1,
+    );
+    let mut rec = Vec::new();
+    let l = blade.loads(&cond, 0.0, None, false, Some(&mut rec));
+    let mut sum = 0.0;
+    for (p, r) in blade.panels.iter().zip(&rec) {
+        let expect = ctm_closed(p.chord, (0.4204 - 0.25) * p.chord, r.beta);
+        assert!(
+            (r.dm_ctm_dr - expect).abs() < 1e-12 * expect.abs(),
+            "r {}: {} vs {expect}",
+            p.r,
+            r.dm_ctm_dr
+        );
+        sum += r.dm_ctm_dr * p.dr;
+    }
+    assert!((l.inertial.ctm - sum).abs() < 1e-14);
+    assert!(
+        (l.inertial.ctm - -0.012).abs() < 0.05 * 0.012,
+        "CTM {}",
+        l.inertial.ctm
+    );
+    // The aerodynamic moment at this J is the issue's 0.002 N·m from CM0 0.06.
+    let aero = l.moment - l.inertial.ctm;
+    assert!((aero - 0.002).abs() < 0.0002, "M_aero {aero}");
+}
+
+/// XROTOR's form of the same term (xbend.f, STLOAD): MPREC = −SINB·COSB·MXXB/ADV²/(ρR⁴) per unit
+/// span, in units of ρV²R², with ADV = V/(ΩR) and MXXB the pitch-axis inertia per length. A table
+/// linear in r (exactly interpolated) with I_ζζ = 0, integrated on the blade's panels, must give the
+/// same total.
+#[test]
+fn total_matches_xrotor_mprec_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("mass.txt");
+    // r [m], m' [kg/m], I_xixi [kg·m], I_zetazeta [kg·m]: linear in r over the whole blade.
+    let (a, b) = (2.0e-6, 1.0e-5);
+    let rows: String = [0.0, 0.2]
+        .iter()
+        .map(|r| format!("{r} 0.05 {} 0\n", a + b * r))
+        .collect();
+    std::fs::write(&table, format!("# r m I_xixi I_zetazeta\n{rows}")).unwrap();
+    let src = Path::new(ROOT).join("designs/graupner-cam-10x8.toml");
+    let text = std::fs::read_to_string(&src)
+        .unwrap()
+        .replace("geom/", &format!("{ROOT}/designs/geom/"))
+        + "\n[mass]\ntable = \"mass.txt\"\n";
+    let path = dir.path().join("d.toml");
+    let d = parse_design_toml(&path, &text).unwrap();
+    let blade = d.prepare().blade;
+    let v = 8.0;
+    let cond = condition(&blade, &d.fluid, RPM, v);
+    let dbeta = 0.1;
+    let l = blade.loads(&cond, dbeta, None, false, None);
+    let (rho, rad) = (d.fluid.rho, blade.tip_radius);
+    let adv = v / (omega() * rad);
+    let mut xrotor = 0.0;
+    for p in &blade.panels {
+        let beta = p.beta + dbeta;
+        let mxxb = a + b * p.r;
+        let mprec = -beta.sin() * beta.cos() * mxxb / adv.powi(2) / (rho * rad.powi(4));
+        xrotor += mprec * (p.dr / rad);
+    }
+    xrotor *= rho * v * v * rad.powi(3);
+    assert!(
+        (l.inertial.ctm - xrotor).abs() < 1e-12 * xrotor.abs(),
+        "{} vs XROTOR {xrotor}",
+        l.inertial.ctm
+    );
+}
+
+fn counterweight(kg: f64, arm: f64, angle_deg: f64) -> String {
+    format!(
+        "{}counterweight_kg = {kg}\ncounterweight_arm_m = {arm}\ncounterweight_angle_deg = {angle_deg}\n",
+        solid()
+    )
+}
+
+/// M_cw = −½·m·L²·Ω²·sin 2(φ₀ + δβ) (§4b), and the total dM/dδβ (aero + CTM + counterweight) against
+/// a central difference of the moment (h = 1e-6 rad; the aerodynamic part's truncation and the
+/// section solves' tolerance set the 1e-5 relative band).
+#[test]
+fn counterweight_moment_and_total_derivative() {
+    let (m, arm, phi0) = (0.01, 0.02, 110.0);
+    let d = graupner_with(&counterweight(m, arm, phi0), false);
+    let blade = d.prepare().blade;
+    let cond = condition(&blade, &d.fluid, RPM, 10.0);
+    for dbeta_deg in [-20.0, -5.0, 0.0, 12.0] {
+        let x = f64::to_radians(dbeta_deg);
+        let l = blade.loads(&cond, x, Some(&mut PsiCache::cold()), true, None);
+        let expect = -0.5 * m * arm * arm * omega().powi(2) * (2.0 * (phi0.to_radians() + x)).sin();
+        assert!(
+            (l.inertial.counterweight - expect).abs() < 1e-13 * expect.abs(),
+            "{} vs {expect}",
+            l.inertial.counterweight
+        );
+        let h = 1e-6;
+        let f = |y: f64| {
+            blade
+                .loads(&cond, y, Some(&mut PsiCache::cold()), false, None)
+                .moment
+        };
+        let fd = (f(x + h) - f(x - h)) / (2.0 * h);
+        assert!(
+            (l.dmoment_ddbeta - fd).abs() < 1e-5 * fd.abs(),
+            "dbeta {dbeta_deg}: dM/ddbeta {} vs central difference {fd}",
+            l.dmoment_ddbeta
+        );
+    }
+}
+
+fn sweep_j(d: &Design) -> Vec<PointResult> {
+    let blade = d.prepare().blade;
+    let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
+    let speeds: Vec<f64> = (1..=40).map(|i| 0.05 * i as f64 * nd).collect();
+    solve_speeds(
+        &blade,
+        &d.fluid,
+        RPM,
+        &speeds,
+        BladeMode::free_between(d.stops_deg),
+    )
+}
+
+/// A counterweight that cancels the CTM at the massless trim of J 0.6 (arm at 45° past 90° from the
+/// plane of rotation there, so sin 2(φ₀+δβ) = −1) leaves that trim where it was: within 0.5°.
+#[test]
+fn counterweight_cancelling_ctm_keeps_the_massless_trim() {
+    let massless = graupner_with("", false);
+    let j = 0.6;
+    let blade = massless.prepare().blade;
+    let v = j * rotor_speeds(RPM, blade.tip_radius).1;
+    let free = BladeMode::free_between(massless.stops_deg);
+    let trim0 = solve_speeds(&blade, &massless.fluid, RPM, &[v], free)[0];
+    assert_eq!(trim0.status, PointStatus::Ok);
+    let massed = graupner_with(&solid(), false);
+    let mb = massed.prepare().blade;
+    let cond = condition(&mb, &massed.fluid, RPM, v);
+    let ctm = mb.loads(&cond, trim0.dbeta, None, false, None).inertial.ctm;
+    let arm = 0.02;
+    let kg = -2.0 * ctm / (arm * arm * omega().powi(2));
+    let phi0 = 135.0 - trim0.dbeta.to_degrees();
+    let balanced = graupner_with(&counterweight(kg, arm, phi0), false);
+    let trim = solve_speeds(&balanced.prepare().blade, &balanced.fluid, RPM, &[v], free)[0];
+    assert_eq!(trim.status, PointStatus::Ok);
+    assert!(
+        (trim.dbeta - trim0.dbeta).abs().to_degrees() < 0.5,
+        "massless {} deg, balanced {} deg ({kg} kg)",
+        trim0.dbeta.to_degrees(),
+        trim.dbeta.to_degrees()
+    );
+    // And without the counterweight the same blade flattens far from it (PHYSICS.md §4b: ~25°).
+    let bare = solve_speeds(&mb, &massed.fluid, RPM, &[v], free)[0];
+    assert!(
+        (trim0.dbeta - bare.dbeta).to_degrees() > 15.0,
+        "{}",
+        bare.dbeta.to_degrees()
+    );
+}
+
+/// Every `ok` point of a massed, counterweighted blade: |M_pivot| ≤ 1e-6·|M_ctm| and dM/dδβ < 0.
+/// With friction the dead band holds the trim, and at its edges inside the stops |M| = M_f (1e-6).
+#[test]
+fn massed_trim_residuals_and_dead_band_edges() {
+    let extra = counterweight(0.0003, 0.02, 135.0)
+        + "counterweight_radius_m = 0.015\nfriction_coefficient = 0.0015\nbearing_radius_m = 0.004\n";
+    let d = graupner_with(&extra, false);
+    let blade = d.prepare().blade;
+    let pts = sweep_j(&d);
+    let (lo_stop, hi_stop) = (d.stops_deg.0.to_radians(), d.stops_deg.1.to_radians());
+    let mut ok = 0;
+    let mut edges = 0;
+    for p in &pts {
+        assert!(p.inertial.friction > 0.0);
+        assert!(
+            p.band.0 <= p.dbeta + 1e-12 && p.dbeta <= p.band.1 + 1e-12,
+            "{p:?}"
+        );
+        if p.status != PointStatus::Ok {
+            continue;
+        }
+        ok += 1;
+        assert!(
+            p.moment.abs() <= 1e-6 * p.inertial.ctm.abs(),
+            "J {}: M {} vs M_ctm {}",
+            p.j,
+            p.moment,
+            p.inertial.ctm
+        );
+        assert!(p.dmoment_ddbeta < 0.0, "J {}", p.j);
+        let cond = condition(&blade, &d.fluid, RPM, p.v);
+        let mf = p.inertial.friction;
+        for (edge, sign) in [(p.band.0, 1.0), (p.band.1, -1.0)] {
+            if edge > lo_stop && edge < hi_stop {
+                let m = blade
+                    .loads(&cond, edge, Some(&mut PsiCache::cold()), false, None)
+                    .moment;
+                assert!(
+                    (m - sign * mf).abs() < 1e-6 * mf,
+                    "J {}: M {m} at the edge, M_f {mf}",
+                    p.j
+                );
+                edges += 1;
+            }
+        }
+    }
+    assert!(ok >= 20, "{ok} ok points");
+    assert!(edges >= 20, "{edges} band edges checked");
+}
+
+fn refused(design_text: &str, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("designs/graupner-cam-10x8.toml"))
+        .unwrap()
+        .replace("geom/", &format!("{ROOT}/designs/geom/"))
+        + design_text;
+    std::fs::write(&path, text).unwrap();
+    let out: PathBuf = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_freepitch"))
+        .args([
+            "analyze",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--j",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{design_text}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "'{}' should mention '{n}'", err.trim());
+    }
+    assert!(!out.exists(), "nothing written after a refusal");
+}
+
+/// Bad `[mass]` input: a one-line error naming file and line, exit 1, nothing written. The design file
+/// has 36 lines before the appended text, so `[mass]` is line 38.
+#[test]
+fn bad_mass_input_is_refused_with_file_and_line() {
+    let base_lines =
+        std::fs::read_to_string(Path::new(ROOT).join("designs/graupner-cam-10x8.toml"))
+            .unwrap()
+            .lines()
+            .count();
+    let l = |k: usize| format!("bad.toml:{}:", base_lines + 1 + k);
+    refused(
+        "\n[mass]\ndensity_kgm3 = -1200.0\nthickness_ratio = 0.1\n",
+        &[&l(2), "density_kgm3"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = 1200.0\nthickness_ratio = 0.5\n",
+        &[&l(3), "thickness_ratio"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = 1200.0\nthickness_ratio = 0.0\n",
+        &[&l(3), "thickness_ratio"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = nan\nthickness_ratio = 0.1\n",
+        &[&l(2), "density_kgm3"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = 1200.0\nthickness_ratio = 0.1\ncounterweight_kg = 0.01\ncounterweight_angle_deg = 110\n",
+        &[&l(4), "counterweight_arm_m"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = 1200.0\nthickness_ratio = 0.1\nfriction_coefficient = 0.01\n",
+        &[&l(4), "bearing_radius_m"],
+    );
+    refused(
+        "\n[mass]\ndensity_kgm3 = 1200.0\nthickness_ratio = 0.1\ncounterweight_kg = nan\ncounterweight_arm_m = 0.02\ncounterweight_angle_deg = 110\n",
+        &[&l(4), "counterweight_kg"],
+    );
+}
