@@ -29,14 +29,19 @@ struct Panel {
     outer_n_re: u32,
     outer_weight: f32,  // tables: weight of the outboard polar (radial blend)
     alpha0: f32,        // tables: blended zero-lift angle [rad], for QPROP's ψ start (host-computed)
-    _pad0: u32,
+    inertia_diff: f32,  // I_ξξ − I_ζζ per span about the pivot [kg·m] (PHYSICS.md §4b; 0 massless)
 }
 
 struct Design {
     rho: f32, mu: f32, speed_of_sound: f32, blades: f32,
     tip_radius: f32, omega: f32, stop_min: f32, stop_max: f32,
     dbeta_fixed: f32, mode: u32, panel_offset: u32, n_panels: u32,
-    point_offset: u32, n_points: u32, _pad0: u32, _pad1: u32, // the design's points, in J order
+    point_offset: u32, n_points: u32, // the design's points, in J order
+    counterweight_k: f32,     // ½·m_cw·L² [kg·m²]
+    counterweight_angle: f32, // φ₀ [rad]
+    friction: f32,            // pivot friction torque M_f [N·m] (host-computed, f64)
+    mass: u32,                // 1: the §4b inertial moments join the pivot moment
+    _pad0: u32, _pad1: u32,
 }
 
 struct Point {
@@ -47,6 +52,7 @@ struct Point {
 struct PointOut {
     dbeta: f32, thrust: f32, torque: f32, moment: f32,
     dmoment: f32, status: u32, reversed: u32, evaluations: u32,
+    ctm: f32, counterweight: f32, band_lo: f32, band_hi: f32, // mass designs (PHYSICS.md §4b)
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -534,6 +540,38 @@ fn blade_loads(d: Design, v: f32, dbeta: f32) -> Loads {
         out.dthrust += d.blades * s.dfa * p.dr;
         out.dtorque += d.blades * s.dft * p.r * p.dr;
     }
+    if (d.mass == 1u) {
+        let m = inertial(d, dbeta);
+        out.moment += m.x + m.z;
+        out.dmoment += m.y + m.w;
+    }
+    return out;
+}
+
+// The loads whose moment is M − goal (solve_moment's evaluation).
+fn trim_loads(d: Design, v: f32, dbeta: f32, goal: f32) -> Loads {
+    var l = blade_loads(d, v, dbeta);
+    l.moment -= goal;
+    return l;
+}
+
+// mirrors BladeMass::inertial_moment, per panel (the CPU sums the same terms by angle sums in
+// BladeMass::moments): (M_ctm, dM_ctm/dδβ, M_cw, dM_cw/dδβ) at dbeta.
+fn inertial(d: Design, dbeta: f32) -> vec4<f32> {
+    let w2 = d.omega * d.omega;
+    var out = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    for (var i = 0u; i < d.n_panels; i++) {
+        let p = panels[d.panel_offset + i];
+        let k = w2 * p.inertia_diff * p.dr;
+        let theta = p.beta + dbeta;
+        let sc = sincos_f(theta);
+        out.x -= k * sc.x * sc.y;
+        out.y -= k * sincos_f(2.0 * theta).y;
+    }
+    let k = d.counterweight_k * w2;
+    let s2 = sincos_f(2.0 * (d.counterweight_angle + dbeta));
+    out.z = -k * s2.x;
+    out.w = -2.0 * k * s2.y;
     return out;
 }
 
@@ -561,7 +599,7 @@ fn classify(l: Loads, status: u32) -> u32 {
 }
 
 fn finish(x: f32, l: Loads, status: u32, n: u32) -> PointOut {
-    return PointOut(x, l.thrust, l.torque, l.moment, l.dmoment, classify(l, status), l.reversed, n);
+    return PointOut(x, l.thrust, l.torque, l.moment, l.dmoment, classify(l, status), l.reversed, n, 0.0, 0.0, x, x);
 }
 
 struct Rest { x: f32, l: Loads }
@@ -578,10 +616,11 @@ fn balance(a: f32, la: Loads, b: f32, lb: Loads) -> Rest {
     return Rest(mix(a, b, w), l);
 }
 
-fn solve_trim(d: Design, v: f32, start: f32) -> PointOut {
+// mirrors solve_moment: M(δβ) = goal (0: the trim; ±M_f: the dead band's edges).
+fn solve_trim(d: Design, v: f32, start: f32, goal: f32) -> PointOut {
     var x = clamp(start, d.stop_min, d.stop_max);
     var n = 1u;
-    var l = blade_loads(d, v, x);
+    var l = trim_loads(d, v, x, goal);
     let m_floor = 1e-7 * moment_scale(d, v);
     var has_lo = false; var lo = 0.0; var lo_l = l;
     var has_hi = false; var hi = 0.0; var hi_l = l;
@@ -625,7 +664,7 @@ fn solve_trim(d: Design, v: f32, start: f32) -> PointOut {
         let closed = has_lo && has_hi && abs(hi - lo) < TRIM_TOL;
         x = next;
         n += 1u;
-        l = blade_loads(d, v, x);
+        l = trim_loads(d, v, x, goal);
         // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
         let strictly_inside = x > d.stop_min && x < d.stop_max;
         if (closed || (abs(step) < TRIM_TOL && l.dmoment < 0.0 && strictly_inside)) {
@@ -684,10 +723,29 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let pt = points[index];
     let d = designs[design];
+    var r: PointOut;
     if (d.mode == MODE_FREE) {
-        results[index] = solve_trim(d, pt.v, start);
+        // The trim, then (with friction) the dead band's edges M = +M_f and M = −M_f from it (dead_band):
+        // one call site, so the trim is compiled once.
+        for (var k = 0u; k < 3u; k++) {
+            var goal = 0.0;
+            var x0 = start;
+            if (k > 0u) {
+                if (!(d.friction > 0.0)) { break; }
+                x0 = r.dbeta;
+                goal = select(-d.friction, d.friction, k == 1u);
+            }
+            let e = solve_trim(d, pt.v, x0, goal);
+            if (k == 0u) { r = e; } else if (k == 1u) { r.band_lo = e.dbeta; } else { r.band_hi = e.dbeta; }
+        }
     } else {
         let l = blade_loads(d, pt.v, d.dbeta_fixed);
-        results[index] = finish(d.dbeta_fixed, l, STATUS_OK, 1u);
+        r = finish(d.dbeta_fixed, l, STATUS_OK, 1u);
     }
+    if (d.mass == 1u) {
+        let m = inertial(d, r.dbeta);
+        r.ctm = m.x;
+        r.counterweight = m.z;
+    }
+    results[index] = r;
 }

@@ -106,7 +106,7 @@ fn struct_layouts_match_the_rust_twins() {
             outer_n_re,
             outer_weight,
             alpha0,
-            _pad0
+            inertia_diff
         ]
     );
     check_layout!(
@@ -128,6 +128,10 @@ fn struct_layouts_match_the_rust_twins() {
             n_panels,
             point_offset,
             n_points,
+            counterweight_k,
+            counterweight_angle,
+            friction,
+            mass,
             _pad0,
             _pad1
         ]
@@ -145,7 +149,11 @@ fn struct_layouts_match_the_rust_twins() {
             dmoment,
             status,
             reversed,
-            evaluations
+            evaluations,
+            ctm,
+            counterweight,
+            band_lo,
+            band_hi
         ]
     );
 }

@@ -109,11 +109,7 @@ impl MassSpec {
                 })
                 .collect(),
         };
-        BladeMass {
-            panels,
-            counterweight: self.counterweight,
-            friction: self.friction,
-        }
+        BladeMass::new(&blade.panels, panels, self.counterweight, self.friction)
     }
 }
 

@@ -61,7 +61,8 @@ pub struct PanelGpu {
     pub outer_weight: f32,
     /// Zero-lift angle [rad] of the section (blended for tables): QPROP's ψ start.
     pub alpha0: f32,
-    pub _pad0: u32,
+    /// I_ξξ − I_ζζ per span about the pivot [kg·m] (PHYSICS.md §4b; 0 massless).
+    pub inertia_diff: f32,
 }
 
 /// `PanelGpu::kind` of QPROP's linear model (the constants `cl0` … `cm0`).
@@ -92,6 +93,14 @@ pub struct DesignGpu {
     pub point_offset: u32,
     /// The design's points.
     pub n_points: u32,
+    /// ½·m_cw·L² of the counterweight [kg·m²].
+    pub counterweight_k: f32,
+    /// φ₀ of the counterweight [rad].
+    pub counterweight_angle: f32,
+    /// Pivot friction torque M_f [N·m].
+    pub friction: f32,
+    /// 1: the inertial moments of §4b join the pivot moment.
+    pub mass: u32,
     pub _pad0: u32,
     pub _pad1: u32,
 }
@@ -120,4 +129,12 @@ pub struct PointOutGpu {
     pub status: u32,
     pub reversed: u32,
     pub evaluations: u32,
+    /// CTM at `dbeta` [N·m] (mass designs).
+    pub ctm: f32,
+    /// Counterweight moment at `dbeta` [N·m].
+    pub counterweight: f32,
+    /// Friction dead band's lower edge [rad] (`dbeta` without friction).
+    pub band_lo: f32,
+    /// Its upper edge [rad].
+    pub band_hi: f32,
 }

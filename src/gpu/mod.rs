@@ -5,8 +5,8 @@
 
 pub mod layout;
 
-use crate::batch::{point_result, BladeMode, PointResult};
-use crate::physics::{Airfoil, Loads, PointStatus, Polar, SectionModel, Solved};
+use crate::batch::{point_result, rotor_speeds, BladeMode, PointResult};
+use crate::physics::{Airfoil, InertialMoments, Loads, PointStatus, Polar, SectionModel, Solved};
 use crate::sweep::backend::{Backend, Job};
 use bytemuck::Zeroable;
 use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE};
@@ -336,9 +336,6 @@ impl GpuContext {
         if self.lost.load(Ordering::SeqCst) {
             return Err("the GPU device was lost".into());
         }
-        if jobs.iter().any(|j| j.blade.mass.is_some()) {
-            return Err("the GPU kernel has no blade-mass terms (PHYSICS.md §4b) yet".into());
-        }
         let t0 = Instant::now();
         let mut panels = Vec::new();
         let mut designs = Vec::with_capacity(jobs.len());
@@ -349,6 +346,9 @@ impl GpuContext {
                 BladeMode::Free { stop_min, stop_max } => (0, 0.0, stop_min, stop_max),
                 BladeMode::Fixed { dbeta } => (1, dbeta, 0.0, 0.0),
             };
+            let omega = rotor_speeds(j.rpm, j.blade.tip_radius).0;
+            let mass = j.blade.mass.as_deref();
+            let cw = mass.and_then(|m| m.counterweight);
             designs.push(DesignGpu {
                 rho: j.fluid.rho as f32,
                 mu: j.fluid.mu as f32,
@@ -364,10 +364,14 @@ impl GpuContext {
                 n_panels: j.blade.panels.len() as u32,
                 point_offset: points.len() as u32,
                 n_points: j.speeds.len() as u32,
+                counterweight_k: cw.map_or(0.0, |c| 0.5 * c.mass_kg * c.arm_m * c.arm_m) as f32,
+                counterweight_angle: cw.map_or(0.0, |c| c.angle_rad) as f32,
+                friction: mass.map_or(0.0, |m| m.friction_torque(omega)) as f32,
+                mass: u32::from(mass.is_some()),
                 _pad0: 0,
                 _pad1: 0,
             });
-            for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
+            for (i, (p, a)) in j.blade.panels.iter().zip(&j.blade.airfoils).enumerate() {
                 let mut g = PanelGpu {
                     r: p.r as f32,
                     dr: p.dr as f32,
@@ -375,6 +379,9 @@ impl GpuContext {
                     beta: p.beta as f32,
                     arm: p.arm as f32,
                     alpha0: a.alpha_zero_lift() as f32,
+                    inertia_diff: mass
+                        .map_or(0.0, |m| m.panels[i].i_chordwise - m.panels[i].i_thickness)
+                        as f32,
                     ..PanelGpu::zeroed()
                 };
                 match a {
@@ -610,13 +617,19 @@ impl GpuContext {
                     status,
                     evaluations: r.evaluations,
                 };
-                pts.push(point_result(
-                    &solved,
-                    &j.fluid,
-                    j.rpm,
-                    v,
-                    j.blade.tip_radius,
-                ));
+                let mut pt = point_result(&solved, &j.fluid, j.rpm, v, j.blade.tip_radius);
+                if let Some(m) = j.blade.mass.as_deref() {
+                    pt.inertial = InertialMoments {
+                        ctm: r.ctm as f64,
+                        counterweight: r.counterweight as f64,
+                        friction: m.friction_torque(rotor_speeds(j.rpm, j.blade.tip_radius).0),
+                        ..InertialMoments::default()
+                    };
+                    if matches!(j.mode, BladeMode::Free { .. }) {
+                        pt.band = (r.band_lo as f64, r.band_hi as f64);
+                    }
+                }
+                pts.push(pt);
             }
             out.push(pts);
         }

@@ -481,7 +481,7 @@ impl<A: SectionModel> Blade<A> {
             add(i, sol);
         }
         if let Some(mass) = &self.mass {
-            out.inertial = mass.moments(&self.panels, c.omega, dbeta);
+            out.inertial = mass.moments(c.omega, dbeta);
             out.moment += out.inertial.ctm + out.inertial.counterweight;
             out.dmoment_ddbeta += out.inertial.dctm_ddbeta + out.inertial.dcounterweight_ddbeta;
         }

@@ -83,6 +83,12 @@ pub struct BladeMass {
     pub counterweight: Option<Counterweight>,
     /// Pivot friction, if any.
     pub friction: Option<PivotFriction>,
+    /// Σ (I_ξξ − I_ζζ)·dr·(sin 2β, cos 2β) over the panels [kg·m²]: with sin θ cos θ = ½ sin 2θ and
+    /// 2θ = 2β + 2δβ the CTM of the whole blade is −½Ω²(S cos 2δβ + C sin 2δβ), one sin_cos per
+    /// evaluation instead of one per panel (the blade's evaluation is ~5 µs on eight lanes).
+    ctm_sums: (f64, f64),
+    /// Σ m′·r·dr over the panels [kg·m].
+    first_moment: f64,
 }
 
 /// The inertial moments of one blade about its pivot at one δβ, with their δβ derivatives.
@@ -114,6 +120,29 @@ pub fn counterweight_moment<T: Real>(cw: &Counterweight, omega: f64, dbeta: T) -
 }
 
 impl BladeMass {
+    /// The model of a blade on `panels` (the same the loads integrate on).
+    pub fn new(
+        panels_of_blade: &[Panel],
+        panels: Vec<PanelMass>,
+        counterweight: Option<Counterweight>,
+        friction: Option<PivotFriction>,
+    ) -> Self {
+        let (mut s, mut c, mut first) = (0.0, 0.0, 0.0);
+        for (p, pm) in panels_of_blade.iter().zip(&panels) {
+            let k = (pm.i_chordwise - pm.i_thickness) * p.dr;
+            s += k * (2.0 * p.beta).sin();
+            c += k * (2.0 * p.beta).cos();
+            first += pm.mass_per_span * p.r * p.dr;
+        }
+        BladeMass {
+            panels,
+            counterweight,
+            friction,
+            ctm_sums: (s, c),
+            first_moment: first,
+        }
+    }
+
     /// CTM plus counterweight moment [N·m] at `dbeta`, over any [`Real`] (dual numbers give dM/dδβ).
     pub fn inertial_moment<T: Real>(&self, panels: &[Panel], omega: f64, dbeta: T) -> T {
         let mut m = T::cst(0.0);
@@ -126,33 +155,28 @@ impl BladeMass {
         }
     }
 
-    /// The moments and their closed-form derivatives (d/dθ of −k·sinθcosθ is −k·cos 2θ).
-    pub fn moments(&self, panels: &[Panel], omega: f64, dbeta: f64) -> InertialMoments {
+    /// The moments and their closed-form derivatives (d/dθ of −k·sinθcosθ is −k·cos 2θ), the CTM
+    /// summed by the angle-sum form of `ctm_sums`.
+    pub fn moments(&self, omega: f64, dbeta: f64) -> InertialMoments {
         let w2 = omega * omega;
         let mut out = InertialMoments::default();
-        for (p, pm) in panels.iter().zip(&self.panels) {
-            let k = w2 * (pm.i_chordwise - pm.i_thickness) * p.dr;
-            let theta = p.beta + dbeta;
-            out.ctm += -k * theta.sin() * theta.cos();
-            out.dctm_ddbeta += -k * (2.0 * theta).cos();
-        }
+        let (s, c) = self.ctm_sums;
+        let (s2, c2) = (2.0 * dbeta).sin_cos();
+        out.ctm = -0.5 * w2 * (s * c2 + c * s2);
+        out.dctm_ddbeta = -w2 * (c * c2 - s * s2);
         if let Some(cw) = &self.counterweight {
             let k = 0.5 * cw.mass_kg * cw.arm_m * cw.arm_m * w2;
             let phi = cw.angle_rad + dbeta;
             out.counterweight = -k * (2.0 * phi).sin();
             out.dcounterweight_ddbeta = -2.0 * k * (2.0 * phi).cos();
         }
-        out.friction = self.friction_torque(panels, omega);
+        out.friction = self.friction_torque(omega);
         out
     }
 
     /// Centrifugal load on the pivot bearing F_c = Ω²(∫m′r dr + m_cw·r_cw) [N].
-    pub fn centrifugal_force(&self, panels: &[Panel], omega: f64) -> f64 {
-        let blade: f64 = panels
-            .iter()
-            .zip(&self.panels)
-            .map(|(p, pm)| pm.mass_per_span * p.r * p.dr)
-            .sum();
+    pub fn centrifugal_force(&self, omega: f64) -> f64 {
+        let blade = self.first_moment;
         let cw = self
             .counterweight
             .map_or(0.0, |cw| cw.mass_kg * cw.radius_m);
@@ -160,9 +184,9 @@ impl BladeMass {
     }
 
     /// Friction torque M_f = μ·F_c·r_b [N·m] (0 without friction).
-    pub fn friction_torque(&self, panels: &[Panel], omega: f64) -> f64 {
+    pub fn friction_torque(&self, omega: f64) -> f64 {
         self.friction.map_or(0.0, |f| {
-            f.coefficient * self.centrifugal_force(panels, omega) * f.bearing_radius_m
+            f.coefficient * self.centrifugal_force(omega) * f.bearing_radius_m
         })
     }
 
@@ -211,26 +235,27 @@ mod tests {
         let panels: Vec<Panel> = (0..5)
             .map(|i| panel(0.05 + 0.02 * i as f64, 0.3 + 0.1 * i as f64))
             .collect();
-        let mass = BladeMass {
-            panels: panels
+        let mass = BladeMass::new(
+            &panels,
+            panels
                 .iter()
                 .map(|p| PanelMass::solid(1200.0, 0.1, p.chord, solid_centroid_arm(p, 0.25)))
                 .collect(),
-            counterweight: Some(Counterweight {
+            Some(Counterweight {
                 mass_kg: 0.01,
                 arm_m: 0.02,
                 angle_rad: 1.9,
                 radius_m: 0.02,
             }),
-            friction: None,
-        };
+            None,
+        );
         let omega = 523.6;
         for dbeta in [-0.4, 0.0, 0.3] {
             let h = 1e-5;
             let f = |x: f64| mass.inertial_moment(&panels, omega, x);
             let fd = (f(dbeta + h) - f(dbeta - h)) / (2.0 * h);
             let dual = mass.inertial_moment(&panels, omega, Dual::<1>::var(dbeta, 0));
-            let m = mass.moments(&panels, omega, dbeta);
+            let m = mass.moments(omega, dbeta);
             let closed = m.dctm_ddbeta + m.dcounterweight_ddbeta;
             let scale = fd.abs().max(1e-12);
             assert!(
@@ -239,7 +264,8 @@ mod tests {
                 dual.d[0]
             );
             assert!((closed - fd).abs() < 1e-7 * scale, "{closed} vs {fd}");
-            assert!((dual.v - (m.ctm + m.counterweight)).abs() < 1e-14 * scale.max(dual.v.abs()));
+            // The per-panel form (duals) and the angle-sum form agree to round-off.
+            assert!((dual.v - (m.ctm + m.counterweight)).abs() < 1e-13 * dual.v.abs());
         }
     }
 }

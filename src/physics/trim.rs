@@ -181,7 +181,7 @@ pub fn dead_band<A: SectionModel>(
     let friction = blade
         .mass
         .as_ref()
-        .map_or(0.0, |m| m.friction_torque(&blade.panels, c.omega));
+        .map_or(0.0, |m| m.friction_torque(c.omega));
     if friction <= 0.0 {
         return (trim, trim);
     }

@@ -162,7 +162,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             }
         })
         .collect();
-    let header = super::designs_header();
+    // The first shard's header says whether the space has a mass model; every shard must match it.
+    let first_designs = runs[0].dir.join("designs.csv");
+    let first_line = BufReader::new(
+        std::fs::File::open(&first_designs).map_err(|e| Error::io(&first_designs, e))?,
+    )
+    .lines()
+    .next()
+    .transpose()
+    .map_err(|e| Error::io(&first_designs, e))?
+    .unwrap_or_default();
+    let header = super::designs_header(first_line == super::designs_header(true));
     let idx = objective_indexes(&header, &objectives)?;
     let mut records: Vec<DesignRecord> = Vec::with_capacity(first.total);
     for r in &runs {
@@ -194,7 +204,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             )?);
         }
     }
-    write_ranked(out, &records, first.resolution)?;
+    write_ranked(out, &records, first.resolution, &header)?;
     let name = out
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -181,7 +181,19 @@ pub const PARAM_COLUMNS: &str = "design_id,geometry_id,diameter_m,blades,chord_s
 /// Geometry columns of `fixed_points.csv`.
 pub const GEOMETRY_COLUMNS: &str = "geometry_id,diameter_m,blades,chord_scale,pitch_offset_deg";
 
-/// Appends the [`PARAM_COLUMNS`] fields of a design to `out`.
+/// The parameter columns of a space with a mass model, after [`PARAM_COLUMNS`].
+pub const MASS_PARAM_COLUMNS: &str = "density_kgm3,thickness_ratio,counterweight_kg,counterweight_arm_m,counterweight_angle_deg,friction_coefficient";
+
+/// [`PARAM_COLUMNS`], and [`MASS_PARAM_COLUMNS`] with a mass model.
+fn param_columns(mass: bool) -> String {
+    if mass {
+        format!("{PARAM_COLUMNS},{MASS_PARAM_COLUMNS}")
+    } else {
+        PARAM_COLUMNS.to_string()
+    }
+}
+
+/// Appends the [`param_columns`] fields of a design to `out`.
 fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
     use std::fmt::Write;
     let v = &p.values;
@@ -202,6 +214,10 @@ fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) 
         out.push(',');
         push_f64(out, x);
     }
+    for x in p.mass.iter().flatten() {
+        out.push(',');
+        push_f64(out, *x);
+    }
 }
 
 /// Appends the [`GEOMETRY_COLUMNS`] fields of a design to `out`.
@@ -215,22 +231,34 @@ fn push_geometry_fields(p: &DesignParams, out: &mut String) {
     }
 }
 
-/// Header of `designs.csv`.
-pub fn designs_header() -> String {
-    let mut h = vec![
-        PARAM_COLUMNS.to_string(),
-        "pivot_x_m,mean_chord_m,rpm".into(),
-    ];
+/// The metric a space with a mass model adds to `designs.csv`: the widest friction dead band over J
+/// [deg] (hysteresis: a blade that does not return).
+pub const BAND_METRIC: &str = "band_width_max_deg";
+
+/// Header of `designs.csv` (with the mass parameters and [`BAND_METRIC`] when `mass`).
+pub fn designs_header(mass: bool) -> String {
+    let mut h = vec![param_columns(mass), "pivot_x_m,mean_chord_m,rpm".into()];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
+    if mass {
+        h.push(BAND_METRIC.into());
+    }
     h.push("pareto_rank,crowding".into());
     h.join(",")
 }
 
 /// Header of `points.csv` (with the mass columns when the space's designs have a `[mass]` table).
 pub fn points_header(mass: bool) -> String {
-    format!("{PARAM_COLUMNS},{}", point_columns(mass))
+    format!("{},{}", param_columns(mass), point_columns(mass))
+}
+
+/// The widest friction dead band over a design's valid points [deg] (0 without friction).
+pub fn band_width_max_deg(pts: &[PointResult]) -> f64 {
+    pts.iter()
+        .filter(|p| p.status != crate::physics::PointStatus::NotConverged)
+        .map(|p| (p.band.1 - p.band.0).to_degrees())
+        .fold(0.0, f64::max)
 }
 
 /// A design row without its rank, and its objective values (maximised).
@@ -248,6 +276,7 @@ fn design_row(
     rpm: f64,
     free: &Metrics,
     fixed: &Metrics,
+    band: Option<f64>,
 ) -> String {
     let mut row = String::with_capacity(512);
     push_param_fields(p, pivot, &mut row);
@@ -259,7 +288,8 @@ fn design_row(
             free.envelope_width_j - fixed.envelope_width_j,
             free.eta_peak - fixed.eta_peak,
             free.j_windmill - fixed.j_windmill,
-        ]);
+        ])
+        .chain(band);
     for x in numbers {
         row.push(',');
         push_f64(&mut row, x);
@@ -343,15 +373,19 @@ pub fn quantize(records: &[DesignRecord], resolution: f64) -> Vec<Vec<f64>> {
 }
 
 /// Ranks the records and writes `designs.csv` and `pareto.csv` into `dir`. Returns rank-1 indices.
-pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Result<Vec<usize>> {
+pub fn write_ranked(
+    dir: &Path,
+    records: &[DesignRecord],
+    resolution: f64,
+    header: &str,
+) -> Result<Vec<usize>> {
     let objs = quantize(records, resolution);
     let (rank, crowd) = pareto::rank(&objs);
-    let header = designs_header();
     // Streamed: a big sweep's designs.csv need not fit in memory twice.
     let mut all = crate::output::AtomicFile::create(&dir.join("designs.csv"))?;
     let mut front = crate::output::AtomicFile::create(&dir.join("pareto.csv"))?;
-    all.line(&header)?;
-    front.line(&header)?;
+    all.line(header)?;
+    front.line(header)?;
     let mut pareto_ids = Vec::new();
     for (i, r) in records.iter().enumerate() {
         let line = format!("{},{},{}", r.row, rank[i], fmt_f64(crowd[i]));
@@ -573,7 +607,7 @@ pub fn run_sweep(
         points.write(&(points_header(mass) + "\n"))?;
         fixed.write(&format!("{GEOMETRY_COLUMNS},{}\n", point_columns(mass)))?;
     }
-    let header = designs_header();
+    let header = designs_header(space.base.mass.is_some());
     let idx = objective_indexes(&header, &space.objectives)?;
     let mut records = Vec::with_capacity(end - start);
     if first_chunk > 0 {
@@ -687,7 +721,7 @@ pub fn run_sweep(
         let writer = writing.join().expect("the writer thread does not panic")?;
         writer.commit()
     })?;
-    let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution)?;
+    let pareto_ids = write_ranked(&opts.out, &records, space.rank_resolution, &header)?;
     crate::plot::write_sweep_figures(&opts.out, &space.name)?;
     drop(designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
@@ -925,7 +959,8 @@ impl ChunkContext<'_> {
                 let mut text = String::new();
                 design_point_rows(p, pivot, pts, space.base.mass.is_some(), &mut text);
                 let m = metrics(pts, space.envelope_fraction);
-                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id]);
+                let band = p.mass.map(|_| band_width_max_deg(pts));
+                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id], band);
                 let line = records_before + i + 2;
                 (
                     text,
@@ -1078,13 +1113,7 @@ fn distribution_rows(
 /// The lowest design id with this design's geometry.
 fn first_design_of_geometry(space: &Space, p: &DesignParams) -> usize {
     match space.sampling {
-        space::Sampling::Grid => {
-            let inner: usize = space.axes.values[space::GEOMETRY_AXES..]
-                .iter()
-                .map(Vec::len)
-                .product();
-            p.geometry_id * inner
-        }
+        space::Sampling::Grid => p.geometry_id * space.designs_per_geometry(),
         space::Sampling::LatinHypercube { .. } => p.design_id,
     }
 }

@@ -1,6 +1,7 @@
 //! Design spaces (`*.space.toml`): a base design, axes, a grid or a seeded Latin-hypercube sample,
 //! the operating grid, and the ranking objectives. See the README for the schema.
 
+use crate::design::mass::{MassSpec, SectionMassSpec};
 use crate::design::{self, files, toml_error, Design};
 use crate::error::{Error, Result};
 use crate::list::parse_list;
@@ -33,6 +34,12 @@ struct AxesFile {
     blades: Option<AxisSpec>,
     stop_min_deg: Option<AxisSpec>,
     stop_max_deg: Option<AxisSpec>,
+    density_kgm3: Option<AxisSpec>,
+    thickness_ratio: Option<AxisSpec>,
+    counterweight_kg: Option<AxisSpec>,
+    counterweight_arm_m: Option<AxisSpec>,
+    counterweight_angle_deg: Option<AxisSpec>,
+    friction_coefficient: Option<AxisSpec>,
 }
 
 #[derive(Deserialize, Default)]
@@ -131,7 +138,20 @@ pub struct Axes {
     pub values: [Vec<f64>; 10],
     /// Which pivot axis slot 4 holds.
     pub pivot: PivotAxis,
+    /// The blade-mass axes in [`MASS_AXIS_NAMES`] order, when the base design has a `[mass]` table
+    /// (innermost in grid order; a setting the base's table does not use holds its one NaN).
+    pub mass: Option<[Vec<f64>; 6]>,
 }
+
+/// Blade-mass axis slots (PHYSICS.md §4b), after the [`AXIS_NAMES`] slots in grid order.
+pub const MASS_AXIS_NAMES: [&str; 6] = [
+    "density_kgm3",
+    "thickness_ratio",
+    "counterweight_kg",
+    "counterweight_arm_m",
+    "counterweight_angle_deg",
+    "friction_coefficient",
+];
 
 /// Axis slots, slowest-varying first in grid order.
 pub const AXIS_NAMES: [&str; 10] = [
@@ -158,6 +178,8 @@ pub struct DesignParams {
     pub geometry_id: usize,
     /// Axis values in [`AXIS_NAMES`] order.
     pub values: [f64; 10],
+    /// Mass axis values in [`MASS_AXIS_NAMES`] order, when the space has a mass model.
+    pub mass: Option<[f64; 6]>,
 }
 
 /// A parsed, validated design space.
@@ -234,15 +256,36 @@ fn axis_values(path: &Path, key: &str, spec: &Option<AxisSpec>, default: f64) ->
 }
 
 impl Space {
-    /// Drops the base design's `[mass]` table (`--no-mass`): every design massless.
+    /// Drops the base design's `[mass]` table and the mass axes (`--no-mass`): every design
+    /// massless, the space the grid of the other axes.
     pub fn drop_mass(&mut self) {
         self.base.mass = None;
+        self.axes.mass = None;
+    }
+
+    /// Designs of one combination of the [`AXIS_NAMES`] slots: the mass axes' grid.
+    fn mass_combinations(&self) -> usize {
+        self.axes
+            .mass
+            .as_ref()
+            .map_or(1, |m| m.iter().map(Vec::len).product())
+    }
+
+    /// Designs sharing one geometry in grid order.
+    pub fn designs_per_geometry(&self) -> usize {
+        self.axes.values[GEOMETRY_AXES..]
+            .iter()
+            .map(Vec::len)
+            .product::<usize>()
+            * self.mass_combinations()
     }
 
     /// Number of designs.
     pub fn len(&self) -> usize {
         match self.sampling {
-            Sampling::Grid => self.axes.values.iter().map(Vec::len).product(),
+            Sampling::Grid => {
+                self.axes.values.iter().map(Vec::len).product::<usize>() * self.mass_combinations()
+            }
             Sampling::LatinHypercube { n, .. } => n,
         }
     }
@@ -255,22 +298,27 @@ impl Space {
     /// Parameters of design `id` (< `len()`).
     pub fn params(&self, id: usize) -> DesignParams {
         let mut values = [0.0; 10];
+        let mut mass = self.axes.mass.as_ref().map(|_| [0.0; 6]);
         match self.sampling {
             Sampling::Grid => {
                 let mut rest = id;
+                if let (Some(axes), Some(m)) = (&self.axes.mass, mass.as_mut()) {
+                    for k in (0..6).rev() {
+                        let n = axes[k].len();
+                        m[k] = axes[k][rest % n];
+                        rest /= n;
+                    }
+                }
                 for k in (0..10).rev() {
                     let n = self.axes.values[k].len();
                     values[k] = self.axes.values[k][rest % n];
                     rest /= n;
                 }
-                let inner: usize = self.axes.values[GEOMETRY_AXES..]
-                    .iter()
-                    .map(Vec::len)
-                    .product();
                 DesignParams {
                     design_id: id,
-                    geometry_id: id / inner,
+                    geometry_id: id / self.designs_per_geometry(),
                     values,
+                    mass,
                 }
             }
             Sampling::LatinHypercube { n, seed } => {
@@ -283,10 +331,17 @@ impl Space {
                         lo + u * (hi - lo)
                     };
                 }
+                if let (Some(axes), Some(m)) = (&self.axes.mass, mass.as_mut()) {
+                    for (k, axis) in axes.iter().enumerate() {
+                        let (lo, hi) = min_max(axis);
+                        m[k] = lo + lhs_unit(seed, 10 + k, id, n) * (hi - lo);
+                    }
+                }
                 DesignParams {
                     design_id: id,
                     geometry_id: id,
                     values,
+                    mass,
                 }
             }
         }
@@ -323,8 +378,110 @@ impl Space {
         d.straight_chord_fraction = v[7];
         d.stops_deg = (v[8], v[9]);
         d.rpm = Some(self.rpm_of(p));
+        if let (Some(spec), Some(m)) = (d.mass.as_mut(), p.mass) {
+            apply_mass_axes(spec, &m);
+        }
         d
     }
+}
+
+/// Sets the mass axes' values `m` ([`MASS_AXIS_NAMES`] order) in a design's `[mass]` table; a NaN is
+/// a setting the base's table does not have (left as it is).
+fn apply_mass_axes(spec: &mut MassSpec, m: &[f64; 6]) {
+    if let SectionMassSpec::Solid {
+        density_kgm3,
+        thickness_ratio,
+    } = &mut spec.section
+    {
+        *density_kgm3 = m[0];
+        *thickness_ratio = m[1];
+    }
+    if let Some(cw) = spec.counterweight.as_mut() {
+        cw.mass_kg = m[2];
+        cw.arm_m = m[3];
+        cw.angle_rad = m[4].to_radians();
+    }
+    if let Some(f) = spec.friction.as_mut() {
+        f.coefficient = m[5];
+    }
+}
+
+/// The mass axes of a space over a base design with `[mass]` table `spec`: each from the file or the
+/// base's value; an axis the base's table has no setting for is refused.
+fn mass_axes(path: &Path, a: &AxesFile, spec: Option<&MassSpec>) -> Result<Option<[Vec<f64>; 6]>> {
+    let given = [
+        &a.density_kgm3,
+        &a.thickness_ratio,
+        &a.counterweight_kg,
+        &a.counterweight_arm_m,
+        &a.counterweight_angle_deg,
+        &a.friction_coefficient,
+    ];
+    let Some(spec) = spec else {
+        return match given.iter().position(|g| g.is_some()) {
+            Some(k) => Err(Error::file(
+                path,
+                format!(
+                    "axes.{}: the base design has no [mass] table to vary",
+                    MASS_AXIS_NAMES[k]
+                ),
+            )),
+            None => Ok(None),
+        };
+    };
+    let (d, t) = match spec.section {
+        SectionMassSpec::Solid {
+            density_kgm3,
+            thickness_ratio,
+        } => (Some(density_kgm3), Some(thickness_ratio)),
+        SectionMassSpec::Table(_) => (None, None),
+    };
+    let cw = spec.counterweight;
+    let base = [
+        d,
+        t,
+        cw.map(|c| c.mass_kg),
+        cw.map(|c| c.arm_m),
+        cw.map(|c| c.angle_rad.to_degrees()),
+        spec.friction.map(|f| f.coefficient),
+    ];
+    let needs = [
+        "density_kgm3 and thickness_ratio (a solid section, not a table)",
+        "density_kgm3 and thickness_ratio (a solid section, not a table)",
+        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
+        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
+        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
+        "friction (friction_coefficient, bearing_radius_m)",
+    ];
+    let mut out: [Vec<f64>; 6] = Default::default();
+    for k in 0..6 {
+        out[k] = match (given[k], base[k]) {
+            (Some(_), None) => {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "axes.{}: the base design's [mass] table needs {} for this axis",
+                        MASS_AXIS_NAMES[k], needs[k]
+                    ),
+                ))
+            }
+            (g, b) => axis_values(path, MASS_AXIS_NAMES[k], g, b.unwrap_or(f64::NAN))?,
+        };
+        // Each value must make a valid table with the base's other settings.
+        for &x in &out[k] {
+            let mut m: [f64; 6] = std::array::from_fn(|i| base[i].unwrap_or(f64::NAN));
+            m[k] = x;
+            let mut trial = spec.clone();
+            apply_mass_axes(&mut trial, &m);
+            if let Err(msg) = trial.check() {
+                return Err(Error::file(
+                    path,
+                    format!("axes.{}: value {x}: {msg}", MASS_AXIS_NAMES[k]),
+                ));
+            }
+        }
+    }
+    Ok(Some(out))
 }
 
 fn min_max(v: &[f64]) -> (f64, f64) {
@@ -535,7 +692,10 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "operating.j: values must be >= 0 and strictly increasing".into(),
         ));
     }
-    let names = objective_columns();
+    let mut names = objective_columns();
+    if base.mass.is_some() {
+        names.push(super::BAND_METRIC.to_string());
+    }
     let objectives = match &f.ranking.objectives {
         None => ["envelope_width_j", "eta_peak", "ct_static"]
             .iter()
@@ -590,6 +750,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
     if chunk_designs == 0 {
         return Err(bad("run.chunk_designs: must be at least 1".into()));
     }
+    let mass_values = mass_axes(path, &f.axes, base.mass.as_ref())?;
     let base_text = files::read_text(&base_path)?;
     let geometry_text = geometry_file_text(&base_path, &base_text);
     let name = f.name.unwrap_or_else(|| {
@@ -617,7 +778,11 @@ pub fn load_space(path: &Path) -> Result<Space> {
             polar_text(&base).as_bytes(),
         ]),
         base,
-        axes: Axes { values, pivot },
+        axes: Axes {
+            values,
+            pivot,
+            mass: mass_values,
+        },
         sampling,
         rpm,
         j,
