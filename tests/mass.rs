@@ -357,3 +357,103 @@ fn bad_mass_input_is_refused_with_file_and_line() {
         &[&l(4), "counterweight_kg"],
     );
 }
+
+/// The shipped massed space: a counterweight axis innermost in grid order (6 designs per combination
+/// of the other axes, one geometry), applied to each design's `[mass]` table.
+#[test]
+fn massed_space_axes_in_grid_and_lhs() {
+    use freepitch::sweep::space::load_space;
+    let path = Path::new(ROOT).join("designs/heinzen-graupner-10x8-massed.space.toml");
+    let space = load_space(&path).unwrap();
+    assert_eq!(space.len(), 576 * 6);
+    let cws = [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005];
+    for id in [0, 1, 5, 6, 3455] {
+        let p = space.params(id);
+        let m = p.mass.expect("mass axes");
+        assert_eq!(m[2], cws[id % 6], "design {id}");
+        let d = space.design(&p);
+        let cw = d.mass.unwrap().counterweight.unwrap();
+        assert_eq!(cw.mass_kg, cws[id % 6]);
+        assert_eq!(cw.arm_m, 0.02);
+    }
+    assert_eq!(space.params(5).geometry_id, space.params(0).geometry_id);
+    // Latin hypercube: each mass axis sampled over its [min, max].
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("base = \"", &format!("base = \"{ROOT}/designs/"))
+        + "\n[sampling]\nmode = \"lhs\"\nn = 20\nseed = 3\n";
+    let lhs = dir.path().join("lhs.space.toml");
+    std::fs::write(&lhs, text).unwrap();
+    let s = load_space(&lhs).unwrap();
+    let mut seen: Vec<f64> = (0..20).map(|i| s.params(i).mass.unwrap()[2]).collect();
+    assert!(seen.iter().all(|&x| (0.0..=0.0005).contains(&x)));
+    seen.sort_by(f64::total_cmp);
+    seen.dedup();
+    assert_eq!(seen.len(), 20, "LHS gives distinct counterweights");
+    // A mass axis over a massless base is refused, naming the axis.
+    let bad = dir.path().join("bad.space.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(Path::new(ROOT).join("designs/heinzen-graupner-10x8.space.toml"))
+            .unwrap()
+            .replace("base = \"", &format!("base = \"{ROOT}/designs/"))
+            .replace("[axes]", "[axes]\ncounterweight_kg = [0.0, 0.001]"),
+    )
+    .unwrap();
+    let e = load_space(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("axes.counterweight_kg") && e.contains("no [mass]"),
+        "{e}"
+    );
+}
+
+/// A shard of the massed sweep: the mass columns in points.csv and designs.csv, `band_width_max_deg`
+/// ranked, and `analyze SPACE --design-id` reproducing a design's rows byte for byte.
+#[test]
+fn massed_sweep_columns_and_design_id_reproduction() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let space = format!("{ROOT}/designs/heinzen-graupner-10x8-massed.space.toml");
+    let bin = env!("CARGO_BIN_EXE_freepitch");
+    let o = Command::new(bin)
+        .args(["sweep", &space, "--backend", "cpu", "--shard", "0/96", "-q"])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let points = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let header = points.lines().next().unwrap();
+    assert!(header.contains(",stop_max_deg,density_kgm3,thickness_ratio,counterweight_kg,"));
+    assert!(header.ends_with(",dbeta_band_lo_deg,dbeta_band_hi_deg"));
+    let designs = std::fs::read_to_string(out.join("designs.csv")).unwrap();
+    assert!(designs
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",band_width_max_deg,pareto_rank,crowding"));
+    assert_eq!(designs.lines().count(), 1 + 36);
+    let one = dir.path().join("one");
+    let o = Command::new(bin)
+        .args([
+            "analyze",
+            &space,
+            "--design-id",
+            "5",
+            "-q",
+            "--out",
+            one.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(one.join("points.csv")).unwrap();
+    let from_sweep: Vec<&str> = points
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("5,"))
+        .collect();
+    let reproduced: Vec<&str> = rows.lines().skip(1).collect();
+    assert_eq!(from_sweep.len(), 40);
+    assert_eq!(from_sweep, reproduced);
+}
