@@ -3,7 +3,7 @@
 //! MPREC form (xbend.f, STLOAD), derivatives against central differences, the trim with the total
 //! moment, the friction dead band, and bad `[mass]` input refused with file:line.
 
-use freepitch::batch::{condition, rotor_speeds, solve_speeds, BladeMode, PointResult};
+use freepitch::batch::{condition, rotor_speeds, solve_speeds, Hold, PointResult};
 use freepitch::design::{parse_design_toml, Design};
 use freepitch::physics::{PointStatus, PsiCache};
 use std::f64::consts::PI;
@@ -199,7 +199,7 @@ fn sweep_j(d: &Design) -> Vec<PointResult> {
         &d.fluid,
         RPM,
         &speeds,
-        BladeMode::free_between(d.stops_deg),
+        Hold::free_between(d.stops_deg),
     )
 }
 
@@ -211,7 +211,7 @@ fn counterweight_cancelling_ctm_keeps_the_massless_trim() {
     let j = 0.6;
     let blade = massless.prepare().blade;
     let v = j * rotor_speeds(RPM, blade.tip_radius).1;
-    let free = BladeMode::free_between(massless.stops_deg);
+    let free = Hold::free_between(massless.stops_deg);
     let trim0 = solve_speeds(&blade, &massless.fluid, RPM, &[v], free)[0];
     assert_eq!(trim0.status, PointStatus::Ok);
     let massed = graupner_with(&solid(), false);
@@ -362,6 +362,7 @@ fn bad_mass_input_is_refused_with_file_and_line() {
 /// of the other axes, one geometry), applied to each design's `[mass]` table.
 #[test]
 fn massed_space_axes_in_grid_and_lhs() {
+    use freepitch::design::params::Param;
     use freepitch::sweep::space::load_space;
     let path = Path::new(ROOT).join("designs/heinzen-graupner-10x8-massed.space.toml");
     let space = load_space(&path).unwrap();
@@ -369,8 +370,8 @@ fn massed_space_axes_in_grid_and_lhs() {
     let cws = [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005];
     for id in [0, 1, 5, 6, 3455] {
         let p = space.params(id);
-        let m = p.mass.expect("mass axes");
-        assert_eq!(m[2], cws[id % 6], "design {id}");
+        let m = p.values.get(Param::CounterweightKg).expect("mass axes");
+        assert_eq!(m, cws[id % 6], "design {id}");
         let d = space.design(&p);
         let cw = d.mass.unwrap().counterweight.unwrap();
         assert_eq!(cw.mass_kg, cws[id % 6]);
@@ -386,7 +387,9 @@ fn massed_space_axes_in_grid_and_lhs() {
     let lhs = dir.path().join("lhs.space.toml");
     std::fs::write(&lhs, text).unwrap();
     let s = load_space(&lhs).unwrap();
-    let mut seen: Vec<f64> = (0..20).map(|i| s.params(i).mass.unwrap()[2]).collect();
+    let mut seen: Vec<f64> = (0..20)
+        .map(|i| s.params(i).values.get(Param::CounterweightKg).unwrap())
+        .collect();
     assert!(seen.iter().all(|&x| (0.0..=0.0005).contains(&x)));
     seen.sort_by(f64::total_cmp);
     seen.dedup();

@@ -4,6 +4,7 @@
 pub mod files;
 pub mod geometry;
 pub mod mass;
+pub mod params;
 pub mod polars;
 pub mod spline;
 

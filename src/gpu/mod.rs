@@ -5,11 +5,14 @@
 
 pub mod layout;
 
-use crate::batch::{point_result, rotor_speeds, BladeMode, PointResult};
+use crate::batch::backend::{Backend, BackendError, Job};
+use crate::batch::{point_result, rotor_speeds, Hold, PointResult};
 use crate::physics::{Airfoil, InertialMoments, Loads, PointStatus, Polar, SectionModel, Solved};
-use crate::sweep::backend::{Backend, Job};
 use bytemuck::Zeroable;
-use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE};
+use layout::{
+    DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE, MODE_FIXED,
+    MODE_FREE,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -331,132 +334,80 @@ impl GpuContext {
     }
 
     /// Solves the jobs on the GPU; an error (device lost, out of memory, a limit) leaves nothing
-    /// half-done: the caller can redo the jobs on the CPU.
-    pub fn solve_jobs(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String> {
+    /// half-done: the caller can redo the jobs on the CPU. Pack, split to the binding limit,
+    /// upload, dispatch, read back, decode.
+    pub fn solve_jobs(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
         if self.lost.load(Ordering::SeqCst) {
-            return Err("the GPU device was lost".into());
+            return Err(BackendError::DeviceLost);
         }
         let t0 = Instant::now();
-        let mut panels = Vec::new();
-        let mut designs = Vec::with_capacity(jobs.len());
-        let mut points = Vec::new();
-        let mut polars = PolarPack::default();
-        for (k, j) in jobs.iter().enumerate() {
-            let (mode, dbeta_fixed, stop_min, stop_max) = match j.mode {
-                BladeMode::Free { stop_min, stop_max } => (0, 0.0, stop_min, stop_max),
-                BladeMode::Fixed { dbeta } => (1, dbeta, 0.0, 0.0),
-            };
-            let omega = rotor_speeds(j.rpm, j.blade.tip_radius).0;
-            let mass = j.blade.mass.as_deref();
-            let cw = mass.and_then(|m| m.counterweight);
-            designs.push(DesignGpu {
-                rho: j.fluid.rho as f32,
-                mu: j.fluid.mu as f32,
-                speed_of_sound: j.fluid.speed_of_sound as f32,
-                blades: j.blade.blades as f32,
-                tip_radius: j.blade.tip_radius as f32,
-                omega: (j.rpm * std::f64::consts::PI / 30.0) as f32,
-                stop_min: stop_min as f32,
-                stop_max: stop_max as f32,
-                dbeta_fixed: dbeta_fixed as f32,
-                mode,
-                panel_offset: panels.len() as u32,
-                n_panels: j.blade.panels.len() as u32,
-                point_offset: points.len() as u32,
-                n_points: j.speeds.len() as u32,
-                counterweight_k: cw.map_or(0.0, |c| 0.5 * c.mass_kg * c.arm_m * c.arm_m) as f32,
-                counterweight_angle: cw.map_or(0.0, |c| c.angle_rad) as f32,
-                friction: mass.map_or(0.0, |m| m.friction_torque(omega)) as f32,
-                mass: u32::from(mass.is_some()),
-                _pad0: 0,
-                _pad1: 0,
-            });
-            for (i, (p, a)) in j.blade.panels.iter().zip(&j.blade.airfoils).enumerate() {
-                let mut g = PanelGpu {
-                    r: p.r as f32,
-                    dr: p.dr as f32,
-                    chord: p.chord as f32,
-                    beta: p.beta as f32,
-                    arm: p.arm as f32,
-                    alpha0: a.alpha_zero_lift() as f32,
-                    inertia_diff: mass
-                        .map_or(0.0, |m| m.panels[i].i_chordwise - m.panels[i].i_thickness)
-                        as f32,
-                    ..PanelGpu::zeroed()
-                };
-                match a {
-                    Airfoil::Linear(a) => {
-                        g.kind = KIND_LINEAR;
-                        g.cl0 = a.cl0 as f32;
-                        g.cla = a.cla as f32;
-                        g.clmin = a.clmin as f32;
-                        g.clmax = a.clmax as f32;
-                        g.cd0 = a.cd0 as f32;
-                        g.cd2u = a.cd2u as f32;
-                        g.cd2l = a.cd2l as f32;
-                        g.clcd0 = a.clcd0 as f32;
-                        g.reref = a.reref as f32;
-                        g.reexp = a.reexp as f32;
-                        g.cm0 = a.cm0 as f32;
-                    }
-                    Airfoil::Table(t) => {
-                        g.kind = KIND_TABLE;
-                        (g.inner_offset, g.inner_n_re) = polars.block(&t.inner)?;
-                        (g.outer_offset, g.outer_n_re) = polars.block(&t.outer)?;
-                        g.outer_weight = t.outer_weight as f32;
-                        g.cm0 = t.cm_offset as f32;
-                    }
-                }
-                panels.push(g);
-            }
-            points.extend(j.speeds.iter().map(|&v| PointGpu {
-                design: k as u32,
-                v: v as f32,
-            }));
-        }
-        if points.is_empty() {
+        let mut packed = pack(jobs)?;
+        if packed.points.is_empty() {
             return Ok(jobs.iter().map(|_| Vec::new()).collect());
         }
         // A binding may not be empty: a dispatch without tables binds one zero.
-        let has_tables = !polars.tables.is_empty();
+        let has_tables = !packed.polars.tables.is_empty();
         if !has_tables {
-            polars.tables.push([0.0; 4]);
+            packed.polars.tables.push([0.0; 4]);
         }
+        let (panels, designs, points) = (&packed.panels, &packed.designs, &packed.points);
+        let tables = &packed.polars.tables;
         let bytes = [
             std::mem::size_of_val(panels.as_slice()) as u64,
             std::mem::size_of_val(designs.as_slice()) as u64,
             std::mem::size_of_val(points.as_slice()) as u64,
-            std::mem::size_of_val(polars.tables.as_slice()) as u64,
+            std::mem::size_of_val(tables.as_slice()) as u64,
         ];
         let out_bytes = (points.len() * std::mem::size_of::<PointOutGpu>()) as u64;
         let largest = bytes.iter().chain([&out_bytes]).copied().max().unwrap_or(0);
         if largest > self.max_binding {
             // Split the jobs so every buffer fits the adapter's storage-binding limit.
             if jobs.len() < 2 {
-                return Err(format!(
+                return Err(BackendError::OverLimit(format!(
                     "one job needs a {largest} byte buffer (its polars' tables: {} bytes), over the adapter's {} byte storage binding",
                     bytes[3], self.max_binding
-                ));
+                )));
             }
             let (a, b) = jobs.split_at(jobs.len() / 2);
             let mut out = self.solve_jobs(a)?;
             out.extend(self.solve_jobs(b)?);
             return Ok(out);
         }
-        let pipeline = self.pipeline_for(has_tables)?;
+        let pipeline = self
+            .pipeline_for(has_tables)
+            .map_err(BackendError::Unavailable)?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope_v = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let guard = self.ensure_buffers(bytes, points.len() as u64);
         let buf = guard.as_ref().expect("buffers made");
         self.queue
-            .write_buffer(&buf.panels, 0, bytemuck::cast_slice(&panels));
+            .write_buffer(&buf.panels, 0, bytemuck::cast_slice(panels));
         self.queue
-            .write_buffer(&buf.designs, 0, bytemuck::cast_slice(&designs));
+            .write_buffer(&buf.designs, 0, bytemuck::cast_slice(designs));
         self.queue
-            .write_buffer(&buf.points, 0, bytemuck::cast_slice(&points));
+            .write_buffer(&buf.points, 0, bytemuck::cast_slice(points));
         self.queue
-            .write_buffer(&buf.tables, 0, bytemuck::cast_slice(&polars.tables));
-        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            .write_buffer(&buf.tables, 0, bytemuck::cast_slice(tables));
+        let bind = self.bind_group(buf);
+        let t_upload = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        self.dispatch(pipeline, &bind, jobs, points.len(), has_tables)?;
+        let t_compute = t1.elapsed().as_secs_f64();
+        let t2 = Instant::now();
+        let raw = self.read_back(buf, out_bytes, scope, scope_v)?;
+        drop(guard);
+        let out = decode(jobs, &raw);
+        let mut t = self.timings.lock().expect("timings lock");
+        t.upload_s += t_upload;
+        t.compute_s += t_compute;
+        t.readback_s += t2.elapsed().as_secs_f64();
+        t.points += points.len() as u64;
+        Ok(out)
+    }
+
+    /// The bind group of a dispatch: the parameters and the five storage buffers.
+    fn bind_group(&self, buf: &Buffers) -> wgpu::BindGroup {
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trim"),
             layout: &self.layout,
             entries: &[
@@ -485,20 +436,29 @@ impl GpuContext {
                     resource: buf.tables.as_entire_binding(),
                 },
             ],
-        });
-        let t_upload = t0.elapsed().as_secs_f64();
-        // Dispatches of at most MAX_POINTS_PER_DISPATCH points; the host packs and queues the next
-        // while the GPU runs the previous (wgpu's single queue runs copies and compute in order).
-        // With tables, one dispatch per J, one invocation per design, each trim starting from the
-        // design's previous points as the CPU path does (a table's moment curve can hold several
-        // stable trims: the one continuous in J is taken). A loop over J inside the kernel would
-        // run into lavapipe's cap on an invocation's loop iterations.
+        })
+    }
+
+    /// Queues the dispatches and waits for them: at most MAX_POINTS_PER_DISPATCH points each; the
+    /// host packs and queues the next while the GPU runs the previous (wgpu's single queue runs
+    /// copies and compute in order). With tables, one dispatch per J, one invocation per design,
+    /// each trim starting from the design's previous points as the CPU path does (a table's moment
+    /// curve can hold several stable trims: the one continuous in J is taken). A loop over J inside
+    /// the kernel would run into lavapipe's cap on an invocation's loop iterations.
+    fn dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+        jobs: &[Job],
+        n_points: usize,
+        has_tables: bool,
+    ) -> Result<(), BackendError> {
         let per_design = has_tables;
         let (items, steps) = if per_design {
-            let longest = jobs.iter().map(|j| j.speeds.len()).max().unwrap_or(0);
+            let longest = jobs.iter().map(|j| j.points.len()).max().unwrap_or(0);
             (jobs.len(), longest)
         } else {
-            (points.len(), 1)
+            (n_points, 1)
         };
         let mut dispatches = Vec::new();
         for j_index in 0..steps {
@@ -509,7 +469,6 @@ impl GpuContext {
                 offset += n;
             }
         }
-        let t1 = Instant::now();
         for (j_index, offset, n) in dispatches {
             let groups = (n as u32).div_ceil(WORKGROUP);
             let (gx, gy) = if groups <= 65_535 {
@@ -540,16 +499,26 @@ impl GpuContext {
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bind, &[]);
+                pass.set_bind_group(0, bind, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
             self.queue.submit([enc.finish()]);
         }
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("GPU compute failed: {e}"))?;
-        let t_compute = t1.elapsed().as_secs_f64();
-        let t2 = Instant::now();
+            .map_err(|e| BackendError::Failed(format!("GPU compute failed: {e}")))?;
+        Ok(())
+    }
+
+    /// Copies the results to the staging buffer, maps and unpacks them, after checking the error
+    /// scopes and the device.
+    fn read_back(
+        &self,
+        buf: &Buffers,
+        out_bytes: u64,
+        scope: wgpu::ErrorScopeGuard,
+        scope_v: wgpu::ErrorScopeGuard,
+    ) -> Result<Vec<PointOutGpu>, BackendError> {
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -566,80 +535,192 @@ impl GpuContext {
             });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("GPU readback failed: {e}"))?;
+            .map_err(|e| BackendError::Failed(format!("GPU readback failed: {e}")))?;
         if let Some(e) = pollster::block_on(scope_v.pop()) {
-            return Err(format!("GPU validation error: {}", one_line(e)));
+            let msg = format!("GPU validation error: {}", one_line(e));
+            return Err(BackendError::Failed(msg));
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!("GPU out of memory: {}", one_line(e)));
+            return Err(BackendError::OutOfMemory(one_line(e)));
         }
         match mapped.lock().expect("map flag").take() {
             Some(Ok(())) => {}
-            Some(Err(e)) => return Err(format!("GPU readback failed: {e}")),
-            None => return Err("GPU readback did not complete".into()),
+            Some(Err(e)) => return Err(BackendError::Failed(format!("GPU readback failed: {e}"))),
+            None => return Err(BackendError::Failed("GPU readback did not complete".into())),
         }
         if self.lost.load(Ordering::SeqCst) {
-            return Err("the GPU device was lost".into());
+            return Err(BackendError::DeviceLost);
         }
         let raw: Vec<PointOutGpu> = {
             let view = buf
                 .staging
                 .get_mapped_range(0..out_bytes)
-                .map_err(|e| format!("GPU readback failed: {e}"))?;
+                .map_err(|e| BackendError::Failed(format!("GPU readback failed: {e}")))?;
             bytemuck::cast_slice(&view).to_vec()
         };
         buf.staging.unmap();
-        drop(guard);
-        let mut out = Vec::with_capacity(jobs.len());
-        let mut k = 0;
-        for j in jobs {
-            let mut pts = Vec::with_capacity(j.speeds.len());
-            for &v in &j.speeds {
-                let r = raw[k];
-                k += 1;
-                let status = match r.status {
-                    0 => PointStatus::Ok,
-                    1 => PointStatus::StopMin,
-                    2 => PointStatus::StopMax,
-                    3 => PointStatus::ReversedFlow,
-                    _ => PointStatus::NotConverged,
-                };
-                let solved = Solved {
-                    dbeta: r.dbeta as f64,
-                    loads: Loads {
-                        thrust: r.thrust as f64,
-                        torque: r.torque as f64,
-                        moment: r.moment as f64,
-                        dmoment_ddbeta: r.dmoment as f64,
-                        reversed_sections: r.reversed,
-                        ..Loads::default()
-                    },
-                    status,
-                    evaluations: r.evaluations,
-                };
-                let mut pt = point_result(&solved, &j.fluid, j.rpm, v, j.blade.tip_radius);
-                if let Some(m) = j.blade.mass.as_deref() {
-                    pt.inertial = InertialMoments {
-                        ctm: r.ctm as f64,
-                        counterweight: r.counterweight as f64,
-                        friction: m.friction_torque(rotor_speeds(j.rpm, j.blade.tip_radius).0),
-                        ..InertialMoments::default()
-                    };
-                    if matches!(j.mode, BladeMode::Free { .. }) {
-                        pt.band = (r.band_lo as f64, r.band_hi as f64);
-                    }
-                }
-                pts.push(pt);
-            }
-            out.push(pts);
-        }
-        let mut t = self.timings.lock().expect("timings lock");
-        t.upload_s += t_upload;
-        t.compute_s += t_compute;
-        t.readback_s += t2.elapsed().as_secs_f64();
-        t.points += points.len() as u64;
-        Ok(out)
+        Ok(raw)
     }
+}
+
+/// The jobs as the kernel's structs: panels, designs, points, and the polars' tables.
+struct Packed {
+    panels: Vec<PanelGpu>,
+    designs: Vec<DesignGpu>,
+    points: Vec<PointGpu>,
+    polars: PolarPack,
+}
+
+/// Packs the jobs: each job's design record, its panels (polars packed once), its points.
+fn pack(jobs: &[Job]) -> Result<Packed, BackendError> {
+    let mut panels = Vec::new();
+    let mut designs = Vec::with_capacity(jobs.len());
+    let mut points = Vec::new();
+    let mut polars = PolarPack::default();
+    for (k, j) in jobs.iter().enumerate() {
+        designs.push(design_gpu(j, panels.len(), points.len()));
+        let mass = j.blade.mass.as_deref();
+        for (i, (p, a)) in j.blade.panels.iter().zip(&j.blade.airfoils).enumerate() {
+            let mut g = panel_gpu(p, a, &mut polars)?;
+            // The panel's CTM term (PHYSICS.md §4b): I_xixi - I_zetazeta.
+            g.inertia_diff =
+                mass.map_or(0.0, |m| m.panels[i].i_chordwise - m.panels[i].i_thickness) as f32;
+            panels.push(g);
+        }
+        points.extend(j.points.iter().map(|at| PointGpu {
+            design: k as u32,
+            v: at.v as f32,
+        }));
+    }
+    Ok(Packed {
+        panels,
+        designs,
+        points,
+        polars,
+    })
+}
+
+/// A job's design record: air, rotor, how the blade is held, where its panels and points are.
+fn design_gpu(j: &Job, panel_offset: usize, point_offset: usize) -> DesignGpu {
+    let (mode, dbeta_fixed, stop_min, stop_max) = match j.hold {
+        Hold::Free { stop_min, stop_max } => (MODE_FREE, 0.0, stop_min, stop_max),
+        Hold::Fixed { dbeta } => (MODE_FIXED, dbeta, 0.0, 0.0),
+    };
+    let omega = rotor_speeds(j.rpm, j.blade.tip_radius).0;
+    let mass = j.blade.mass.as_deref();
+    let cw = mass.and_then(|m| m.counterweight);
+    DesignGpu {
+        rho: j.fluid.rho as f32,
+        mu: j.fluid.mu as f32,
+        speed_of_sound: j.fluid.speed_of_sound as f32,
+        blades: j.blade.blades as f32,
+        tip_radius: j.blade.tip_radius as f32,
+        omega: (j.rpm * std::f64::consts::PI / 30.0) as f32,
+        stop_min: stop_min as f32,
+        stop_max: stop_max as f32,
+        dbeta_fixed: dbeta_fixed as f32,
+        mode,
+        panel_offset: panel_offset as u32,
+        n_panels: j.blade.panels.len() as u32,
+        point_offset: point_offset as u32,
+        n_points: j.points.len() as u32,
+        counterweight_k: cw.map_or(0.0, |c| 0.5 * c.mass_kg * c.arm_m * c.arm_m) as f32,
+        counterweight_angle: cw.map_or(0.0, |c| c.angle_rad) as f32,
+        friction: mass.map_or(0.0, |m| m.friction_torque(omega)) as f32,
+        mass: u32::from(mass.is_some()),
+        _pad0: 0,
+        _pad1: 0,
+    }
+}
+
+/// One panel with its section model (linear constants, or its two stations' table blocks).
+fn panel_gpu(
+    p: &crate::physics::Panel,
+    a: &Airfoil,
+    polars: &mut PolarPack,
+) -> Result<PanelGpu, BackendError> {
+    let mut g = PanelGpu {
+        r: p.r as f32,
+        dr: p.dr as f32,
+        chord: p.chord as f32,
+        beta: p.beta as f32,
+        arm: p.arm as f32,
+        alpha0: a.alpha_zero_lift() as f32,
+        ..PanelGpu::zeroed()
+    };
+    match a {
+        Airfoil::Linear(a) => {
+            g.kind = KIND_LINEAR;
+            g.cl0 = a.cl0 as f32;
+            g.cla = a.cla as f32;
+            g.clmin = a.clmin as f32;
+            g.clmax = a.clmax as f32;
+            g.cd0 = a.cd0 as f32;
+            g.cd2u = a.cd2u as f32;
+            g.cd2l = a.cd2l as f32;
+            g.clcd0 = a.clcd0 as f32;
+            g.reref = a.reref as f32;
+            g.reexp = a.reexp as f32;
+            g.cm0 = a.cm0 as f32;
+        }
+        Airfoil::Table(t) => {
+            g.kind = KIND_TABLE;
+            let mut block = |p| polars.block(p).map_err(BackendError::OverLimit);
+            (g.inner_offset, g.inner_n_re) = block(&t.inner)?;
+            (g.outer_offset, g.outer_n_re) = block(&t.outer)?;
+            g.outer_weight = t.outer_weight as f32;
+            g.cm0 = t.cm_offset as f32;
+        }
+    }
+    Ok(g)
+}
+
+/// The results per job, in job order, with each job's operating points.
+fn decode(jobs: &[Job], raw: &[PointOutGpu]) -> Vec<Vec<PointResult>> {
+    let mut out = Vec::with_capacity(jobs.len());
+    let mut k = 0;
+    for j in jobs {
+        let mut pts = Vec::with_capacity(j.points.len());
+        for &at in &j.points {
+            let r = raw[k];
+            k += 1;
+            let status = match r.status {
+                0 => PointStatus::Ok,
+                1 => PointStatus::StopMin,
+                2 => PointStatus::StopMax,
+                3 => PointStatus::ReversedFlow,
+                _ => PointStatus::NotConverged,
+            };
+            let solved = Solved {
+                dbeta: r.dbeta as f64,
+                loads: Loads {
+                    thrust: r.thrust as f64,
+                    torque: r.torque as f64,
+                    moment: r.moment as f64,
+                    dmoment_ddbeta: r.dmoment as f64,
+                    reversed_sections: r.reversed,
+                    ..Loads::default()
+                },
+                status,
+                evaluations: r.evaluations,
+            };
+            let mut pt = point_result(&solved, &j.fluid, j.rpm, at, j.blade.tip_radius);
+            if let Some(m) = j.blade.mass.as_deref() {
+                pt.inertial = InertialMoments {
+                    ctm: r.ctm as f64,
+                    counterweight: r.counterweight as f64,
+                    friction: m.friction_torque(rotor_speeds(j.rpm, j.blade.tip_radius).0),
+                    ..InertialMoments::default()
+                };
+                if matches!(j.hold, Hold::Free { .. }) {
+                    pt.band = (r.band_lo as f64, r.band_hi as f64);
+                }
+            }
+            pts.push(pt);
+        }
+        out.push(pts);
+    }
+    out
 }
 
 /// Reynolds numbers one polar may hold on the GPU (`MAX_RE` in the shader: two vec4 of ln Re).
@@ -723,7 +804,7 @@ impl Backend for GpuBackend {
         )
     }
 
-    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, String> {
+    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
         self.context.solve_jobs(jobs)
     }
 
@@ -731,78 +812,32 @@ impl Backend for GpuBackend {
         Some(4096)
     }
 
-    fn gpu(&self) -> Option<&GpuContext> {
-        Some(&self.context)
+    fn provenance(&self) -> serde_json::Value {
+        let a = &self.context.adapter;
+        let t = self.context.timings();
+        serde_json::json!({
+            "adapter": a.name,
+            "driver": a.driver,
+            "wgpu_backend": a.backend,
+            "device_type": a.device_type,
+            "software_rasteriser": a.software,
+            "upload_s": t.upload_s,
+            "compute_s": t.compute_s,
+            "readback_s": t.readback_s,
+            "points": t.points,
+        })
+    }
+
+    fn software_adapter(&self) -> Option<String> {
+        let a = &self.context.adapter;
+        a.software.then(|| a.name.clone())
     }
 }
 
-/// Which backend a run asked for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BackendChoice {
-    /// The CPU path.
-    Cpu,
-    /// The GPU path; an error if no adapter.
-    Gpu,
-    /// A real GPU when there is one; between a software adapter and the CPU, the faster on a
-    /// calibration sample; the CPU path when there is no adapter.
-    Auto,
-}
-
-/// Picks the backend; returns it with a one-line explanation of the choice.
-pub fn choose_backend(
-    choice: BackendChoice,
-    calibration: &[Job],
-) -> Result<(Box<dyn Backend>, String), String> {
-    use crate::sweep::backend::CpuBackend;
-    match choice {
-        BackendChoice::Cpu => Ok((Box::new(CpuBackend), "backend cpu".into())),
-        BackendChoice::Gpu => {
-            let context = GpuContext::new()?;
-            let b = GpuBackend { context };
-            let note = format!("backend {}", b.describe());
-            Ok((Box::new(b), note))
-        }
-        BackendChoice::Auto => {
-            let context = match GpuContext::new() {
-                Ok(c) => c,
-                Err(e) => {
-                    return Ok((
-                        Box::new(CpuBackend),
-                        format!("backend auto: {e}; using the CPU path"),
-                    ))
-                }
-            };
-            let gpu = GpuBackend { context };
-            if !gpu.context.adapter.software {
-                let note = format!("backend auto: {}", gpu.describe());
-                return Ok((Box::new(gpu), note));
-            }
-            // A software rasteriser runs on the same CPU: measure which path is faster here.
-            let time = |b: &dyn Backend| -> Option<f64> {
-                let t = Instant::now();
-                b.solve(calibration).ok()?;
-                Some(t.elapsed().as_secs_f64())
-            };
-            let cpu_s = time(&CpuBackend).unwrap_or(f64::INFINITY);
-            match time(&gpu) {
-                Some(gpu_s) if gpu_s < cpu_s => {
-                    let note = format!(
-                        "backend auto: software adapter {} took {gpu_s:.3} s vs the CPU path's {cpu_s:.3} s on a calibration sample: using it",
-                        gpu.context.adapter.name
-                    );
-                    Ok((Box::new(gpu), note))
-                }
-                gpu_s => Ok((
-                    Box::new(CpuBackend),
-                    format!(
-                        "backend auto: only a software adapter ({}); the CPU path was faster on a calibration sample ({cpu_s:.3} s vs {}): using the CPU path",
-                        gpu.context.adapter.name,
-                        gpu_s.map_or("failed".to_string(), |s| format!("{s:.3} s"))
-                    ),
-                )),
-            }
-        }
-    }
+/// Opens the GPU backend on the best adapter, for [`crate::batch::backend::choose_backend`].
+pub fn open_backend() -> Result<Box<dyn Backend>, BackendError> {
+    let context = GpuContext::new().map_err(BackendError::Unavailable)?;
+    Ok(Box::new(GpuBackend { context }))
 }
 
 #[cfg(test)]

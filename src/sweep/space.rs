@@ -1,15 +1,16 @@
 //! Design spaces (`*.space.toml`): a base design, axes, a grid or a seeded Latin-hypercube sample,
 //! the operating grid, and the ranking objectives. See the README for the schema.
 
-use crate::design::mass::{MassSpec, SectionMassSpec};
-use crate::design::{self, files, toml_error, Design};
+use crate::design::params::{Param, ParamSpec, ParamValues, PARAMS};
+use crate::design::{self, files, line_of_offset, toml_error, Design};
 use crate::error::{Error, Result};
 use crate::list::parse_list;
 use crate::metrics::{DEFAULT_ENVELOPE_FRACTION, METRIC_NAMES};
-use crate::physics::PivotSpec;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
 
 #[derive(Deserialize)]
 #[serde(untagged)]
@@ -17,29 +18,6 @@ enum AxisSpec {
     Text(String),
     Values(Vec<f64>),
     One(f64),
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct AxesFile {
-    cm0: Option<AxisSpec>,
-    static_margin: Option<AxisSpec>,
-    pivot_x_over_c: Option<AxisSpec>,
-    j_ref: Option<AxisSpec>,
-    straight_chord_fraction: Option<AxisSpec>,
-    pitch_offset_deg: Option<AxisSpec>,
-    chord_scale: Option<AxisSpec>,
-    diameter_m: Option<AxisSpec>,
-    diameter_in: Option<AxisSpec>,
-    blades: Option<AxisSpec>,
-    stop_min_deg: Option<AxisSpec>,
-    stop_max_deg: Option<AxisSpec>,
-    density_kgm3: Option<AxisSpec>,
-    thickness_ratio: Option<AxisSpec>,
-    counterweight_kg: Option<AxisSpec>,
-    counterweight_arm_m: Option<AxisSpec>,
-    counterweight_angle_deg: Option<AxisSpec>,
-    friction_coefficient: Option<AxisSpec>,
 }
 
 #[derive(Deserialize, Default)]
@@ -77,8 +55,9 @@ struct RunFile {
 struct SpaceFile {
     name: Option<String>,
     base: String,
+    /// Parameter key → values (keys checked against [`PARAMS`], with their lines).
     #[serde(default)]
-    axes: AxesFile,
+    axes: BTreeMap<String, Spanned<AxisSpec>>,
     #[serde(default)]
     sampling: SamplingFile,
     operating: OperatingFile,
@@ -121,53 +100,21 @@ pub struct Objective {
     pub maximise: bool,
 }
 
-/// Which pivot axis the space varies.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PivotAxis {
-    /// `static_margin` values.
-    StaticMargin,
-    /// `pivot_x_over_c` values.
-    ChordFraction,
-}
-
-/// The values of every axis (a single value when the space does not vary it).
+/// One axis of a space: a parameter and its values (one value when the space does not vary it).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Axes {
-    /// Axis values in [`AXIS_NAMES`] order. Geometry axes come first: designs sharing a geometry
-    /// are contiguous in grid order.
-    pub values: [Vec<f64>; 10],
-    /// Which pivot axis slot 4 holds.
-    pub pivot: PivotAxis,
-    /// The blade-mass axes in [`MASS_AXIS_NAMES`] order, when the base design has a `[mass]` table
-    /// (innermost in grid order; a setting the base's table does not use holds its one NaN).
-    pub mass: Option<[Vec<f64>; 6]>,
+pub struct Axis {
+    /// The parameter.
+    pub param: Param,
+    /// Its values, in the parameter's unit.
+    pub values: Vec<f64>,
 }
 
-/// Blade-mass axis slots (PHYSICS.md §4b), after the [`AXIS_NAMES`] slots in grid order.
-pub const MASS_AXIS_NAMES: [&str; 6] = [
-    "density_kgm3",
-    "thickness_ratio",
-    "counterweight_kg",
-    "counterweight_arm_m",
-    "counterweight_angle_deg",
-    "friction_coefficient",
-];
-
-/// Axis slots, slowest-varying first in grid order.
-pub const AXIS_NAMES: [&str; 10] = [
-    "diameter_m",
-    "blades",
-    "chord_scale",
-    "pitch_offset_deg",
-    "pivot",
-    "j_ref",
-    "cm0",
-    "straight_chord_fraction",
-    "stop_min_deg",
-    "stop_max_deg",
-];
-/// The first `GEOMETRY_AXES` slots define the geometry (what the fixed-pitch twin depends on).
-pub const GEOMETRY_AXES: usize = 4;
+impl Axis {
+    /// True when the axis has more than one distinct value.
+    pub fn varies(&self) -> bool {
+        self.values.iter().any(|x| *x != self.values[0])
+    }
+}
 
 /// One design's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -176,10 +123,8 @@ pub struct DesignParams {
     pub design_id: usize,
     /// Index of its geometry (fixed-pitch twin).
     pub geometry_id: usize,
-    /// Axis values in [`AXIS_NAMES`] order.
-    pub values: [f64; 10],
-    /// Mass axis values in [`MASS_AXIS_NAMES`] order, when the space has a mass model.
-    pub mass: Option<[f64; 6]>,
+    /// The parameter values.
+    pub values: ParamValues,
 }
 
 /// A parsed, validated design space.
@@ -195,8 +140,9 @@ pub struct Space {
     pub inputs_sha256: String,
     /// The base design.
     pub base: Design,
-    /// Axes.
-    pub axes: Axes,
+    /// One axis per parameter the space uses, in grid order (slowest first): the geometry axes
+    /// come first, so designs sharing a geometry are contiguous.
+    pub axes: Vec<Axis>,
     /// Grid or sample.
     pub sampling: Sampling,
     /// rpm or tip Mach.
@@ -238,13 +184,12 @@ pub fn sha256_hex(parts: &[&[u8]]) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-fn axis_values(path: &Path, key: &str, spec: &Option<AxisSpec>, default: f64) -> Result<Vec<f64>> {
+fn axis_values(path: &Path, key: &str, spec: &AxisSpec) -> Result<Vec<f64>> {
     let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
     let v = match spec {
-        None => return Ok(vec![default]),
-        Some(AxisSpec::One(x)) => vec![*x],
-        Some(AxisSpec::Values(v)) => v.clone(),
-        Some(AxisSpec::Text(t)) => parse_list(t).map_err(bad)?,
+        AxisSpec::One(x) => vec![*x],
+        AxisSpec::Values(v) => v.clone(),
+        AxisSpec::Text(t) => parse_list(t).map_err(bad)?,
     };
     if v.is_empty() {
         return Err(bad("empty list: give at least one value".into()));
@@ -260,32 +205,18 @@ impl Space {
     /// massless, the space the grid of the other axes.
     pub fn drop_mass(&mut self) {
         self.base.mass = None;
-        self.axes.mass = None;
+        self.axes.retain(|a| !a.param.spec().needs_mass);
     }
 
-    /// Designs of one combination of the [`AXIS_NAMES`] slots: the mass axes' grid.
-    fn mass_combinations(&self) -> usize {
-        self.axes
-            .mass
-            .as_ref()
-            .map_or(1, |m| m.iter().map(Vec::len).product())
-    }
-
-    /// Designs sharing one geometry in grid order.
-    pub fn designs_per_geometry(&self) -> usize {
-        self.axes.values[GEOMETRY_AXES..]
-            .iter()
-            .map(Vec::len)
-            .product::<usize>()
-            * self.mass_combinations()
+    /// True when the designs have a mass model (the mass columns and axes).
+    pub fn has_mass(&self) -> bool {
+        self.base.mass.is_some()
     }
 
     /// Number of designs.
     pub fn len(&self) -> usize {
         match self.sampling {
-            Sampling::Grid => {
-                self.axes.values.iter().map(Vec::len).product::<usize>() * self.mass_combinations()
-            }
+            Sampling::Grid => self.axes.iter().map(|a| a.values.len()).product(),
             Sampling::LatinHypercube { n, .. } => n,
         }
     }
@@ -295,53 +226,61 @@ impl Space {
         self.len() == 0
     }
 
+    /// The axis of parameter `p`, if the space uses it.
+    pub fn axis(&self, p: Param) -> Option<&Axis> {
+        self.axes.iter().find(|a| a.param == p)
+    }
+
+    /// Designs per geometry in grid order (the product of the non-geometry axes' lengths).
+    fn designs_per_geometry(&self) -> usize {
+        self.axes
+            .iter()
+            .filter(|a| !a.param.spec().changes_geometry)
+            .map(|a| a.values.len())
+            .product()
+    }
+
+    /// The lowest design id with the geometry of `p`.
+    pub fn first_design_of_geometry(&self, p: &DesignParams) -> usize {
+        match self.sampling {
+            Sampling::Grid => p.geometry_id * self.designs_per_geometry(),
+            Sampling::LatinHypercube { .. } => p.design_id,
+        }
+    }
+
     /// Parameters of design `id` (< `len()`).
     pub fn params(&self, id: usize) -> DesignParams {
-        let mut values = [0.0; 10];
-        let mut mass = self.axes.mass.as_ref().map(|_| [0.0; 6]);
+        let mut values = ParamValues::empty();
         match self.sampling {
             Sampling::Grid => {
                 let mut rest = id;
-                if let (Some(axes), Some(m)) = (&self.axes.mass, mass.as_mut()) {
-                    for k in (0..6).rev() {
-                        let n = axes[k].len();
-                        m[k] = axes[k][rest % n];
-                        rest /= n;
-                    }
-                }
-                for k in (0..10).rev() {
-                    let n = self.axes.values[k].len();
-                    values[k] = self.axes.values[k][rest % n];
+                for axis in self.axes.iter().rev() {
+                    let n = axis.values.len();
+                    values.set(axis.param, axis.values[rest % n]);
                     rest /= n;
                 }
                 DesignParams {
                     design_id: id,
                     geometry_id: id / self.designs_per_geometry(),
                     values,
-                    mass,
                 }
             }
             Sampling::LatinHypercube { n, seed } => {
-                for (k, axis) in self.axes.values.iter().enumerate() {
+                for (k, axis) in self.axes.iter().enumerate() {
                     let u = lhs_unit(seed, k, id, n);
-                    values[k] = if AXIS_NAMES[k] == "blades" {
-                        axis[((u * axis.len() as f64) as usize).min(axis.len() - 1)]
+                    let a = &axis.values;
+                    let x = if axis.param.spec().discrete {
+                        a[((u * a.len() as f64) as usize).min(a.len() - 1)]
                     } else {
-                        let (lo, hi) = min_max(axis);
+                        let (lo, hi) = min_max(a);
                         lo + u * (hi - lo)
                     };
-                }
-                if let (Some(axes), Some(m)) = (&self.axes.mass, mass.as_mut()) {
-                    for (k, axis) in axes.iter().enumerate() {
-                        let (lo, hi) = min_max(axis);
-                        m[k] = lo + lhs_unit(seed, 10 + k, id, n) * (hi - lo);
-                    }
+                    values.set(axis.param, x);
                 }
                 DesignParams {
                     design_id: id,
                     geometry_id: id,
                     values,
-                    mass,
                 }
             }
         }
@@ -352,7 +291,7 @@ impl Space {
         match self.rpm {
             RpmSpec::Rpm(r) => r,
             RpmSpec::TipMach(m) => {
-                let radius = 0.5 * p.values[0];
+                let radius = 0.5 * p.values.value(Param::Diameter);
                 m * self.base.fluid.speed_of_sound / radius * 60.0 / (2.0 * PI)
             }
         }
@@ -360,128 +299,11 @@ impl Space {
 
     /// The design with parameters `p` applied to the base.
     pub fn design(&self, p: &DesignParams) -> Design {
-        let v = &p.values;
         let mut d = self.base.clone();
-        d.geometry = d.geometry.modified(v[2], v[3].to_radians(), 0.5 * v[0]);
-        d.geometry.blades = v[1] as u32;
-        d.pivot = Some(match self.axes.pivot {
-            PivotAxis::StaticMargin => PivotSpec::StaticMargin {
-                static_margin: v[4],
-                j_ref: v[5],
-            },
-            PivotAxis::ChordFraction => PivotSpec::ChordFraction {
-                pivot_x_over_c: v[4],
-                j_ref: v[5],
-            },
-        });
-        d.cm0 = Some(v[6]);
-        d.straight_chord_fraction = v[7];
-        d.stops_deg = (v[8], v[9]);
+        p.values.apply(&mut d);
         d.rpm = Some(self.rpm_of(p));
-        if let (Some(spec), Some(m)) = (d.mass.as_mut(), p.mass) {
-            apply_mass_axes(spec, &m);
-        }
         d
     }
-}
-
-/// Sets the mass axes' values `m` ([`MASS_AXIS_NAMES`] order) in a design's `[mass]` table; a NaN is
-/// a setting the base's table does not have (left as it is).
-fn apply_mass_axes(spec: &mut MassSpec, m: &[f64; 6]) {
-    if let SectionMassSpec::Solid {
-        density_kgm3,
-        thickness_ratio,
-    } = &mut spec.section
-    {
-        *density_kgm3 = m[0];
-        *thickness_ratio = m[1];
-    }
-    if let Some(cw) = spec.counterweight.as_mut() {
-        cw.mass_kg = m[2];
-        cw.arm_m = m[3];
-        cw.angle_rad = m[4].to_radians();
-    }
-    if let Some(f) = spec.friction.as_mut() {
-        f.coefficient = m[5];
-    }
-}
-
-/// The mass axes of a space over a base design with `[mass]` table `spec`: each from the file or the
-/// base's value; an axis the base's table has no setting for is refused.
-fn mass_axes(path: &Path, a: &AxesFile, spec: Option<&MassSpec>) -> Result<Option<[Vec<f64>; 6]>> {
-    let given = [
-        &a.density_kgm3,
-        &a.thickness_ratio,
-        &a.counterweight_kg,
-        &a.counterweight_arm_m,
-        &a.counterweight_angle_deg,
-        &a.friction_coefficient,
-    ];
-    let Some(spec) = spec else {
-        return match given.iter().position(|g| g.is_some()) {
-            Some(k) => Err(Error::file(
-                path,
-                format!(
-                    "axes.{}: the base design has no [mass] table to vary",
-                    MASS_AXIS_NAMES[k]
-                ),
-            )),
-            None => Ok(None),
-        };
-    };
-    let (d, t) = match spec.section {
-        SectionMassSpec::Solid {
-            density_kgm3,
-            thickness_ratio,
-        } => (Some(density_kgm3), Some(thickness_ratio)),
-        SectionMassSpec::Table(_) => (None, None),
-    };
-    let cw = spec.counterweight;
-    let base = [
-        d,
-        t,
-        cw.map(|c| c.mass_kg),
-        cw.map(|c| c.arm_m),
-        cw.map(|c| c.angle_rad.to_degrees()),
-        spec.friction.map(|f| f.coefficient),
-    ];
-    let needs = [
-        "density_kgm3 and thickness_ratio (a solid section, not a table)",
-        "density_kgm3 and thickness_ratio (a solid section, not a table)",
-        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
-        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
-        "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
-        "friction (friction_coefficient, bearing_radius_m)",
-    ];
-    let mut out: [Vec<f64>; 6] = Default::default();
-    for k in 0..6 {
-        out[k] = match (given[k], base[k]) {
-            (Some(_), None) => {
-                return Err(Error::file(
-                    path,
-                    format!(
-                        "axes.{}: the base design's [mass] table needs {} for this axis",
-                        MASS_AXIS_NAMES[k], needs[k]
-                    ),
-                ))
-            }
-            (g, b) => axis_values(path, MASS_AXIS_NAMES[k], g, b.unwrap_or(f64::NAN))?,
-        };
-        // Each value must make a valid table with the base's other settings.
-        for &x in &out[k] {
-            let mut m: [f64; 6] = std::array::from_fn(|i| base[i].unwrap_or(f64::NAN));
-            m[k] = x;
-            let mut trial = spec.clone();
-            apply_mass_axes(&mut trial, &m);
-            if let Err(msg) = trial.check() {
-                return Err(Error::file(
-                    path,
-                    format!("axes.{}: value {x}: {msg}", MASS_AXIS_NAMES[k]),
-                ));
-            }
-        }
-    }
-    Ok(Some(out))
 }
 
 fn min_max(v: &[f64]) -> (f64, f64) {
@@ -535,127 +357,52 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let base_path = dir.join(&f.base);
     let base = design::load_design(&base_path)?;
     let bad = |m: String| Error::file(path, m);
-    let a = &f.axes;
-    let g = &base.geometry;
-    let diam = match (&a.diameter_m, &a.diameter_in) {
-        (Some(_), Some(_)) => {
-            return Err(bad("axes: give diameter_m or diameter_in, not both".into()))
-        }
-        (None, Some(_)) => axis_values(path, "diameter_in", &a.diameter_in, 0.0)?
-            .iter()
-            .map(|d| d * 0.0254)
-            .collect(),
-        _ => axis_values(path, "diameter_m", &a.diameter_m, 2.0 * g.tip_radius)?,
-    };
-    let (pivot, pivot_values) = match (&a.static_margin, &a.pivot_x_over_c, base.pivot) {
-        (Some(_), Some(_), _) => {
-            return Err(bad(
-                "axes: give static_margin or pivot_x_over_c, not both".into()
-            ))
-        }
-        (Some(_), None, _) => (
-            PivotAxis::StaticMargin,
-            axis_values(path, "static_margin", &a.static_margin, 0.0)?,
-        ),
-        (None, Some(_), _) => (
-            PivotAxis::ChordFraction,
-            axis_values(path, "pivot_x_over_c", &a.pivot_x_over_c, 0.0)?,
-        ),
-        (None, None, Some(PivotSpec::StaticMargin { static_margin, .. })) => {
-            (PivotAxis::StaticMargin, vec![static_margin])
-        }
-        (None, None, Some(PivotSpec::ChordFraction { pivot_x_over_c, .. })) => {
-            (PivotAxis::ChordFraction, vec![pivot_x_over_c])
-        }
-        (None, None, None) => return Err(bad(
-            "axes: the base design has no pivot: give axes.static_margin or axes.pivot_x_over_c"
-                .into(),
-        )),
-    };
-    let base_j_ref = match base.pivot {
-        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
-            j_ref
-        }
-        None => design::DEFAULT_J_REF,
-    };
-    let cm0 = match (&a.cm0, base.cm0) {
-        (None, None) => return Err(bad("axes: the base design has no cm0: give axes.cm0".into())),
-        (spec, c) => axis_values(path, "cm0", spec, c.unwrap_or(0.0))?,
-    };
-    let values = [
-        diam,
-        axis_values(path, "blades", &a.blades, g.blades as f64)?,
-        axis_values(path, "chord_scale", &a.chord_scale, 1.0)?,
-        axis_values(path, "pitch_offset_deg", &a.pitch_offset_deg, 0.0)?,
-        pivot_values,
-        axis_values(path, "j_ref", &a.j_ref, base_j_ref)?,
-        cm0,
-        axis_values(
-            path,
-            "straight_chord_fraction",
-            &a.straight_chord_fraction,
-            base.straight_chord_fraction,
-        )?,
-        axis_values(path, "stop_min_deg", &a.stop_min_deg, base.stops_deg.0)?,
-        axis_values(path, "stop_max_deg", &a.stop_max_deg, base.stops_deg.1)?,
-    ];
-    let check = |k: usize, name: &str, ok: &dyn Fn(f64) -> bool, what: &str| -> Result<()> {
-        match values[k].iter().find(|&&x| !ok(x)) {
-            Some(x) => Err(bad(format!("axes.{name}: value {x} {what}"))),
-            None => Ok(()),
-        }
-    };
-    let diam_key = if a.diameter_in.is_some() {
-        "diameter_in"
-    } else {
-        "diameter_m"
-    };
-    check(0, diam_key, &|x| x > 0.0, "must be > 0")?;
-    check(
-        1,
-        "blades",
-        &|x| x >= 1.0 && x.fract() == 0.0 && x <= 64.0,
-        "must be a whole number of blades (1..64)",
-    )?;
-    check(2, "chord_scale", &|x| x > 0.0, "must be > 0")?;
-    check(
-        3,
-        "pitch_offset_deg",
-        &|x| x.abs() <= 60.0,
-        "must be within -60..60 deg",
-    )?;
-    if pivot == PivotAxis::StaticMargin {
-        check(
-            4,
-            "static_margin",
-            &|x| x > 0.0,
-            "must be > 0 (no stable trim otherwise)",
-        )?;
+    let axes = read_axes(path, &text, &f.axes, &base)?;
+    let sampling = read_sampling(path, &f.sampling)?;
+    let (rpm, j) = read_operating(path, &f.operating, &base)?;
+    let (objectives, envelope_fraction, rank_resolution) =
+        read_ranking(path, &f.ranking, base.mass.is_some())?;
+    let chunk_designs = f.run.chunk_designs.unwrap_or(64);
+    if chunk_designs == 0 {
+        return Err(bad("run.chunk_designs: must be at least 1".into()));
     }
-    check(5, "j_ref", &|x| x > 0.0, "must be > 0")?;
-    check(
-        7,
-        "straight_chord_fraction",
-        &|x| (0.0..=1.0).contains(&x),
-        "must be a chord fraction in [0, 1]",
-    )?;
-    check(8, "stop_min_deg", &|x| x >= -90.0, "must be >= -90")?;
-    check(9, "stop_max_deg", &|x| x <= 90.0, "must be <= 90")?;
-    let max_min = values[8].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let min_max_stop = values[9].iter().cloned().fold(f64::INFINITY, f64::min);
-    if max_min >= min_max_stop {
-        return Err(bad(format!("axes.stop_min_deg {max_min} is not below axes.stop_max_deg {min_max_stop}: impossible stops")));
-    }
-    let sampling = match f.sampling.mode.as_deref().unwrap_or("grid") {
+    let base_text = files::read_text(&base_path)?;
+    let geometry_text = geometry_file_text(&base_path, &base_text);
+    let name = space_name(path, f.name)?;
+    Ok(Space {
+        name,
+        source: path.to_path_buf(),
+        space_sha256: sha256_hex(&[text.as_bytes()]),
+        inputs_sha256: sha256_hex(&[
+            text.as_bytes(),
+            base_text.as_bytes(),
+            geometry_text.as_bytes(),
+            polar_text(&base).as_bytes(),
+        ]),
+        base,
+        axes,
+        sampling,
+        rpm,
+        j,
+        objectives,
+        envelope_fraction,
+        rank_resolution,
+        chunk_designs,
+    })
+}
+
+/// `[sampling]`: the grid, or a seeded Latin hypercube of `n` designs.
+fn read_sampling(path: &Path, sampling: &SamplingFile) -> Result<Sampling> {
+    let bad = |m: String| Error::file(path, m);
+    Ok(match sampling.mode.as_deref().unwrap_or("grid") {
         "grid" => {
-            if f.sampling.n.is_some() {
+            if sampling.n.is_some() {
                 return Err(bad("sampling.n: only for mode = \"lhs\"".into()));
             }
             Sampling::Grid
         }
         "lhs" | "latin_hypercube" => {
-            let n = f
-                .sampling
+            let n = sampling
                 .n
                 .ok_or_else(|| bad("sampling.n: needed for mode = \"lhs\"".into()))?;
             if n == 0 {
@@ -663,12 +410,21 @@ pub fn load_space(path: &Path) -> Result<Space> {
             }
             Sampling::LatinHypercube {
                 n,
-                seed: f.sampling.seed.unwrap_or(1),
+                seed: sampling.seed.unwrap_or(1),
             }
         }
         m => return Err(bad(format!("sampling.mode: '{m}' is not one of grid, lhs"))),
-    };
-    let rpm = match (f.operating.rpm, f.operating.tip_mach) {
+    })
+}
+
+/// `[operating]`: the rpm (or tip Mach, else the base design's rpm) and the J grid.
+fn read_operating(
+    path: &Path,
+    operating: &OperatingFile,
+    base: &Design,
+) -> Result<(RpmSpec, Vec<f64>)> {
+    let bad = |m: String| Error::file(path, m);
+    let rpm = match (operating.rpm, operating.tip_mach) {
         (Some(_), Some(_)) => return Err(bad("operating: give rpm or tip_mach, not both".into())),
         (Some(r), None) if r.is_finite() && r > 0.0 => RpmSpec::Rpm(r),
         (Some(r), None) => return Err(bad(format!("operating.rpm: {r} must be positive"))),
@@ -683,7 +439,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             None => return Err(bad("operating: give rpm or tip_mach".into())),
         },
     };
-    let j = axis_values(path, "j", &Some(f.operating.j), 0.0).map_err(|e| match e {
+    let j = axis_values(path, "j", &operating.j).map_err(|e| match e {
         Error::File { msg, .. } => bad(msg.replace("axes.j", "operating.j")),
         e => e,
     })?;
@@ -692,11 +448,22 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "operating.j: values must be >= 0 and strictly increasing".into(),
         ));
     }
+    Ok((rpm, j))
+}
+
+/// `[ranking]`: the objectives (columns of `designs.csv`; with a mass model also
+/// [`BAND_METRIC`](super::BAND_METRIC)), the envelope fraction and the ranking resolution.
+fn read_ranking(
+    path: &Path,
+    ranking: &RankingFile,
+    mass: bool,
+) -> Result<(Vec<Objective>, f64, f64)> {
+    let bad = |m: String| Error::file(path, m);
     let mut names = objective_columns();
-    if base.mass.is_some() {
+    if mass {
         names.push(super::BAND_METRIC.to_string());
     }
-    let objectives = match &f.ranking.objectives {
+    let objectives = match &ranking.objectives {
         None => ["envelope_width_j", "eta_peak", "ct_static"]
             .iter()
             .map(|c| Objective {
@@ -731,8 +498,7 @@ pub fn load_space(path: &Path) -> Result<Space> {
             })
             .collect::<Result<Vec<_>>>()?,
     };
-    let envelope_fraction = f
-        .ranking
+    let envelope_fraction = ranking
         .envelope_fraction
         .unwrap_or(DEFAULT_ENVELOPE_FRACTION);
     if !(envelope_fraction > 0.0 && envelope_fraction < 1.0) {
@@ -740,20 +506,19 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "ranking.envelope_fraction: {envelope_fraction} must be within (0, 1)"
         )));
     }
-    let rank_resolution = f.ranking.resolution.unwrap_or(DEFAULT_RANK_RESOLUTION);
+    let rank_resolution = ranking.resolution.unwrap_or(DEFAULT_RANK_RESOLUTION);
     if !(0.0..0.1).contains(&rank_resolution) {
         return Err(bad(format!(
             "ranking.resolution: {rank_resolution} must be within [0, 0.1)"
         )));
     }
-    let chunk_designs = f.run.chunk_designs.unwrap_or(64);
-    if chunk_designs == 0 {
-        return Err(bad("run.chunk_designs: must be at least 1".into()));
-    }
-    let mass_values = mass_axes(path, &f.axes, base.mass.as_ref())?;
-    let base_text = files::read_text(&base_path)?;
-    let geometry_text = geometry_file_text(&base_path, &base_text);
-    let name = f.name.unwrap_or_else(|| {
+    Ok((objectives, envelope_fraction, rank_resolution))
+}
+
+/// The space's name (its output folder): `name`, else the file name without `.space.toml`.
+fn space_name(path: &Path, name: Option<String>) -> Result<String> {
+    let bad = |m: String| Error::file(path, m);
+    let name = name.unwrap_or_else(|| {
         let stem = path
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -767,30 +532,153 @@ pub fn load_space(path: &Path) -> Result<Space> {
             "name: '{name}' must be a non-empty plain name (it names the output folder)"
         )));
     }
-    Ok(Space {
-        name,
-        source: path.to_path_buf(),
-        space_sha256: sha256_hex(&[text.as_bytes()]),
-        inputs_sha256: sha256_hex(&[
-            text.as_bytes(),
-            base_text.as_bytes(),
-            geometry_text.as_bytes(),
-            polar_text(&base).as_bytes(),
-        ]),
-        base,
-        axes: Axes {
-            values,
-            pivot,
-            mass: mass_values,
-        },
-        sampling,
-        rpm,
-        j,
-        objectives,
-        envelope_fraction,
-        rank_resolution,
-        chunk_designs,
-    })
+    Ok(name)
+}
+
+/// The space file's `[axes]` as one axis per parameter the space uses, in grid order: each
+/// parameter's values from its key (or alias), else the base design's value; of a group (the pivot),
+/// the member given, else the one the base design has. Every value is checked with the rule of its
+/// parameter, the message naming the key.
+fn read_axes(
+    path: &Path,
+    text: &str,
+    given: &BTreeMap<String, Spanned<AxisSpec>>,
+    base: &Design,
+) -> Result<Vec<Axis>> {
+    let bad = |m: String| Error::file(path, m);
+    let keys = |s: &ParamSpec| std::iter::once((s.key, 1.0)).chain(s.alias);
+    for (key, spec) in given {
+        if !PARAMS.iter().any(|s| keys(s).any(|(k, _)| k == key)) {
+            let known: Vec<&str> = PARAMS.iter().flat_map(|s| keys(s).map(|k| k.0)).collect();
+            let line = line_of_offset(text, spec.span().start);
+            let msg = format!("axes: unknown key `{key}` (one of {})", known.join(", "));
+            return Err(Error::parse(path, line, msg));
+        }
+    }
+    // Values in the parameter's unit and the key they came from, when the file gives them.
+    let from_file = |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str)>> {
+        let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
+        match (found.next(), found.next()) {
+            (Some((a, ..)), Some((b, ..))) => Err(bad(format!("axes: give {a} or {b}, not both"))),
+            (Some((k, factor, v)), None) => {
+                let values = axis_values(path, k, v.get_ref())?;
+                Ok(Some((values.iter().map(|x| x * factor).collect(), k)))
+            }
+            _ => Ok(None),
+        }
+    };
+    // Whether `s` is the member of its group the space uses: the one given, else the base's.
+    let used_in_group = |s: &ParamSpec, group: &str| -> Result<bool> {
+        let members: Vec<&ParamSpec> = PARAMS.iter().filter(|m| m.group == Some(group)).collect();
+        let in_file: Vec<&&ParamSpec> = members
+            .iter()
+            .filter(|m| keys(m).any(|(k, _)| given.contains_key(k)))
+            .collect();
+        let names: Vec<&str> = members.iter().map(|m| m.key).collect();
+        match in_file.as_slice() {
+            [] => match members.iter().find(|m| (m.base)(base).is_some()) {
+                Some(m) => Ok(m.param == s.param),
+                None => Err(bad(format!(
+                    "axes: the base design has no {group}: give axes.{}",
+                    names.join(" or axes.")
+                ))),
+            },
+            [m] => Ok(m.param == s.param),
+            _ => Err(bad(format!("axes: give {}, not both", names.join(" or ")))),
+        }
+    };
+    let mut axes: Vec<(usize, Axis)> = Vec::new();
+    for s in &PARAMS {
+        if let Some(group) = s.group {
+            if !used_in_group(s, group)? {
+                continue;
+            }
+        }
+        if s.needs_mass {
+            if let Some(axis) = mass_axis(path, s, from_file(s)?, base)? {
+                axes.push((s.grid_rank, axis));
+            }
+            continue;
+        }
+        let (values, key) = match (from_file(s)?, (s.base)(base)) {
+            (Some(v), _) => v,
+            (None, Some(x)) => (vec![x], s.key),
+            (None, None) => {
+                let k = s.key;
+                return Err(bad(format!(
+                    "axes: the base design has no {k}: give axes.{k}"
+                )));
+            }
+        };
+        let (ok, rule) = s.check;
+        if let Some(x) = values.iter().find(|&&x| !ok(x)) {
+            return Err(bad(format!("axes.{key}: value {x} {rule}")));
+        }
+        axes.push((
+            s.grid_rank,
+            Axis {
+                param: s.param,
+                values,
+            },
+        ));
+    }
+    axes.sort_by_key(|(rank, _)| *rank);
+    let axes: Vec<Axis> = axes.into_iter().map(|(_, a)| a).collect();
+    let extreme = |p: Param, f: fn(f64, f64) -> f64, start: f64| {
+        let a = axes.iter().find(|a| a.param == p);
+        a.map_or(start, |a| a.values.iter().cloned().fold(start, f))
+    };
+    let highest_min = extreme(Param::StopMin, f64::max, f64::NEG_INFINITY);
+    let lowest_max = extreme(Param::StopMax, f64::min, f64::INFINITY);
+    if highest_min >= lowest_max {
+        return Err(bad(format!("axes.stop_min_deg {highest_min} is not below axes.stop_max_deg {lowest_max}: impossible stops")));
+    }
+    Ok(axes)
+}
+
+/// The axis of mass parameter `s` (`given`: its values from the file): none without a `[mass]` table
+/// (refused if given); else the given values or the base's, a NaN where the base's table has no such
+/// setting (refused if given). Each value must make a valid table with the base's other settings.
+fn mass_axis(
+    path: &Path,
+    s: &ParamSpec,
+    given: Option<(Vec<f64>, &str)>,
+    base: &Design,
+) -> Result<Option<Axis>> {
+    let bad = |m: String| Error::file(path, format!("axes.{}: {m}", s.key));
+    if base.mass.is_none() {
+        return match given {
+            Some(_) => Err(bad("the base design has no [mass] table to vary".into())),
+            None => Ok(None),
+        };
+    }
+    let values = match (given, (s.base)(base)) {
+        (Some(_), None) => {
+            let needs = match s.param {
+                Param::Density | Param::ThicknessRatio => {
+                    "density_kgm3 and thickness_ratio (a solid section, not a table)"
+                }
+                Param::FrictionCoefficient => "friction (friction_coefficient, bearing_radius_m)",
+                _ => "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
+            };
+            return Err(bad(format!(
+                "the base design's [mass] table needs {needs} for this axis"
+            )));
+        }
+        (Some((v, _)), Some(_)) => v,
+        (None, b) => vec![b.unwrap_or(f64::NAN)],
+    };
+    for &x in &values {
+        let mut trial = base.clone();
+        (s.apply)(&mut trial, x);
+        if let Some(Err(msg)) = trial.mass.as_ref().map(|m| m.check()) {
+            return Err(bad(format!("value {x}: {msg}")));
+        }
+    }
+    Ok(Some(Axis {
+        param: s.param,
+        values,
+    }))
 }
 
 /// The base design's tabulated polars (station, settings and data as read), for the input hash: a
