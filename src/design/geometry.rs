@@ -199,6 +199,7 @@ impl Geometry {
             airfoils,
             blades: self.blades,
             tip_radius: self.tip_radius,
+            mass: None,
         }
     }
 }

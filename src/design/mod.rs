@@ -3,6 +3,7 @@
 
 pub mod files;
 pub mod geometry;
+pub mod mass;
 pub mod overrides;
 pub mod params;
 pub mod polars;
@@ -80,6 +81,8 @@ pub struct Design {
     pub j: Option<Vec<f64>>,
     /// Default speeds [m/s].
     pub v_mps: Option<Vec<f64>>,
+    /// The blade's mass model (`[mass]`, PHYSICS.md §4b); `None`: massless.
+    pub mass: Option<mass::MassSpec>,
 }
 
 /// A discretised design: the blade with its pivot placed.
@@ -157,6 +160,9 @@ impl Design {
             if !(rpm.is_finite() && rpm > 0.0) {
                 return bad(format!("rpm {rpm} must be positive"));
             }
+        }
+        if let Some(m) = &self.mass {
+            m.check().or_else(|m| bad(format!("[mass] {m}")))?;
         }
         self.check_bounds()
             .map_err(|m| Error::file(&self.source, m))
@@ -257,6 +263,9 @@ impl Design {
                 spec,
             )
         });
+        if let Some(m) = &self.mass {
+            blade.mass = Some(std::sync::Arc::new(m.blade_mass(&blade)));
+        }
         Prepared { blade, pivot }
     }
 }
@@ -274,6 +283,7 @@ struct DesignFile {
     operating: Option<OperatingSection>,
     fluid: Option<Fluid>,
     solver: Option<SolverSection>,
+    mass: Option<toml::Spanned<mass::MassFile>>,
 }
 
 #[derive(Deserialize)]
@@ -460,6 +470,7 @@ pub fn load_design(path: &Path) -> Result<Design> {
         rpm: None,
         j: None,
         v_mps: None,
+        mass: None,
     };
     design.validate()?;
     Ok(design)
@@ -609,6 +620,10 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         (None, None) => None,
     };
     let op = f.operating.unwrap_or_default();
+    let mass = match f.mass {
+        Some(m) => Some(mass::parse_mass(path, text, m, &geometry)?),
+        None => None,
+    };
     let design = Design {
         source: path.to_path_buf(),
         geometry,
@@ -624,6 +639,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         rpm: op.rpm,
         j: list_spec(path, "operating.j", op.j)?,
         v_mps: list_spec(path, "operating.v_mps", op.v_mps)?,
+        mass,
     };
     design.validate()?;
     Ok(design)

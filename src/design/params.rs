@@ -6,8 +6,10 @@
 //! Adding a parameter: one [`Param`] variant and one [`ParamSpec`] entry (at the end of [`PARAMS`],
 //! with the next `grid_rank`, so existing design ids and column orders do not move).
 
+use super::mass::SectionMassSpec;
 use super::{Design, DEFAULT_J_REF};
 use crate::list::tidy;
+use crate::physics::mass::{Counterweight, PivotFriction};
 use crate::physics::{PivotGeometry, PivotSpec};
 
 /// A design parameter a space can vary; `Param as usize` indexes [`PARAMS`] and [`ParamValues`].
@@ -35,10 +37,22 @@ pub enum Param {
     StopMin,
     /// Upper δβ stop [deg].
     StopMax,
+    /// Solid-section blade material density [kg/m³] (`[mass]`, PHYSICS.md §4b).
+    Density,
+    /// Solid-section thickness ratio t/c of the mass model.
+    ThicknessRatio,
+    /// Counterweight mass [kg].
+    CounterweightKg,
+    /// Counterweight arm from the pitch axis [m].
+    CounterweightArm,
+    /// Counterweight angle from the chord line [deg].
+    CounterweightAngle,
+    /// Pivot friction coefficient.
+    FrictionCoefficient,
 }
 
 /// Number of parameters (entries of [`PARAMS`]).
-pub const PARAM_COUNT: usize = 11;
+pub const PARAM_COUNT: usize = 17;
 
 /// What a CSV column of a parameter holds.
 #[derive(Clone, Copy, Debug)]
@@ -80,6 +94,9 @@ pub struct ParamSpec {
     pub apply: fn(&mut Design, f64),
     /// What its CSV column holds.
     pub written: Written,
+    /// A blade-mass parameter: an axis and a column only when the base design has a `[mass]`
+    /// table (massless spaces keep their columns). A setting the base's table does not have is NaN.
+    pub needs_mass: bool,
 }
 
 fn any(_: f64) -> bool {
@@ -98,6 +115,35 @@ fn j_ref_of(d: &Design) -> f64 {
     }
 }
 
+// The `[mass]` settings the mass parameters read and set (`None`: the base's table lacks it).
+fn solid(d: &Design) -> Option<(f64, f64)> {
+    match d.mass.as_ref()?.section {
+        SectionMassSpec::Solid {
+            density_kgm3,
+            thickness_ratio,
+        } => Some((density_kgm3, thickness_ratio)),
+        SectionMassSpec::Table(_) => None,
+    }
+}
+fn solid_mut(d: &mut Design) -> Option<(&mut f64, &mut f64)> {
+    match &mut d.mass.as_mut()?.section {
+        SectionMassSpec::Solid {
+            density_kgm3,
+            thickness_ratio,
+        } => Some((density_kgm3, thickness_ratio)),
+        SectionMassSpec::Table(_) => None,
+    }
+}
+fn counterweight(d: &Design) -> Option<Counterweight> {
+    d.mass.as_ref()?.counterweight
+}
+fn counterweight_mut(d: &mut Design) -> Option<&mut Counterweight> {
+    d.mass.as_mut()?.counterweight.as_mut()
+}
+fn friction_mut(d: &mut Design) -> Option<&mut PivotFriction> {
+    d.mass.as_mut()?.friction.as_mut()
+}
+
 /// The parameter table, in CSV column order (entry k is `Param` k).
 pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
     ParamSpec {
@@ -114,6 +160,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (positive, "must be > 0"),
         apply: |d, x| d.geometry.scale_to_radius(0.5 * x),
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::Blades,
@@ -132,6 +179,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         ),
         apply: |d, x| d.geometry.blades = x as u32,
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::ChordScale,
@@ -147,6 +195,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (positive, "must be > 0"),
         apply: |d, x| d.geometry.scale_chords(x),
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::PitchOffset,
@@ -162,6 +211,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (|x| x.abs() <= 60.0, "must be within -60..60 deg"),
         apply: |d, x| d.geometry.add_pitch(x.to_radians()),
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::Cm0,
@@ -177,6 +227,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (any, ""),
         apply: |d, x| d.cm0 = Some(x),
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::StaticMargin,
@@ -200,6 +251,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
             })
         },
         written: Written::Pivot(|g| tidy(g.static_margin)),
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::PivotXOverC,
@@ -223,6 +275,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
             })
         },
         written: Written::Pivot(|g| tidy(g.pivot_x_over_c)),
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::JRef,
@@ -243,6 +296,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
             None => {}
         },
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::StraightChordFraction,
@@ -261,6 +315,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         ),
         apply: |d, x| d.straight_chord_fraction = x,
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::StopMin,
@@ -276,6 +331,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (|x| x >= -90.0, "must be >= -90"),
         apply: |d, x| d.stops_deg.0 = x,
         written: Written::Value,
+        needs_mass: false,
     },
     ParamSpec {
         param: Param::StopMax,
@@ -291,6 +347,132 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         check: (|x| x <= 90.0, "must be <= 90"),
         apply: |d, x| d.stops_deg.1 = x,
         written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::Density,
+        key: "density_kgm3",
+        alias: None,
+        column: "density_kgm3",
+        unit: "kg/m3",
+        changes_geometry: false,
+        grid_rank: 10,
+        discrete: false,
+        group: None,
+        base: |d| solid(d).map(|(rho, _)| rho),
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some((rho, _)) = solid_mut(d) {
+                *rho = x;
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
+    },
+    ParamSpec {
+        param: Param::ThicknessRatio,
+        key: "thickness_ratio",
+        alias: None,
+        column: "thickness_ratio",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 11,
+        discrete: false,
+        group: None,
+        base: |d| solid(d).map(|(_, t)| t),
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some((_, t)) = solid_mut(d) {
+                *t = x;
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
+    },
+    ParamSpec {
+        param: Param::CounterweightKg,
+        key: "counterweight_kg",
+        alias: None,
+        column: "counterweight_kg",
+        unit: "kg",
+        changes_geometry: false,
+        grid_rank: 12,
+        discrete: false,
+        group: None,
+        base: |d| counterweight(d).map(|c| c.mass_kg),
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some(c) = counterweight_mut(d) {
+                c.mass_kg = x;
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
+    },
+    ParamSpec {
+        param: Param::CounterweightArm,
+        key: "counterweight_arm_m",
+        alias: None,
+        column: "counterweight_arm_m",
+        unit: "m",
+        changes_geometry: false,
+        grid_rank: 13,
+        discrete: false,
+        group: None,
+        base: |d| counterweight(d).map(|c| c.arm_m),
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some(c) = counterweight_mut(d) {
+                c.arm_m = x;
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
+    },
+    ParamSpec {
+        param: Param::CounterweightAngle,
+        key: "counterweight_angle_deg",
+        alias: None,
+        column: "counterweight_angle_deg",
+        unit: "deg",
+        changes_geometry: false,
+        grid_rank: 14,
+        discrete: false,
+        group: None,
+        base: |d| counterweight(d).map(|c| c.angle_rad.to_degrees()),
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some(c) = counterweight_mut(d) {
+                c.angle_rad = x.to_radians();
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
+    },
+    ParamSpec {
+        param: Param::FrictionCoefficient,
+        key: "friction_coefficient",
+        alias: None,
+        column: "friction_coefficient",
+        unit: "",
+        changes_geometry: false,
+        grid_rank: 15,
+        discrete: false,
+        group: None,
+        base: |d| {
+            d.mass
+                .as_ref()
+                .and_then(|m| m.friction)
+                .map(|f| f.coefficient)
+        },
+        check: (any, ""),
+        apply: |d, x| {
+            if let Some(f) = friction_mut(d) {
+                f.coefficient = x;
+            }
+        },
+        written: Written::Value,
+        needs_mass: true,
     },
 ];
 
@@ -342,11 +524,12 @@ impl ParamValues {
 }
 
 /// The parameter columns, comma-separated, of every parameter (`geometry_only`: of those that
-/// change the geometry), in table order.
-pub fn columns(geometry_only: bool) -> String {
+/// change the geometry; `mass`: with the mass parameters), in table order.
+pub fn columns(geometry_only: bool, mass: bool) -> String {
     PARAMS
         .iter()
         .filter(|s| s.changes_geometry || !geometry_only)
+        .filter(|s| mass || !s.needs_mass)
         .map(|s| s.column)
         .collect::<Vec<_>>()
         .join(",")
@@ -390,12 +573,17 @@ mod tests {
     #[test]
     fn columns_are_the_shipped_headers() {
         assert_eq!(
-            columns(true),
+            columns(true, true),
             "diameter_m,blades,chord_scale,pitch_offset_deg"
         );
         assert_eq!(
-            columns(false),
+            columns(false, false),
             "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg"
+        );
+        // issue 15's mass columns, after the others, only with a `[mass]` table.
+        assert_eq!(
+            columns(false, true),
+            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg,density_kgm3,thickness_ratio,counterweight_kg,counterweight_arm_m,counterweight_angle_deg,friction_coefficient"
         );
     }
 }

@@ -6,8 +6,8 @@
 pub mod layout;
 
 use crate::batch::backend::{Backend, BackendError, Job};
-use crate::batch::{point_result, Hold, PointResult};
-use crate::physics::{Airfoil, Loads, PointStatus, Polar, SectionModel, Solved};
+use crate::batch::{point_result, rotor_speeds, Hold, PointResult};
+use crate::physics::{Airfoil, InertialMoments, Loads, PointStatus, Polar, SectionModel, Solved};
 use bytemuck::Zeroable;
 use layout::{
     DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE, MODE_FIXED,
@@ -579,8 +579,13 @@ fn pack(jobs: &[Job]) -> Result<Packed, BackendError> {
     let mut polars = PolarPack::default();
     for (k, j) in jobs.iter().enumerate() {
         designs.push(design_gpu(j, panels.len(), points.len()));
-        for (p, a) in j.blade.panels.iter().zip(&j.blade.airfoils) {
-            panels.push(panel_gpu(p, a, &mut polars)?);
+        let mass = j.blade.mass.as_deref();
+        for (i, (p, a)) in j.blade.panels.iter().zip(&j.blade.airfoils).enumerate() {
+            let mut g = panel_gpu(p, a, &mut polars)?;
+            // The panel's CTM term (PHYSICS.md §4b): I_xixi - I_zetazeta.
+            g.inertia_diff =
+                mass.map_or(0.0, |m| m.panels[i].i_chordwise - m.panels[i].i_thickness) as f32;
+            panels.push(g);
         }
         points.extend(j.points.iter().map(|at| PointGpu {
             design: k as u32,
@@ -601,6 +606,9 @@ fn design_gpu(j: &Job, panel_offset: usize, point_offset: usize) -> DesignGpu {
         Hold::Free { stop_min, stop_max } => (MODE_FREE, 0.0, stop_min, stop_max),
         Hold::Fixed { dbeta } => (MODE_FIXED, dbeta, 0.0, 0.0),
     };
+    let omega = rotor_speeds(j.rpm, j.blade.tip_radius).0;
+    let mass = j.blade.mass.as_deref();
+    let cw = mass.and_then(|m| m.counterweight);
     DesignGpu {
         rho: j.fluid.rho as f32,
         mu: j.fluid.mu as f32,
@@ -616,6 +624,10 @@ fn design_gpu(j: &Job, panel_offset: usize, point_offset: usize) -> DesignGpu {
         n_panels: j.blade.panels.len() as u32,
         point_offset: point_offset as u32,
         n_points: j.points.len() as u32,
+        counterweight_k: cw.map_or(0.0, |c| 0.5 * c.mass_kg * c.arm_m * c.arm_m) as f32,
+        counterweight_angle: cw.map_or(0.0, |c| c.angle_rad) as f32,
+        friction: mass.map_or(0.0, |m| m.friction_torque(omega)) as f32,
+        mass: u32::from(mass.is_some()),
         _pad0: 0,
         _pad1: 0,
     }
@@ -692,13 +704,19 @@ fn decode(jobs: &[Job], raw: &[PointOutGpu]) -> Vec<Vec<PointResult>> {
                 status,
                 evaluations: r.evaluations,
             };
-            pts.push(point_result(
-                &solved,
-                &j.fluid,
-                j.rpm,
-                at,
-                j.blade.tip_radius,
-            ));
+            let mut pt = point_result(&solved, &j.fluid, j.rpm, at, j.blade.tip_radius);
+            if let Some(m) = j.blade.mass.as_deref() {
+                pt.inertial = InertialMoments {
+                    ctm: r.ctm as f64,
+                    counterweight: r.counterweight as f64,
+                    friction: m.friction_torque(rotor_speeds(j.rpm, j.blade.tip_radius).0),
+                    ..InertialMoments::default()
+                };
+                if matches!(j.hold, Hold::Free { .. }) {
+                    pt.band = (r.band_lo as f64, r.band_hi as f64);
+                }
+            }
+            pts.push(pt);
         }
         out.push(pts);
     }

@@ -65,21 +65,24 @@ pub fn varying_axes(space: &Space) -> Vec<Param> {
         .collect()
 }
 
-/// The parameter columns shared by `points.csv` and `designs.csv`: the ids, then every parameter.
-pub fn param_columns() -> String {
-    format!("design_id,geometry_id,{}", params::columns(false))
+/// The parameter columns shared by `points.csv` and `designs.csv`: the ids, then every parameter
+/// (the mass parameters only when `mass`: the designs have a `[mass]` table).
+pub fn param_columns(mass: bool) -> String {
+    format!("design_id,geometry_id,{}", params::columns(false, mass))
 }
 
 /// Geometry columns of `fixed_points.csv`: the geometry id, then the geometry parameters.
 pub fn geometry_columns() -> String {
-    format!("geometry_id,{}", params::columns(true))
+    format!("geometry_id,{}", params::columns(true, false))
 }
 
-/// Appends the [`param_columns`] fields of a design to `out`.
+/// Appends the [`param_columns`] fields of a design to `out` (a mass parameter when the design has
+/// it: its space has a mass model).
 pub(super) fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
     use std::fmt::Write;
     write!(out, "{},{}", p.design_id, p.geometry_id).expect("writing into a String does not fail");
-    for spec in &params::PARAMS {
+    let used = |s: &&params::ParamSpec| !s.needs_mass || p.values.get(s.param).is_some();
+    for spec in params::PARAMS.iter().filter(used) {
         out.push(',');
         push_f64(out, p.values.written(spec, pivot));
     }
@@ -95,19 +98,39 @@ pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
     }
 }
 
-/// Header of `designs.csv`.
-pub fn designs_header() -> String {
-    let mut h = vec![param_columns(), "pivot_x_m,mean_chord_m,rpm".into()];
+/// The metric a space with a mass model adds to `designs.csv`: the widest friction dead band over J
+/// [deg] (hysteresis: a blade that does not return).
+pub const BAND_METRIC: &str = "band_width_max_deg";
+
+/// Header of `designs.csv` (with the mass parameters and [`BAND_METRIC`] when `mass`).
+pub fn designs_header(mass: bool) -> String {
+    let mut h = vec![param_columns(mass), "pivot_x_m,mean_chord_m,rpm".into()];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
+    if mass {
+        h.push(BAND_METRIC.into());
+    }
     h.push("pareto_rank,crowding".into());
     h.join(",")
 }
 
-/// Header of `points.csv`.
-pub fn points_header() -> String {
-    format!("{},{POINT_COLUMNS}", param_columns())
+/// Header of `points.csv` (with the mass columns when the space's designs have a `[mass]` table).
+pub fn points_header(mass: bool) -> String {
+    format!("{},{}", param_columns(mass), point_columns(mass))
+}
+
+/// Header of `fixed_points.csv` (with the mass point columns when `mass`).
+pub fn fixed_points_header(mass: bool) -> String {
+    format!("{},{}", geometry_columns(), point_columns(mass))
+}
+
+/// The widest friction dead band over a design's valid points [deg] (0 without friction).
+pub fn band_width_max_deg(pts: &[PointResult]) -> f64 {
+    pts.iter()
+        .filter(|p| p.status != crate::physics::PointStatus::NotConverged)
+        .map(|p| (p.band.1 - p.band.0).to_degrees())
+        .fold(0.0, f64::max)
 }
 
 pub(super) fn design_row(
@@ -116,6 +139,7 @@ pub(super) fn design_row(
     rpm: f64,
     free: &Metrics,
     fixed: &Metrics,
+    band: Option<f64>,
 ) -> String {
     let mut row = String::with_capacity(512);
     push_param_fields(p, pivot, &mut row);
@@ -127,7 +151,8 @@ pub(super) fn design_row(
             free.envelope_width_j - fixed.envelope_width_j,
             free.eta_peak - fixed.eta_peak,
             free.j_windmill - fixed.j_windmill,
-        ]);
+        ])
+        .chain(band);
     for x in numbers {
         row.push(',');
         push_f64(&mut row, x);
@@ -140,20 +165,21 @@ pub fn design_point_rows(
     p: &DesignParams,
     pivot: &PivotGeometry,
     pts: &[PointResult],
+    mass: bool,
     out: &mut String,
 ) {
     let mut prefix = String::with_capacity(160);
     push_param_fields(p, pivot, &mut prefix);
     prefix.push(',');
-    push_prefixed_rows(&prefix, pts, out);
+    push_prefixed_rows(&prefix, pts, mass, out);
 }
 
-/// One row per point: `prefix` (ending in a comma), then the point's [`POINT_COLUMNS`] fields.
-pub(super) fn push_prefixed_rows(prefix: &str, pts: &[PointResult], out: &mut String) {
+/// One row per point: `prefix` (ending in a comma), then the point's [`point_columns`] fields.
+pub(super) fn push_prefixed_rows(prefix: &str, pts: &[PointResult], mass: bool, out: &mut String) {
     out.reserve(pts.len() * (prefix.len() + 200));
     for pt in pts {
         out.push_str(prefix);
-        push_point_fields(pt, out);
+        push_point_row(pt, mass, out);
         out.push('\n');
     }
 }

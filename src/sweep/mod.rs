@@ -16,8 +16,8 @@ mod run;
 pub mod space;
 
 pub use columns::{
-    design_point_rows, designs_header, geometry_columns, param_columns, points_header,
-    varying_axes, SectionValue, DISTRIBUTIONS,
+    band_width_max_deg, design_point_rows, designs_header, fixed_points_header, geometry_columns,
+    param_columns, points_header, varying_axes, SectionValue, BAND_METRIC, DISTRIBUTIONS,
 };
 pub use plan::{design_job, solve_design};
 pub use ranking::{objective_indexes, quantize, record_from_row, write_ranked, DesignRecord};
@@ -27,7 +27,7 @@ use columns::*;
 use plan::*;
 use resume::*;
 
-use crate::analyze::{push_point_fields, POINT_COLUMNS};
+use crate::analyze::{point_columns, push_point_row};
 /// The backends live in the batch layer; this path is kept for callers written before it.
 pub use crate::batch::backend;
 use crate::batch::{Hold, OperatingPoint, PointResult};

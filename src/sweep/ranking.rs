@@ -88,15 +88,20 @@ pub fn quantize(records: &[DesignRecord], resolution: f64) -> Vec<Vec<f64>> {
 }
 
 /// Ranks the records and writes `designs.csv` and `pareto.csv` into `dir`. Returns rank-1 indices.
-pub fn write_ranked(dir: &Path, records: &[DesignRecord], resolution: f64) -> Result<Vec<usize>> {
+/// `header` is the space's [`designs_header`] (its mass columns, or a merge's first shard's).
+pub fn write_ranked(
+    dir: &Path,
+    records: &[DesignRecord],
+    resolution: f64,
+    header: &str,
+) -> Result<Vec<usize>> {
     let objs = quantize(records, resolution);
     let (rank, crowd) = pareto::rank(&objs);
-    let header = designs_header();
     // Streamed: a big sweep's designs.csv need not fit in memory twice.
     let mut all = crate::output::AtomicFile::create(&dir.join("designs.csv"))?;
     let mut front = crate::output::AtomicFile::create(&dir.join("pareto.csv"))?;
-    all.line(&header)?;
-    front.line(&header)?;
+    all.line(header)?;
+    front.line(header)?;
     let mut pareto_ids = Vec::new();
     for (i, r) in records.iter().enumerate() {
         let line = format!("{},{},{}", r.row, rank[i], fmt_f64(crowd[i]));

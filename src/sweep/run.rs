@@ -21,7 +21,8 @@ pub fn run_sweep(
         .preferred_chunk_designs()
         .unwrap_or(space.chunk_designs)
         .max(1);
-    let idx = objective_indexes(&designs_header(), &space.objectives)?;
+    let header = designs_header(space.has_mass());
+    let idx = objective_indexes(&header, &space.objectives)?;
     let opened = open_outputs(space, opts, range, chunk, &idx)?;
     let first_chunk = opened.first_chunk;
     let total_points = ((range.1 - range.0) * space.j.len()) as u64;
@@ -37,7 +38,7 @@ pub fn run_sweep(
         idx: &idx,
     };
     let done = plan.solve_and_write(opened, backend, obs)?;
-    let pareto_ids = write_ranked(&opts.out, &done.records, space.rank_resolution)?;
+    let pareto_ids = write_ranked(&opts.out, &done.records, space.rank_resolution, &header)?;
     drop(done.designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
     let _ = std::fs::remove_file(opts.out.join(PROGRESS_FILE));
@@ -317,7 +318,7 @@ impl ChunkContext<'_> {
                     let mut prefix = String::with_capacity(64);
                     push_geometry_fields(p, &mut prefix);
                     prefix.push(',');
-                    push_prefixed_rows(&prefix, pts, &mut text);
+                    push_prefixed_rows(&prefix, pts, space.has_mass(), &mut text);
                 }
                 (metrics(pts, space.envelope_fraction), text)
             })
@@ -338,9 +339,10 @@ impl ChunkContext<'_> {
             .enumerate()
             .map(|(i, ((p, (pivot, &rpm)), pts))| {
                 let mut text = String::new();
-                design_point_rows(p, pivot, pts, &mut text);
+                design_point_rows(p, pivot, pts, space.has_mass(), &mut text);
                 let m = metrics(pts, space.envelope_fraction);
-                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id]);
+                let band = space.has_mass().then(|| band_width_max_deg(pts));
+                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id], band);
                 let line = records_before + i + 2;
                 (
                     text,

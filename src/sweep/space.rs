@@ -201,6 +201,18 @@ fn axis_values(path: &Path, key: &str, spec: &AxisSpec) -> Result<Vec<f64>> {
 }
 
 impl Space {
+    /// Drops the base design's `[mass]` table and the mass axes (`--no-mass`): every design
+    /// massless, the space the grid of the other axes.
+    pub fn drop_mass(&mut self) {
+        self.base.mass = None;
+        self.axes.retain(|a| !a.param.spec().needs_mass);
+    }
+
+    /// True when the designs have a mass model (the mass columns and axes).
+    pub fn has_mass(&self) -> bool {
+        self.base.mass.is_some()
+    }
+
     /// Number of designs.
     pub fn len(&self) -> usize {
         match self.sampling {
@@ -348,7 +360,8 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let axes = read_axes(path, &text, &f.axes, &base)?;
     let sampling = read_sampling(path, &f.sampling)?;
     let (rpm, j) = read_operating(path, &f.operating, &base)?;
-    let (objectives, envelope_fraction, rank_resolution) = read_ranking(path, &f.ranking)?;
+    let (objectives, envelope_fraction, rank_resolution) =
+        read_ranking(path, &f.ranking, base.mass.is_some())?;
     let chunk_designs = f.run.chunk_designs.unwrap_or(64);
     if chunk_designs == 0 {
         return Err(bad("run.chunk_designs: must be at least 1".into()));
@@ -440,11 +453,18 @@ fn read_operating(
     Ok((rpm, j))
 }
 
-/// `[ranking]`: the objectives (columns of `designs.csv`), the envelope fraction and the ranking
-/// resolution.
-fn read_ranking(path: &Path, ranking: &RankingFile) -> Result<(Vec<Objective>, f64, f64)> {
+/// `[ranking]`: the objectives (columns of `designs.csv`; with a mass model also
+/// [`BAND_METRIC`](super::BAND_METRIC)), the envelope fraction and the ranking resolution.
+fn read_ranking(
+    path: &Path,
+    ranking: &RankingFile,
+    mass: bool,
+) -> Result<(Vec<Objective>, f64, f64)> {
     let bad = |m: String| Error::file(path, m);
-    let names = objective_columns();
+    let mut names = objective_columns();
+    if mass {
+        names.push(super::BAND_METRIC.to_string());
+    }
     let objectives = match &ranking.objectives {
         None => ["envelope_width_j", "eta_peak", "ct_static"]
             .iter()
@@ -650,6 +670,12 @@ fn read_axes(
                 continue;
             }
         }
+        if s.needs_mass {
+            if let Some(axis) = mass_axis(path, s, from_file(s)?, base)? {
+                axes.push((s.grid_rank, axis));
+            }
+            continue;
+        }
         let (values, key) = match (from_file(s)?, (s.base)(base)) {
             (Some(v), _) => v,
             (None, Some(x)) => (vec![x], s.key),
@@ -684,6 +710,51 @@ fn read_axes(
         return Err(bad(format!("axes.stop_min_deg {highest_min} is not below axes.stop_max_deg {lowest_max}: impossible stops")));
     }
     Ok(axes)
+}
+
+/// The axis of mass parameter `s` (`given`: its values from the file): none without a `[mass]` table
+/// (refused if given); else the given values or the base's, a NaN where the base's table has no such
+/// setting (refused if given). Each value must make a valid table with the base's other settings.
+fn mass_axis(
+    path: &Path,
+    s: &ParamSpec,
+    given: Option<(Vec<f64>, &str)>,
+    base: &Design,
+) -> Result<Option<Axis>> {
+    let bad = |m: String| Error::file(path, format!("axes.{}: {m}", s.key));
+    if base.mass.is_none() {
+        return match given {
+            Some(_) => Err(bad("the base design has no [mass] table to vary".into())),
+            None => Ok(None),
+        };
+    }
+    let values = match (given, (s.base)(base)) {
+        (Some(_), None) => {
+            let needs = match s.param {
+                Param::Density | Param::ThicknessRatio => {
+                    "density_kgm3 and thickness_ratio (a solid section, not a table)"
+                }
+                Param::FrictionCoefficient => "friction (friction_coefficient, bearing_radius_m)",
+                _ => "a counterweight (counterweight_kg, _arm_m, _angle_deg)",
+            };
+            return Err(bad(format!(
+                "the base design's [mass] table needs {needs} for this axis"
+            )));
+        }
+        (Some((v, _)), Some(_)) => v,
+        (None, b) => vec![b.unwrap_or(f64::NAN)],
+    };
+    for &x in &values {
+        let mut trial = base.clone();
+        (s.apply)(&mut trial, x);
+        if let Some(Err(msg)) = trial.mass.as_ref().map(|m| m.check()) {
+            return Err(bad(format!("value {x}: {msg}")));
+        }
+    }
+    Ok(Some(Axis {
+        param: s.param,
+        values,
+    }))
 }
 
 /// The base design's tabulated polars (station, settings and data as read), for the input hash: a
