@@ -312,6 +312,8 @@ mod tests {
             status,
             reversed_sections: reversed,
             evaluations: 3,
+            inertial: Default::default(),
+            band: (0.0, 0.0),
         }
     }
 
