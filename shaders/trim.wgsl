@@ -68,6 +68,7 @@ const STATUS_REVERSED: u32 = 3u;
 const STATUS_NOT_CONVERGED: u32 = 4u;
 const KIND_LINEAR: u32 = 0u;
 const KIND_TABLE: u32 = 1u;
+const KIND_LINEAR_RE: u32 = 2u; // linear constants functions of Re: a block of 7 vec4 at inner_offset
 // Lines ending in `// tables` call the tabulated model: the host drops them for its linear-only
 // pipeline (src/gpu/mod.rs, `shader_source`), so the table code, unused there, is not compiled for
 // linear work (driver-side dead-branch removal comes after inlining: too late for lavapipe, whose
@@ -182,6 +183,64 @@ fn drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
         let alpha_cd0 = (p.clcd0 - p.cl0) / p.cla;
         let s = dsin(alpha - dc(alpha_cd0));
         cd = cd + dmul(s, s) * 2.0;
+    }
+    return cd;
+}
+
+// ---- Reynolds-dependent linear constants — mirrors ReConsts and LinearConsts::{lift,drag_moment}_at_re
+
+struct ReK { cl0: D, cla: D, clmin: D, clmax: D, cd0: D, cd2u: D, cd2l: D, clcd0: D }
+
+// mirrors ReConsts::constant: coefficient k of the block (a, b, d)
+fn re_coef(p: Panel, k: u32) -> f32 {
+    let v = tables[p.inner_offset + 1u + k / 4u];
+    return v[k % 4u];
+}
+
+// mirrors ReConsts::terms and ReConsts::constant, all eight constants
+fn re_constants(p: Panel, re: D) -> ReK {
+    let h = tables[p.inner_offset];
+    var x = dln(re * (1.0 / p.reref));
+    if (x.x < h.x) { x = dc(h.x); }
+    if (x.x > h.y) { x = dc(h.y); }
+    let s = ddiv(dc(1.0), dc(1.0) + dexp((dc(h.z) - x) * h.w));
+    var c: array<D, 8>;
+    for (var k = 0u; k < 8u; k = k + 1u) {
+        c[k] = dc(re_coef(p, 3u * k)) + x * re_coef(p, 3u * k + 1u) + s * re_coef(p, 3u * k + 2u);
+    }
+    return ReK(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]);
+}
+
+// mirrors LinearConsts::lift_at_re
+fn linear_re_lift(p: Panel, alpha: D, re: D, mach: D) -> Lift {
+    let k = re_constants(p, re);
+    let pg = dsqrt(dc(1.0) - dmul(mach, mach));
+    let cl = ddiv(k.cl0 + dmul(alpha, k.cla), pg);
+    let alpha_cl0 = ddiv(k.cl0, k.cla);
+    if (cl.x > k.clmax.x) { return Lift(dmul(dcos(alpha - alpha_cl0), k.clmax), true); }
+    if (cl.x < k.clmin.x) { return Lift(dmul(dcos(alpha - alpha_cl0), k.clmin), true); }
+    return Lift(cl, false);
+}
+
+// mirrors LinearConsts::drag_moment_at_re (the drag; its cm is the constant cm0)
+fn linear_re_drag(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> D {
+    let k = re_constants(p, re);
+    let dcl = cl - k.clcd0;
+    var cd2 = k.cd2l;
+    if (dcl.x > 0.0) { cd2 = k.cd2u; }
+    if (cd2.x < 0.0) { cd2 = dc(0.0); }
+    var cd0 = k.cd0;
+    if (cd0.x < 0.0) { cd0 = dc(0.0); }
+    let re_corr = dpow(re * (1.0 / p.reref), p.reexp);
+    var cd = dmul(cd0 + dmul(dmul(dcl, dcl), cd2), re_corr);
+    if (mach.x > 0.7) {
+        let dm = mach - dc(0.7);
+        cd = cd + dmul(dmul(dm, dm), dm) * 10.0;
+    }
+    if (stalled) {
+        let alpha_cd0 = ddiv(k.clcd0 - k.cl0, k.cla);
+        let sn = dsin(alpha - alpha_cd0);
+        cd = cd + dmul(sn, sn) * 2.0;
     }
     return cd;
 }
@@ -317,12 +376,14 @@ fn table_drag_moment(p: Panel, alpha: D, re: D, mach: D) -> DragMoment {
 // mirrors Airfoil::lift
 fn lift(p: Panel, alpha: D, re: D, mach: D) -> Lift {
     if (p.kind == KIND_TABLE) { return table_lift(p, alpha, re, mach); } // tables
+    if (p.kind == KIND_LINEAR_RE) { return linear_re_lift(p, alpha, re, mach); }
     return linear_lift(p, alpha, mach);
 }
 
 // mirrors Airfoil::drag_moment
 fn drag_moment(p: Panel, alpha: D, cl: D, stalled: bool, re: D, mach: D) -> DragMoment {
     if (p.kind == KIND_TABLE) { return table_drag_moment(p, alpha, re, mach); } // tables
+    if (p.kind == KIND_LINEAR_RE) { return DragMoment(linear_re_drag(p, alpha, cl, stalled, re, mach), dc(p.cm0)); }
     return DragMoment(drag(p, alpha, cl, stalled, re, mach), dc(p.cm0));
 }
 

@@ -18,5 +18,6 @@ pub mod pod;
 pub mod report;
 pub mod simulate;
 pub mod sweep;
+pub mod validate;
 
 pub use error::{Error, Result};

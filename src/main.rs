@@ -50,6 +50,54 @@ enum Command {
     Mission(MissionArgs),
     /// Fit QPROP's linear airfoil constants to tabulated polars at one Reynolds number.
     FitPolar(FitPolarArgs),
+    /// Predict every measured sweep and static test of a UIUC-style data folder; errors and figures.
+    Validate(ValidateArgs),
+}
+
+#[derive(Args)]
+struct ValidateArgs {
+    /// Data folder: PROPS.tsv, geom/PROP_geom.txt, perf/PROP_Bb_RPMrpm.txt and PROP_Bb_static.txt.
+    data_dir: PathBuf,
+    /// Design file whose section model ([airfoil], [polar] or section), [fluid] and panels are used
+    /// (its [geometry], if any, is not) [default: the default section].
+    #[arg(long)]
+    design_template: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "results/validate")]
+    out: PathBuf,
+    /// No progress bar or summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn run_validate(a: ValidateArgs) -> anyhow::Result<()> {
+    use freepitch::validate;
+    let (template, model_name) = match &a.design_template {
+        Some(t) => (
+            freepitch::design::SectionTemplate::load(t)?,
+            format!("Section model of `{}`.", t.display()),
+        ),
+        None => (
+            freepitch::design::SectionTemplate::default_model(),
+            validate::report::default_model_name(),
+        ),
+    };
+    let req = validate::ValidateRequest {
+        data_dir: a.data_dir,
+        template,
+        model_name,
+        out: a.out.clone(),
+        progress: !a.quiet,
+    };
+    let s = validate::run(&req)?;
+    for k in &s.skipped {
+        eprintln!("skipped {}: {}", k.file, k.reason);
+    }
+    if !a.quiet {
+        println!("{}", validate::report::one_line(&s));
+        println!("wrote {}", a.out.display());
+    }
+    Ok(())
 }
 
 #[derive(Args)]
@@ -922,6 +970,7 @@ fn main() -> ExitCode {
         Command::Report(a) => run_report(a),
         Command::Mission(a) => run_mission_cmd(a),
         Command::FitPolar(a) => run_fit_polar(a),
+        Command::Validate(a) => run_validate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

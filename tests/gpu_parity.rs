@@ -86,6 +86,13 @@ fn gpu_matches_cpu_with_tabulated_polars() {
     parity("designs/graupner-cam-10x8-polar.space.toml", true);
 }
 
+/// The same space on the default section model: Reynolds-dependent linear constants
+/// (`KIND_LINEAR_RE`, their coefficients in the tables buffer).
+#[test]
+fn gpu_matches_cpu_on_the_default_section() {
+    parity("tests/data/spaces/default-section-small.space.toml", false);
+}
+
 fn parity(space_file: &str, tables: bool) {
     let Some(ctx) = context() else { return };
     eprintln!(

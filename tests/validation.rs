@@ -78,8 +78,10 @@ fn cases() -> Vec<Case> {
     let cam_table = load_design(&root().join("designs/graupner-cam-10x8-polar.toml")).unwrap();
     let apc_table = load_design(&root().join("designs/apce-10x7.toml")).unwrap();
     let mut apc_linear = apc_table.clone();
-    // The geometry's own stations carry the CAM constants (what a bare UIUC file gets).
+    // The stations carry Drela's CAM constants (what a bare UIUC file got before the default section).
     apc_linear.geometry.polars.clear();
+    let n = apc_linear.geometry.airfoils.len();
+    apc_linear.geometry.airfoils = vec![freepitch::physics::LinearAirfoil::GRAUPNER_CAM; n];
     let cam_groups = vec![
         (vec!["grcp_10x8_2b_3013rpm"], 3000),
         (vec!["grcp_10x8_2b_4020rpm", "grcp_10x8_2b_3997rpm"], 4000),

@@ -102,6 +102,7 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         reexp: head[4].1[1],
         cm0: 0.0,
         x_ac: 0.25,
+        re_variation: None,
     };
     base.validate()
         .map_err(|m| Error::parse(path, head[1].0, m))?;
@@ -134,6 +135,7 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
                 reexp: v[12],
                 cm0: 0.0,
                 x_ac: 0.25,
+                re_variation: None,
             };
             af.validate().map_err(|m| Error::parse(path, line, m))?;
             af

@@ -169,6 +169,8 @@ impl Geometry {
                     reexp: v[8],
                     cm0: v[9],
                     x_ac: v[10],
+                    // A Reynolds variation is a section's own: the root station's is kept.
+                    re_variation: self.airfoils[0].re_variation,
                 }
             };
             if let Some(cm0) = cm0 {

@@ -4,6 +4,7 @@
 pub mod files;
 pub mod geometry;
 pub mod polars;
+pub mod sections;
 pub mod spline;
 
 use crate::error::{Error, Result};
@@ -181,7 +182,9 @@ struct DesignFile {
     name: Option<String>,
     #[serde(default)]
     description: Option<String>,
-    geometry: GeometrySection,
+    geometry: Option<GeometrySection>,
+    /// A shipped section by name (`design::sections`), instead of `[airfoil]` or `[polar]`.
+    section: Option<String>,
     airfoil: Option<LinearAirfoil>,
     polar: Option<PolarSection>,
     pitch: Option<PitchSection>,
@@ -347,8 +350,8 @@ fn list_spec(path: &Path, key: &str, spec: Option<ListSpec>) -> Result<Option<Ve
 }
 
 /// Reads a design from any supported file: `*.toml` (the freepitch design format), a UIUC geometry
-/// file (`r/R c/R beta` header; diameter from the file name's `DxP`, 2 blades, Graupner CAM airfoil
-/// constants) or a QPROP prop file.
+/// file (`r/R c/R beta` header; diameter from the file name's `DxP`, 2 blades, the default section
+/// [`sections::default_section`]) or a QPROP prop file.
 pub fn load_design(path: &Path) -> Result<Design> {
     let text = files::read_text(path)?;
     if path.extension().is_some_and(|e| e == "toml") {
@@ -358,7 +361,7 @@ pub fn load_design(path: &Path) -> Result<Design> {
         let d = files::uiuc_diameter_from_name(path).ok_or_else(|| {
             Error::file(path, "cannot tell the diameter of a UIUC geometry file without a 'DxP' token in its name: wrap it in a .toml design with geometry.diameter_in")
         })?;
-        files::parse_uiuc(path, &text, d, 2, LinearAirfoil::GRAUPNER_CAM)?
+        files::parse_uiuc(path, &text, d, 2, sections::default_section())?
     } else {
         files::parse_qprop(path, &text)?
     };
@@ -379,10 +382,86 @@ pub fn load_design(path: &Path) -> Result<Design> {
     Ok(design)
 }
 
+/// What `validate --design-template` takes from a design file: the section model, the air and the
+/// panel count (its `[geometry]`, if any, is not used: each measured blade brings its own).
+#[derive(Clone, Debug)]
+pub struct SectionTemplate {
+    /// Linear constants of every station (unused where `polars` is given).
+    pub airfoil: LinearAirfoil,
+    /// Tabulated polars at radial stations (empty: the linear model).
+    pub polars: Vec<geometry::PolarStation>,
+    /// Air.
+    pub fluid: Fluid,
+    /// Integration panels.
+    pub panels: usize,
+}
+
+impl SectionTemplate {
+    /// The default: the default section, QPROP's air and panels.
+    pub fn default_model() -> Self {
+        SectionTemplate {
+            airfoil: sections::default_section(),
+            polars: Vec::new(),
+            fluid: Fluid::default(),
+            panels: DEFAULT_PANELS,
+        }
+    }
+
+    /// Reads the section model, air and panels of a design file (`[geometry]` optional).
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = files::read_text(path)?;
+        let f: DesignFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+        if f.polar.is_some() && f.airfoil.is_some() {
+            return Err(Error::file(
+                path,
+                "give [airfoil] (linear constants) or [polar] (tables), not both",
+            ));
+        }
+        let t = SectionTemplate {
+            airfoil: section_airfoil(path, &f)?,
+            polars: match &f.polar {
+                Some(spec) => polar_stations(path, spec)?,
+                None => Vec::new(),
+            },
+            fluid: f.fluid.unwrap_or_default(),
+            panels: f.solver.and_then(|s| s.panels).unwrap_or(DEFAULT_PANELS),
+        };
+        if t.panels < 2 || t.panels > 2000 {
+            return Err(Error::file(
+                path,
+                format!("panels = {} must be within 2..2000", t.panels),
+            ));
+        }
+        Ok(t)
+    }
+}
+
+/// The linear constants a design's stations get: `[airfoil]`, a shipped `section`, or the default
+/// section; `[airfoil]` and `section` exclude each other and `[polar]`.
+fn section_airfoil(path: &Path, f: &DesignFile) -> Result<LinearAirfoil> {
+    if f.section.is_some() && (f.airfoil.is_some() || f.polar.is_some()) {
+        return Err(Error::file(
+            path,
+            "section: give section, [airfoil] or [polar], only one",
+        ));
+    }
+    if let Some(af) = &f.airfoil {
+        af.validate()
+            .map_err(|m| Error::file(path, format!("[airfoil] {m}")))?;
+        return Ok(*af);
+    }
+    match &f.section {
+        Some(name) => sections::section(name).map_err(|m| Error::file(path, m)),
+        None => Ok(sections::default_section()),
+    }
+}
+
 /// Parses the TOML design format (documented in the README).
 pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
-    let f: DesignFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
-    let g = f.geometry;
+    let mut f: DesignFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let Some(g) = f.geometry.take() else {
+        return Err(Error::file(path, "missing [geometry]"));
+    };
     let diameter = match (g.diameter_m, g.diameter_in) {
         (Some(_), Some(_)) => {
             return Err(Error::file(
@@ -402,11 +481,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
             ));
         }
     }
-    if let Some(af) = &f.airfoil {
-        af.validate()
-            .map_err(|m| Error::file(path, format!("[airfoil] {m}")))?;
-    }
-    let airfoil = f.airfoil.unwrap_or(LinearAirfoil::GRAUPNER_CAM);
+    let airfoil = section_airfoil(path, &f)?;
     let inline = g.r_over_r.is_some() || g.c_over_r.is_some() || g.beta_deg.is_some();
     let mut geometry = match (&g.file, inline) {
         (Some(_), true) => {
@@ -436,7 +511,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
                 files::parse_uiuc(&gpath, &gtext, d, g.blades.unwrap_or(2), airfoil)?
             } else {
                 let mut geo = files::parse_qprop(&gpath, &gtext)?;
-                if f.airfoil.is_some() {
+                if f.airfoil.is_some() || f.section.is_some() {
                     geo.airfoils = vec![airfoil; geo.r.len()];
                 }
                 if let Some(b) = g.blades {

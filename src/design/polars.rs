@@ -447,6 +447,7 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
         reexp,
         cm0,
         x_ac: polar.x_ref - dcm_dcl,
+        re_variation: None,
     };
     airfoil.validate()?;
     Ok(LinearFit {

@@ -47,7 +47,7 @@ pub struct PanelGpu {
     pub reexp: f32,
     /// The linear model's CM0, or the offset added to a table's cm.
     pub cm0: f32,
-    /// [`KIND_LINEAR`] or [`KIND_TABLE`].
+    /// [`KIND_LINEAR`], [`KIND_LINEAR_RE`] or [`KIND_TABLE`].
     pub kind: u32,
     /// Tables: first vec4 in the tables buffer of the inboard station's polar block.
     pub inner_offset: u32,
@@ -66,6 +66,13 @@ pub struct PanelGpu {
 
 /// `PanelGpu::kind` of QPROP's linear model (the constants `cl0` … `cm0`).
 pub const KIND_LINEAR: u32 = 0;
+/// `PanelGpu::kind` of QPROP's linear model with Reynolds-dependent constants
+/// ([`crate::physics::ReVariation`]): `cl0` … `cm0` as [`KIND_LINEAR`] (the constants at `reref`), and
+/// at `inner_offset` in the tables buffer one vec4 `(x_min, x_max, x_mid, 1/x_width)` and six of the
+/// 24 coefficients `[a, b, d]` of cl0, cla, clmin, clmax, cd0, cd2u, cd2l, clcd0 in that order.
+pub const KIND_LINEAR_RE: u32 = 2;
+/// vec4s of a [`KIND_LINEAR_RE`] block.
+pub const RE_BLOCK_VEC4: usize = 7;
 /// `PanelGpu::kind` of tabulated polars (`inner_*`, `outer_*`, `outer_weight`, `cm0` as the
 /// offset to the tables' cm, `alpha0`).
 pub const KIND_TABLE: u32 = 1;

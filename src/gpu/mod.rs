@@ -9,7 +9,9 @@ use crate::batch::{point_result, BladeMode, PointResult};
 use crate::physics::{Airfoil, Loads, PointStatus, Polar, SectionModel, Solved};
 use crate::sweep::backend::{Backend, Job};
 use bytemuck::Zeroable;
-use layout::{DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_TABLE};
+use layout::{
+    DesignGpu, PanelGpu, ParamsGpu, PointGpu, PointOutGpu, KIND_LINEAR, KIND_LINEAR_RE, KIND_TABLE,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -388,6 +390,10 @@ impl GpuContext {
                         g.reref = a.reref as f32;
                         g.reexp = a.reexp as f32;
                         g.cm0 = a.cm0 as f32;
+                        if let Some(v) = &a.re_variation {
+                            g.kind = KIND_LINEAR_RE;
+                            g.inner_offset = polars.re_block(v)?;
+                        }
                     }
                     Airfoil::Table(t) => {
                         g.kind = KIND_TABLE;
@@ -642,6 +648,30 @@ struct PolarPack {
 }
 
 impl PolarPack {
+    /// Offset of a Reynolds variation's block ([`layout::KIND_LINEAR_RE`]), packed anew each time
+    /// (seven vec4s a panel).
+    fn re_block(&mut self, v: &crate::physics::ReVariation) -> Result<u32, String> {
+        let offset = u32::try_from(self.tables.len() + layout::RE_BLOCK_VEC4)
+            .map(|_| self.tables.len() as u32)
+            .map_err(|_| "the polars' tables exceed 2^32 entries".to_string())?;
+        self.tables.push([
+            v.x_min as f32,
+            v.x_max as f32,
+            v.x_mid as f32,
+            (1.0 / v.x_width) as f32,
+        ]);
+        let flat: Vec<f32> = v
+            .coefficients()
+            .iter()
+            .flatten()
+            .map(|&c| c as f32)
+            .collect();
+        for c in flat.chunks(4) {
+            self.tables.push([c[0], c[1], c[2], c[3]]);
+        }
+        Ok(offset)
+    }
+
     /// (offset, number of Re) of `polar`'s block, packing it on first sight.
     fn block(&mut self, polar: &Arc<Polar>) -> Result<(u32, u32), String> {
         use crate::physics::polar::{ALPHA_NODES, NODE_WIDTH};

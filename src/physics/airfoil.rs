@@ -94,10 +94,93 @@ pub struct LinearAirfoil {
     /// Chord fraction of the aerodynamic centre.
     #[serde(default = "default_x_ac")]
     pub x_ac: f64,
+    /// Reynolds-number variation of the constants (a shipped section's fit); `None` is QPROP's
+    /// model, the constants above at every Re.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub re_variation: Option<ReVariation>,
 }
 
 fn default_x_ac() -> f64 {
     0.25
+}
+
+/// How QPROP's linear constants vary with Reynolds number (fitted offline to a section's polars,
+/// `scripts/fit_sections.py`): each constant is `a + b·x + d·s(x)` with `x = ln(Re/reref)` clamped to
+/// `[x_min, x_max]` and `s(x) = 1/(1 + exp(−(x − x_mid)/x_width))`, the laminar-separation
+/// transition shared by all of a section's constants. `reexp` still multiplies the drag.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReVariation {
+    /// Lower clamp of x (the lowest Re fitted).
+    pub x_min: f64,
+    /// Upper clamp of x (the highest Re fitted).
+    pub x_max: f64,
+    /// Centre of the transition in x.
+    pub x_mid: f64,
+    /// Width of the transition in x.
+    pub x_width: f64,
+    /// `[a, b, d]` of cl0.
+    pub cl0: [f64; 3],
+    /// `[a, b, d]` of cla [1/rad].
+    pub cla: [f64; 3],
+    /// `[a, b, d]` of clmin.
+    pub clmin: [f64; 3],
+    /// `[a, b, d]` of clmax.
+    pub clmax: [f64; 3],
+    /// `[a, b, d]` of cd0.
+    pub cd0: [f64; 3],
+    /// `[a, b, d]` of cd2u.
+    pub cd2u: [f64; 3],
+    /// `[a, b, d]` of cd2l.
+    pub cd2l: [f64; 3],
+    /// `[a, b, d]` of clcd0.
+    pub clcd0: [f64; 3],
+}
+
+/// Points at which [`ReVariation::validate`] checks the constants over the clamp range.
+const RE_CHECK_POINTS: usize = 33;
+
+impl ReVariation {
+    /// The eight fitted constants in `LinearConsts` order (cl0, cla, clmin, clmax, cd0, cd2u, cd2l,
+    /// clcd0).
+    pub fn coefficients(&self) -> [[f64; 3]; 8] {
+        [
+            self.cl0, self.cla, self.clmin, self.clmax, self.cd0, self.cd2u, self.cd2l, self.clcd0,
+        ]
+    }
+
+    /// The eight constants at Reynolds number `re` with reference `reref`, as the solver takes them.
+    pub fn at(&self, re: f64, reref: f64) -> [f64; 8] {
+        let c = ReConsts::<f64>::of(self);
+        let (x, s) = c.terms(re * (1.0 / reref));
+        std::array::from_fn(|k| c.constant(k, x, s))
+    }
+
+    /// Checks that the constants are finite and physical (cla > 0, clmin < clmax, drags ≥ 0)
+    /// across the clamp range; the message names the constant.
+    pub fn validate(&self, reref: f64) -> Result<(), String> {
+        let scalars = [self.x_min, self.x_max, self.x_mid, self.x_width];
+        if !scalars
+            .iter()
+            .chain(self.coefficients().iter().flatten())
+            .all(|v| v.is_finite())
+        {
+            return Err("airfoil re_variation: every value must be a finite number".into());
+        }
+        if self.x_min >= self.x_max || self.x_width <= 0.0 {
+            return Err("airfoil re_variation: needs x_min < x_max and x_width > 0".into());
+        }
+        for i in 0..RE_CHECK_POINTS {
+            let x =
+                self.x_min + (self.x_max - self.x_min) * i as f64 / (RE_CHECK_POINTS - 1) as f64;
+            let re = reref * x.exp();
+            let [_, cla, clmin, clmax, cd0, _, _, _] = self.at(re, reref);
+            if cla <= 0.0 || clmin >= clmax || cd0 < 0.0 {
+                return Err(format!("airfoil re_variation: at Re {re:.0} cla {cla}, clmin {clmin}, clmax {clmax}, cd0 {cd0} are not physical"));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl LinearAirfoil {
@@ -116,6 +199,7 @@ impl LinearAirfoil {
         reexp: -0.7,
         cm0: 0.0,
         x_ac: 0.25,
+        re_variation: None,
     };
 
     /// Checks the constants for values no airfoil can have; the message names the constant.
@@ -160,7 +244,10 @@ impl LinearAirfoil {
                 self.x_ac
             ));
         }
-        Ok(())
+        match &self.re_variation {
+            Some(v) => v.validate(self.reref),
+            None => Ok(()),
+        }
     }
 }
 
@@ -184,6 +271,58 @@ pub struct LinearConsts<B> {
     reref: B,
     reexp: B,
     cm0: B,
+    re: Option<ReConsts<B>>,
+}
+
+/// [`ReVariation`] in the value type of a solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReConsts<B> {
+    x_min: B,
+    x_max: B,
+    x_mid: B,
+    inv_width: B,
+    coef: [[B; 3]; 8],
+}
+
+/// Indices of the constants in [`ReConsts`] (the order of [`ReVariation::coefficients`]).
+const CL0: usize = 0;
+const CLA: usize = 1;
+const CLMIN: usize = 2;
+const CLMAX: usize = 3;
+const CD0: usize = 4;
+const CD2U: usize = 5;
+const CD2L: usize = 6;
+const CLCD0: usize = 7;
+
+impl ReConsts<f64> {
+    fn of(v: &ReVariation) -> Self {
+        ReConsts {
+            x_min: v.x_min,
+            x_max: v.x_max,
+            x_mid: v.x_mid,
+            inv_width: 1.0 / v.x_width,
+            coef: v.coefficients(),
+        }
+    }
+}
+
+impl<B: Real<Base = B>> ReConsts<B> {
+    /// x = ln(Re/reref) clamped, and the transition step s(x), from `re_ratio` = Re/reref.
+    #[inline(always)]
+    fn terms<T: Real<Base = B, Mask = B::Mask>>(&self, re_ratio: T) -> (T, T) {
+        let x = re_ratio.ln();
+        let x = T::select(x.lt(self.x_min), T::base(self.x_min), x);
+        let x = T::select(x.gt(self.x_max), T::base(self.x_max), x);
+        let e = (T::base(self.x_mid) - x).scale_by(self.inv_width).exp();
+        (x, T::cst(1.0) / (T::cst(1.0) + e))
+    }
+
+    /// Constant `k` at (x, s).
+    #[inline(always)]
+    fn constant<T: Real<Base = B, Mask = B::Mask>>(&self, k: usize, x: T, s: T) -> T {
+        let [a, b, d] = self.coef[k];
+        T::base(a) + x.scale_by(b) + s.scale_by(d)
+    }
 }
 
 impl LinearConsts<f64> {
@@ -201,9 +340,14 @@ impl LinearConsts<f64> {
             reref: a.reref,
             reexp: a.reexp,
             cm0: a.cm0,
+            re: a.re_variation.as_ref().map(ReConsts::of),
         }
     }
 }
+
+/// The clamp of a lane without Reynolds variation among lanes with it (its coefficients are zero,
+/// so any finite x gives its own constants).
+const NO_RE_CLAMP: f64 = 50.0;
 
 impl<K: Kernel> LinearConsts<F64x8<K>> {
     /// The constants of eight sections, one per lane.
@@ -221,13 +365,37 @@ impl<K: Kernel> LinearConsts<F64x8<K>> {
             reref: lanes(|a| a.reref),
             reexp: lanes(|a| a.reexp),
             cm0: lanes(|a| a.cm0),
+            re: Self::gather_re(a),
         }
+    }
+
+    fn gather_re(a: [&LinearAirfoil; LANES]) -> Option<ReConsts<F64x8<K>>> {
+        if a.iter().all(|a| a.re_variation.is_none()) {
+            return None;
+        }
+        let v = |l: usize| a[l].re_variation.as_ref();
+        let scalar = |l: usize, f: fn(&ReVariation) -> f64, none: f64| v(l).map_or(none, f);
+        let coef = std::array::from_fn(|k| {
+            std::array::from_fn(|i| {
+                F64x8::from_fn(|l| v(l).map_or(0.0, |v| v.coefficients()[k][i]))
+            })
+        });
+        Some(ReConsts {
+            x_min: F64x8::from_fn(|l| scalar(l, |v| v.x_min, -NO_RE_CLAMP)),
+            x_max: F64x8::from_fn(|l| scalar(l, |v| v.x_max, NO_RE_CLAMP)),
+            x_mid: F64x8::from_fn(|l| scalar(l, |v| v.x_mid, 0.0)),
+            inv_width: F64x8::from_fn(|l| scalar(l, |v| 1.0 / v.x_width, 1.0)),
+            coef,
+        })
     }
 }
 
 impl<B: Real<Base = B>> LinearConsts<B> {
     #[inline(always)]
-    fn lift<T: Real<Base = B, Mask = B::Mask>>(&self, alpha: T, mach: T) -> (T, B::Mask) {
+    fn lift<T: Real<Base = B, Mask = B::Mask>>(&self, alpha: T, re: T, mach: T) -> (T, B::Mask) {
+        if let Some(v) = &self.re {
+            return self.lift_at_re(v, alpha, re, mach);
+        }
         // Prandtl–Glauert on the linear lift; `mach` is capped upstream (M² ≤ 0.9).
         let pg = (T::cst(1.0) - mach * mach).sqrt();
         let cl = (T::base(self.cl0) + alpha.scale_by(self.cla)) / pg;
@@ -243,6 +411,64 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         (T::select(stalled, cl_stalled, cl), stalled)
     }
 
+    /// [`LinearConsts::lift`] with the constants at the section's Reynolds number.
+    #[inline(always)]
+    fn lift_at_re<T: Real<Base = B, Mask = B::Mask>>(
+        &self,
+        v: &ReConsts<B>,
+        alpha: T,
+        re: T,
+        mach: T,
+    ) -> (T, B::Mask) {
+        let (x, s) = v.terms(re.scale_by(B::cst(1.0) / self.reref));
+        let cl0 = v.constant(CL0, x, s);
+        let cla = v.constant(CLA, x, s);
+        let (clmin, clmax) = (v.constant(CLMIN, x, s), v.constant(CLMAX, x, s));
+        let pg = (T::cst(1.0) - mach * mach).sqrt();
+        let cl = (cl0 + alpha * cla) / pg;
+        let zero = B::cst(0.0);
+        let above = (cl - clmax).value().gt(zero);
+        let stalled = above | (cl - clmin).value().lt(zero);
+        if !stalled.any() {
+            return (cl, stalled);
+        }
+        let cl_stalled = (alpha - cl0 / cla).cos() * T::select(above, clmax, clmin);
+        (T::select(stalled, cl_stalled, cl), stalled)
+    }
+
+    /// [`LinearConsts::drag_moment`] with the constants at the section's Reynolds number (drag
+    /// curvatures and cd0 floored at zero).
+    #[inline(always)]
+    fn drag_moment_at_re<T: Real<Base = B, Mask = B::Mask>>(
+        &self,
+        v: &ReConsts<B>,
+        alpha: T,
+        cl: T,
+        stalled: B::Mask,
+        re: T,
+        mach: T,
+    ) -> (T, T) {
+        let re_ratio = re.scale_by(B::cst(1.0) / self.reref);
+        let (x, s) = v.terms(re_ratio);
+        let clcd0 = v.constant(CLCD0, x, s);
+        let dcl = cl - clcd0;
+        let upper = dcl.value().gt(B::cst(0.0));
+        let cd2 = T::select(upper, v.constant(CD2U, x, s), v.constant(CD2L, x, s)).max_cst(0.0);
+        let cd0 = v.constant(CD0, x, s).max_cst(0.0);
+        let mut cd = (cd0 + dcl * dcl * cd2) * re_ratio.powf(self.reexp);
+        let rise = mach.gt(B::cst(MACH_CRIT));
+        if rise.any() {
+            let dm = mach - T::cst(MACH_CRIT);
+            cd = T::select(rise, cd + (dm * dm * dm).scale(MACH_DRAG_FACTOR), cd);
+        }
+        if stalled.any() {
+            let alpha_cd0 = (clcd0 - v.constant(CL0, x, s)) / v.constant(CLA, x, s);
+            let sn = (alpha - alpha_cd0).sin();
+            cd = T::select(stalled, cd + (sn * sn).scale(2.0), cd);
+        }
+        (cd, T::base(self.cm0))
+    }
+
     #[inline(always)]
     fn drag_moment<T: Real<Base = B, Mask = B::Mask>>(
         &self,
@@ -252,6 +478,9 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, T) {
+        if let Some(v) = &self.re {
+            return self.drag_moment_at_re(v, alpha, cl, stalled, re, mach);
+        }
         let cd2 = B::select(cl.gt(self.clcd0), self.cd2u, self.cd2l);
         let dcl = cl - T::base(self.clcd0);
         let re_corr = (re.scale_by(B::cst(1.0) / self.reref)).powf(self.reexp);
@@ -287,8 +516,8 @@ impl<B: Real<Base = B>> LinearConsts<B> {
 
 impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for LinearConsts<F64x8<K>> {
     #[inline(always)]
-    fn lift(&self, alpha: T, _re: T, mach: T) -> (T, M8<K>) {
-        LinearConsts::lift(self, alpha, mach)
+    fn lift(&self, alpha: T, re: T, mach: T) -> (T, M8<K>) {
+        LinearConsts::lift(self, alpha, re, mach)
     }
     #[inline(always)]
     fn drag_moment(&self, alpha: T, cl: T, stalled: M8<K>, re: T, mach: T) -> (T, T) {
@@ -306,8 +535,8 @@ impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for Linea
 
 impl SectionModel for LinearAirfoil {
     #[inline(always)]
-    fn lift<T: ScalarReal>(&self, alpha: T, _re: T, mach: T) -> (T, bool) {
-        LinearConsts::of(self).lift(alpha, mach)
+    fn lift<T: ScalarReal>(&self, alpha: T, re: T, mach: T) -> (T, bool) {
+        LinearConsts::of(self).lift(alpha, re, mach)
     }
 
     #[inline(always)]
@@ -404,6 +633,9 @@ impl SectionModel for TableSection {
 }
 
 /// A panel's section model: QPROP's linear constants or tabulated polars.
+// The linear variant carries its Reynolds variation inline (LinearAirfoil stays Copy); a blade holds
+// one per panel, so the size does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Airfoil {
     /// QPROP's linear model.

@@ -10,7 +10,7 @@ pub mod real;
 pub mod section;
 pub mod trim;
 
-pub use airfoil::{Airfoil, LinearAirfoil, SectionModel, TableSection};
+pub use airfoil::{Airfoil, LinearAirfoil, ReVariation, SectionModel, TableSection};
 pub use blade::{Blade, Loads, PsiCache, SectionRecord};
 pub use pivot::{PivotGeometry, PivotSpec};
 pub use polar::{Polar, PolarData};

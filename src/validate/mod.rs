@@ -1,0 +1,325 @@
+//! `freepitch validate DATA_DIR`: every measured J sweep and static test of a UIUC-style folder
+//! predicted with the fixed blade (δβ = 0) at its rpm, against the measurements: per-point and
+//! per-sweep tables, medians and 90th percentiles overall and per family, figures and a report.
+
+pub mod data;
+pub mod metrics;
+pub mod plot;
+pub mod report;
+
+use crate::batch::{rotor_speeds, solve_speeds, BladeMode, PointResult};
+use crate::design::{files, Design, Geometry, SectionTemplate, DEFAULT_STOPS_DEG};
+use crate::error::{Error, Result};
+use crate::output::{prepare_out_dir, push_f64, write_atomic, AtomicFile};
+use data::{Prop, TestFile, TestKind};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What to validate.
+#[derive(Clone, Debug)]
+pub struct ValidateRequest {
+    /// The data folder (`PROPS.tsv`, `geom/`, `perf/`).
+    pub data_dir: PathBuf,
+    /// Section model, air and panels (default: [`SectionTemplate::default_model`]).
+    pub template: SectionTemplate,
+    /// A line naming the model, for the report.
+    pub model_name: String,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// One measured point with its prediction.
+#[derive(Clone, Debug)]
+pub struct PointRow {
+    /// Measured rpm (sweeps: the file's; static: the row's).
+    pub rpm: f64,
+    /// Advance ratio (0 for static points).
+    pub j: f64,
+    /// Measured and predicted CT.
+    pub ct: (f64, f64),
+    /// Measured and predicted CP.
+    pub cp: (f64, f64),
+    /// Measured and predicted η (static: 0).
+    pub eta: (f64, f64),
+    /// Reynolds number at 0.75 R (predicted flow: V and Ωr, chord at 0.75 R).
+    pub re_75: f64,
+    /// Solve status.
+    pub status: &'static str,
+}
+
+/// One test file's predictions.
+#[derive(Clone, Debug)]
+pub struct TestResult {
+    /// The file.
+    pub test: TestFile,
+    /// Its family.
+    pub family: String,
+    /// Its points.
+    pub points: Vec<PointRow>,
+}
+
+/// A file skipped, with why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skipped {
+    /// File name (or path) of what was skipped.
+    pub file: String,
+    /// The one-line reason.
+    pub reason: String,
+}
+
+/// What a run found.
+#[derive(Clone, Debug)]
+pub struct ValidateSummary {
+    /// Sweeps predicted.
+    pub sweeps: usize,
+    /// Static tests predicted.
+    pub statics: usize,
+    /// Files skipped.
+    pub skipped: Vec<Skipped>,
+    /// The summary statistics (as in summary.json).
+    pub stats: metrics::Summary,
+}
+
+/// Predicts one test file; an error names the file and is reported as a skip.
+fn run_test(
+    test: &TestFile,
+    props: &BTreeMap<String, Prop>,
+    geom_dir: &Path,
+    template: &SectionTemplate,
+) -> Result<TestResult> {
+    let prop = props
+        .get(&test.prop)
+        .ok_or_else(|| Error::file(&test.path, format!("{} is not in PROPS.tsv", test.prop)))?;
+    let gpath = geom_dir.join(format!("{}_geom.txt", test.prop));
+    let text = files::read_text(&gpath)?;
+    let mut geometry = files::parse_uiuc(
+        &gpath,
+        &text,
+        prop.diameter_m,
+        test.blades,
+        template.airfoil,
+    )?;
+    geometry.polars = template.polars.clone();
+    let design = Design {
+        source: gpath.clone(),
+        geometry,
+        cm0: None,
+        pivot: None,
+        straight_chord_fraction: 0.25,
+        stops_deg: DEFAULT_STOPS_DEG,
+        fluid: template.fluid,
+        panels: template.panels,
+        rpm: None,
+        j: None,
+        v_mps: None,
+    };
+    design.validate()?;
+    let blade = design.prepare().blade;
+    let chord_75 = chord_at(&design.geometry, 0.75);
+    let re_75 = |rpm: f64, v: f64| {
+        let (omega, _) = rotor_speeds(rpm, blade.tip_radius);
+        let w = v.hypot(omega * 0.75 * blade.tip_radius);
+        design.fluid.rho * w * chord_75 / design.fluid.mu
+    };
+    let fixed = BladeMode::Fixed { dbeta: 0.0 };
+    let fluid = &design.fluid;
+    let points: Vec<PointRow> = match test.kind {
+        TestKind::Sweep { rpm } => {
+            let rows = data::read_table(&test.path, 4)?;
+            let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
+            let speeds: Vec<f64> = rows.iter().map(|r| r[0] * nd).collect();
+            let solved = solve_speeds(&blade, fluid, rpm, &speeds, fixed);
+            rows.iter()
+                .zip(&solved)
+                .map(|(r, p)| point_row(rpm, r[0], [r[1], r[2], r[3]], p, re_75(rpm, p.v)))
+                .collect()
+        }
+        TestKind::Static => {
+            let rows = data::read_table(&test.path, 3)?;
+            rows.iter()
+                .map(|r| {
+                    let p = solve_speeds(&blade, fluid, r[0], &[0.0], fixed)[0];
+                    point_row(r[0], 0.0, [r[1], r[2], 0.0], &p, re_75(r[0], 0.0))
+                })
+                .collect()
+        }
+    };
+    check_positive_rpm(test, &points)?;
+    Ok(TestResult {
+        test: test.clone(),
+        family: prop.family.clone(),
+        points,
+    })
+}
+
+fn check_positive_rpm(test: &TestFile, points: &[PointRow]) -> Result<()> {
+    if points.iter().any(|p| p.rpm.is_nan() || p.rpm <= 0.0) {
+        return Err(Error::file(&test.path, "rpm must be positive"));
+    }
+    Ok(())
+}
+
+fn point_row(rpm: f64, j: f64, measured: [f64; 3], p: &PointResult, re_75: f64) -> PointRow {
+    let ok = p.status.as_str() != "not_converged";
+    let pick = |x: f64| if ok { x } else { f64::NAN };
+    PointRow {
+        rpm,
+        j,
+        ct: (measured[0], pick(p.ct)),
+        cp: (measured[1], pick(p.cp)),
+        eta: (measured[2], pick(if j > 0.0 { p.eta } else { 0.0 })),
+        re_75,
+        status: p.status.as_str(),
+    }
+}
+
+/// Chord [m] at r/R `x`, linear between the stations.
+fn chord_at(g: &Geometry, x: f64) -> f64 {
+    let r = x * g.tip_radius;
+    let k =
+        g.r.iter()
+            .position(|&ri| ri >= r)
+            .unwrap_or(g.r.len() - 1)
+            .max(1);
+    let (r0, r1) = (g.r[k - 1], g.r[k]);
+    let w = ((r - r0) / (r1 - r0)).clamp(0.0, 1.0);
+    g.chord[k - 1] + (g.chord[k] - g.chord[k - 1]) * w
+}
+
+/// Runs the validation and writes its files into `req.out`.
+pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
+    let dir = &req.data_dir;
+    if !dir.is_dir() {
+        return Err(Error::invalid(format!(
+            "{}: not a data folder (no such directory)",
+            dir.display()
+        )));
+    }
+    let props = data::read_props(&dir.join("PROPS.tsv"))?;
+    let (tests, other) = data::list_tests(&dir.join("perf"))?;
+    let mut skipped: Vec<Skipped> = other
+        .into_iter()
+        .map(|f| Skipped {
+            file: f,
+            reason: "not a performance file name (PROP_Bb_RPMrpm.txt or PROP_Bb_static.txt)".into(),
+        })
+        .collect();
+    if tests.is_empty() {
+        return Err(Error::invalid(format!(
+            "{}: no performance files (PROP_Bb_RPMrpm.txt, PROP_Bb_static.txt)",
+            dir.join("perf").display()
+        )));
+    }
+    prepare_out_dir(&req.out, "--out")?;
+    let bar = progress_bar(req.progress, tests.len() as u64);
+    let geom = dir.join("geom");
+    let results: Vec<Result<TestResult>> = tests
+        .par_iter()
+        .map(|t| {
+            let r = run_test(t, &props, &geom, &req.template);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            r
+        })
+        .collect();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut done = Vec::new();
+    for (t, r) in tests.iter().zip(results) {
+        match r {
+            Ok(r) => done.push(r),
+            Err(e) => skipped.push(Skipped {
+                file: t.file.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+    if done.is_empty() {
+        return Err(Error::invalid(format!(
+            "{}: no test could be predicted ({} skipped; first: {}: {})",
+            dir.display(),
+            skipped.len(),
+            skipped[0].file,
+            skipped[0].reason
+        )));
+    }
+    let sweeps = metrics::sweep_metrics(&done);
+    let statics = metrics::static_metrics(&done);
+    let stats = metrics::summarise(&sweeps, &statics);
+    write_outputs(req, &done, &sweeps, &statics, &stats, &skipped)?;
+    Ok(ValidateSummary {
+        sweeps: sweeps.len(),
+        statics: statics.len(),
+        skipped,
+        stats,
+    })
+}
+
+fn progress_bar(show: bool, len: u64) -> Option<indicatif::ProgressBar> {
+    if !show || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(len);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} test files  ETA {eta}")
+            .expect("static template"),
+    );
+    Some(b)
+}
+
+/// The columns of predictions.csv (J sweeps) and static.csv (static tests).
+pub const PREDICTION_COLUMNS: &str = "file,prop,family,blades,rpm,J,CT_measured,CT_predicted,CP_measured,CP_predicted,eta_measured,eta_predicted,re_75,status";
+
+fn write_points(path: &Path, results: &[TestResult], statics: bool) -> Result<()> {
+    let mut f = AtomicFile::create(path)?;
+    f.line(PREDICTION_COLUMNS)?;
+    for r in results {
+        if matches!(r.test.kind, TestKind::Static) != statics {
+            continue;
+        }
+        for p in &r.points {
+            let mut s = format!(
+                "{},{},{},{},",
+                r.test.file, r.test.prop, r.family, r.test.blades
+            );
+            for x in [
+                p.rpm, p.j, p.ct.0, p.ct.1, p.cp.0, p.cp.1, p.eta.0, p.eta.1, p.re_75,
+            ] {
+                push_f64(&mut s, x);
+                s.push(',');
+            }
+            s.push_str(p.status);
+            f.line(&s)?;
+        }
+    }
+    f.commit()
+}
+
+fn write_outputs(
+    req: &ValidateRequest,
+    results: &[TestResult],
+    sweeps: &[metrics::SweepMetrics],
+    statics: &[metrics::StaticMetrics],
+    stats: &metrics::Summary,
+    skipped: &[Skipped],
+) -> Result<()> {
+    let out = &req.out;
+    write_points(&out.join("predictions.csv"), results, false)?;
+    write_points(&out.join("static.csv"), results, true)?;
+    metrics::write_validation_csv(&out.join("validation.csv"), sweeps)?;
+    metrics::write_static_csv(&out.join("static_validation.csv"), statics)?;
+    let json = metrics::summary_json(stats, &req.model_name, skipped);
+    write_atomic(&out.join("summary.json"), &json)?;
+    for (name, svg) in plot::figures(results, sweeps, statics)? {
+        write_atomic(&out.join(name), &svg)?;
+    }
+    write_atomic(
+        &out.join("report.md"),
+        &report::markdown(stats, &req.model_name, skipped),
+    )
+}
