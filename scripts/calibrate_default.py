@@ -34,8 +34,8 @@ WORK = os.path.join(ROOT, "results", "calibration")
 NAMES = ["cl0", "cla", "clmin", "clmax", "cd0", "cd2u", "cd2l", "clcd0"]
 SECTIONS_STAGE2 = 3
 GRID = {
-    "alpha_shift_deg": [-1.5, -0.75, 0.0, 0.75],
-    "cd_scale": [0.8, 1.0, 1.25, 1.5],
+    "alpha_shift_deg": [-0.75, 0.0, 0.75, 1.5],
+    "cd_scale": [1.0, 1.25, 1.5, 1.75, 2.0, 2.5],
     "re_factor": [0.5, 1.0, 2.0],
 }
 

@@ -118,6 +118,8 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
         "simulate"
     } else if dir.join("energy.csv").exists() {
         "pod"
+    } else if dir.join("validation.csv").exists() {
+        "validate"
     } else if dir.join("points.csv").exists() {
         "analyze"
     } else {
@@ -130,6 +132,9 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
     html += &match kind {
         "sweep" => headline_sweep(dir),
         "analyze" => headline_analyze(dir),
+        "validate" => std::fs::read_to_string(dir.join("report.md"))
+            .ok()
+            .map(|md| format!("<pre>{}</pre>", escape(&md))),
         _ => None,
     }
     .unwrap_or_default();

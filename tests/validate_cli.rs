@@ -117,6 +117,9 @@ fn validate_writes_tables_summary_figures_and_report() {
         md.contains("| **all** | 34 |") && md.contains("error_vs_re.svg"),
         "{md}"
     );
+    // The HTML report, as `freepitch report` writes it, with the figures inlined.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("Run type: <b>validate</b>") && html.matches("<svg").count() >= 3);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -234,4 +237,32 @@ fn a_template_with_qprop_constants_predicts_what_analyze_gives() {
         assert_eq!(p[col(&ah, "CP")], r[col(&h, "CP_predicted")]);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_full_database_run_is_the_one_pinned_in_validation_md() {
+    // ../shared/data/uiuc is beside the repository on the developers' machines and CI; elsewhere
+    // there is nothing to compare.
+    let full = Path::new(ROOT).join("../shared/data/uiuc");
+    if !full.join("PROPS.tsv").exists() {
+        eprintln!("no {}: skipped", full.display());
+        return;
+    }
+    let out = tmp("full");
+    let o = run(&[
+        "validate",
+        full.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let pinned = md.split("\n## Figures").next().unwrap();
+    let doc = std::fs::read_to_string(Path::new(ROOT).join("VALIDATION.md")).unwrap();
+    assert!(
+        doc.contains(pinned),
+        "VALIDATION.md no longer holds this run's summary (regenerate it):\n{pinned}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -375,11 +375,11 @@ impl<K: Kernel> LinearConsts<F64x8<K>> {
         }
         let v = |l: usize| a[l].re_variation.as_ref();
         let scalar = |l: usize, f: fn(&ReVariation) -> f64, none: f64| v(l).map_or(none, f);
-        let coef = std::array::from_fn(|k| {
-            std::array::from_fn(|i| {
-                F64x8::from_fn(|l| v(l).map_or(0.0, |v| v.coefficients()[k][i]))
-            })
-        });
+        // Each lane's coefficients once (this runs at every blade evaluation).
+        let per_lane: [[[f64; 3]; 8]; LANES] =
+            std::array::from_fn(|l| v(l).map_or([[0.0; 3]; 8], |v| v.coefficients()));
+        let coef =
+            std::array::from_fn(|k| std::array::from_fn(|i| F64x8::from_fn(|l| per_lane[l][k][i])));
         Some(ReConsts {
             x_min: F64x8::from_fn(|l| scalar(l, |v| v.x_min, -NO_RE_CLAMP)),
             x_max: F64x8::from_fn(|l| scalar(l, |v| v.x_max, NO_RE_CLAMP)),

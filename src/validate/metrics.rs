@@ -51,7 +51,7 @@ pub struct SweepMetrics {
     pub ct_rms: f64,
     /// RMS of (predicted − measured) CP over `cp_max`.
     pub cp_rms: f64,
-    /// Largest measured and predicted η over the measured J.
+    /// Largest measured η, and largest predicted η over the measured J where the model thrusts.
     pub eta_max: (f64, f64),
     /// Zero-thrust J, measured and predicted (NaN where neither crossing nor extrapolation).
     pub j_zero: (f64, f64),
@@ -224,7 +224,13 @@ pub fn sweep_metrics(results: &[TestResult]) -> Vec<SweepMetrics> {
                 cp_rms: rms_over(&cp, cp_max),
                 eta_max: (
                     max_of(p.iter().map(|x| x.eta.0)),
-                    max_of(p.iter().map(|x| x.eta.1)),
+                    // Over the points the model has thrusting (T > 0, P > 0; PHYSICS §6): near the
+                    // windmill state J·CT/CP of a tiny CP is no efficiency.
+                    max_of(
+                        p.iter()
+                            .filter(|x| x.ct.1 > 0.0 && x.cp.1 > 0.0)
+                            .map(|x| x.eta.1),
+                    ),
                 ),
                 j_zero: (jm, jp),
                 j_zero_extrapolated: extrapolated,

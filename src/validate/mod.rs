@@ -321,5 +321,6 @@ fn write_outputs(
     write_atomic(
         &out.join("report.md"),
         &report::markdown(stats, &req.model_name, skipped),
-    )
+    )?;
+    crate::report::write_report(out).map(|_| ())
 }

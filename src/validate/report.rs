@@ -80,7 +80,7 @@ pub fn markdown(s: &Summary, model: &str, skipped: &[Skipped]) -> String {
     );
     md += "\n## Errors, median / 90th percentile\n\n";
     md += "CT and CP RMS are over each sweep's points, divided by the sweep's largest measured value; ";
-    md += "Δη_max is predicted − measured peak η over the measured J (signed median in its own column); ";
+    md += "Δη_max is predicted − measured peak η over the measured J (predicted: where the model thrusts, CT > 0 and CP > 0; signed median in its own column); ";
     md += "ΔJ(CT = 0) where both cross zero or extrapolate to it (least-squares line through the last three points, at most 0.3 beyond the last J).\n\n";
     md += "| family | sweeps | CT RMS | CP RMS | abs(Δη_max) | Δη_max median | abs(ΔJ(CT=0)) | static CT RMS |\n";
     md += "|---|---|---|---|---|---|---|---|\n";
