@@ -120,6 +120,19 @@ fn gpu_matches_cpu_with_tabulated_polars() {
     );
 }
 
+/// The same space on the default section model: Reynolds-dependent linear constants
+/// (`KIND_LINEAR_RE`, their coefficients in the tables buffer).
+#[test]
+fn gpu_matches_cpu_on_the_default_section() {
+    parity(
+        "tests/data/spaces/default-section-small.space.toml",
+        false,
+        |_| {},
+        None,
+        0,
+    );
+}
+
 /// `outside_per_10k`: points ok on both allowed outside the η/T tolerances per 10,000 (0 for the
 /// massless spaces). The massed space's shard has one (design 370 J 1.35 on lavapipe: δβ within
 /// 7e-4°, η 0.8012 vs 0.8035, T 3.4645 vs 3.4670 N — a section on another root at the same δβ), so

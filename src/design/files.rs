@@ -136,6 +136,7 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         reexp: head[4].1[1],
         cm0: 0.0,
         x_ac: 0.25,
+        re_variation: None,
     };
     base.check().map_err(|(name, m)| {
         let line = match name {
@@ -178,6 +179,7 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
                 reexp: v[12],
                 cm0: 0.0,
                 x_ac: 0.25,
+                re_variation: None,
             };
             af.validate().map_err(|m| Error::parse(path, line, m))?;
             af
