@@ -25,6 +25,14 @@ pub fn analysis_derivatives(
             "derivatives with respect to rpm are taken at fixed J: give the points as j=..., not v=...",
         ));
     }
+    // The sensitivity partials hold the aerodynamic moment only: with a [mass] table the CTM and
+    // counterweight terms (PHYSICS.md §4b) would be missing from dM/dδβ and dM/dp.
+    if a.prepared.blade.mass.is_some() {
+        return Err(Error::invalid(format!(
+            "{}: derivatives of a blade with a [mass] table are not computed yet (the inertial moments are not in the sensitivity partials): remove the [mass] table to get the massless derivatives",
+            design.source.display()
+        )));
+    }
     let mean_chord_m = match a.prepared.pivot {
         Some(p) => p.mean_chord_m,
         None if params.contains(&Parameter::StaticMargin) => {
