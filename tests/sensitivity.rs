@@ -160,3 +160,23 @@ fn derivatives_match_central_differences() {
         );
     }
 }
+
+/// A blade with a `[mass]` table is refused (the partials hold the aerodynamic moment only, so its
+/// dδβ/dp would miss the CTM and counterweight terms of PHYSICS.md §4b), naming the design file.
+#[test]
+fn derivatives_of_a_massed_blade_are_refused_by_file() {
+    let file = "designs/graupner-cam-10x8-massed.toml";
+    let design = load_design(Path::new(file)).expect("design");
+    assert!(design.mass.is_some(), "{file} has a [mass] table");
+    let req = AnalyzeRequest {
+        rpm: design.rpm.unwrap_or(5000.0),
+        axis: SpeedAxis::J(vec![0.4, 0.6]),
+        hold: Hold::free_between(design.stops_deg),
+        sections: false,
+    };
+    let a = analyze(&design, &req).expect("analysis");
+    let err = analysis_derivatives(&design, &req, &a, &[Parameter::Cm0])
+        .expect_err("a massed blade's derivatives must be refused")
+        .to_string();
+    assert!(err.contains(file) && err.contains("[mass]"), "{err}");
+}
