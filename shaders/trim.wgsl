@@ -650,7 +650,12 @@ fn moment_scale(d: Design, v: f32) -> f32 {
 
 const TRIM_MAX_ITERS: u32 = 60u;
 const TRIM_TOL: f32 = 1e-6;
-const TRIM_ACCEPT: f32 = 2e-5;
+// The first-order accept step, the CPU's TrimSettings::accept_step (1e-5 rad, 170 f32 ulps of δβ
+// near 1 rad). Not wider: with blade mass the CTM slope makes the Newton step across a small jump of
+// M (a section switching to the stall branch) short, and a step the CPU brackets but the GPU accepts
+// lands on one side of the jump instead of the mix (the massed space's design 370 at J 1.35: a jump of
+// 7.3e-7 N·m on a slope of −0.053 N·m/rad, a 1.2e-5 rad step).
+const TRIM_ACCEPT: f32 = 1e-5;
 const TRIM_SEARCH_STEP: f32 = 0.0872664626; // 5 deg
 
 fn classify(l: Loads, status: u32) -> u32 {

@@ -1,13 +1,26 @@
 //! CPU path against the WGSL kernel on the shipped spaces (issue 4), with QPROP's linear sections and
 //! with tabulated polars (issue 9): statuses equal on >= 99.5 % of points; on every point ok on both (none outside),
-//! |Δδβ| <= 0.05°, |Δη| <= 2e-3 where T, P > 0, |ΔT| <= 0.5 % of the design's largest |T| (its static
-//! thrust, for a propelling blade); the top 20 of
+//! |Δδβ| <= 0.05°, |Δη| <= 2e-3 where T, P > 0, |ΔT| <= 0.5 % of the design's largest |T| over J (see
+//! below); the top 20 of
 //! pareto.csv the same set. Runs on whatever adapter wgpu finds (Mesa's lavapipe in CI;
 //! `WGPU_BACKEND=gl` for the GL route). With no adapter it fails under CI (CI=true) and says loudly
 //! that it skipped elsewhere.
 //!
 //! Measured on lavapipe and on llvmpipe (GL), linear space: statuses equal on all 23,040 points; of
 //! 20,407 points ok on both, worst |Δδβ| 2.1e-3°, |Δη| 3.0e-4, |ΔT| 1.7e-4 of the static thrust.
+//! Massed space (shard 0/6, with friction), lavapipe: statuses equal on all 23,040 points; of 20,536
+//! ok on both, none outside; worst |Δδβ| 1.8e-3°, |Δη| 2.7e-4, |ΔT| 3.2e-3 of the largest |T|.
+//!
+//! Why η and T are measured as they are (the same rule on every space):
+//! - η only where T, P > 0: η = TV/P enters the metrics only at thrusting points (PHYSICS.md §6), and
+//!   at a braking or windmilling point, where P passes through zero, TV/P magnifies the f32 rounding
+//!   without bound (on the massed shard 46 points differ by more than 2e-3 with η compared everywhere,
+//!   all with T < 0 and η between −141 and 795). T and δβ are still compared at those points.
+//! - T against the design's largest |T| over J, not its lowest J's: a massed blade resting flat at low J
+//!   has almost no thrust there (|T| at J 0.05 down to 1.6e-5 of the design's largest on the massed
+//!   space), which is no scale for a relative tolerance. For a propelling blade the two are the same
+//!   order (massless space: lowest-J |T| at least 0.31 of the largest), and with the lowest-J |T| the
+//!   massed shard also has none outside.
 
 use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::physics::PivotFriction;
@@ -84,7 +97,6 @@ fn gpu_matches_cpu_on_the_shipped_space() {
         false,
         |_| {},
         None,
-        0,
     );
 }
 
@@ -104,7 +116,6 @@ fn gpu_matches_cpu_on_the_massed_space() {
             });
         },
         Some("0/6"),
-        1,
     );
 }
 
@@ -116,7 +127,6 @@ fn gpu_matches_cpu_with_tabulated_polars() {
         true,
         |_| {},
         None,
-        0,
     );
 }
 
@@ -129,21 +139,14 @@ fn gpu_matches_cpu_on_the_default_section() {
         false,
         |_| {},
         None,
-        0,
     );
 }
 
-/// `outside_per_10k`: points ok on both allowed outside the η/T tolerances per 10,000 (0 for the
-/// massless spaces). The massed space's shard has one (design 370 J 1.35 on lavapipe: δβ within
-/// 7e-4°, η 0.8012 vs 0.8035, T 3.4645 vs 3.4670 N — a section on another root at the same δβ), so
-/// it is allowed 1 in 10,000; δβ is held to 0.05° on every point there too.
-fn parity(
-    space_file: &str,
-    tables: bool,
-    adjust: fn(&mut Space),
-    shard: Option<&str>,
-    outside_per_10k: usize,
-) {
+/// No point ok on both may be outside the tolerances. (The massed shard had one, design 370 at J 1.35,
+/// while the kernel accepted a first-order step of up to 2e-5 rad where the CPU accepts 1e-5: the step
+/// crossed a 7.3e-7 N·m jump of M on the steep massed slope and kept one side's loads; see TRIM_ACCEPT
+/// in shaders/trim.wgsl.)
+fn parity(space_file: &str, tables: bool, adjust: fn(&mut Space), shard: Option<&str>) {
     let Some(ctx) = context() else { return };
     eprintln!(
         "adapter: {} ({}, {}){}",
@@ -266,7 +269,7 @@ fn parity(
         worst[0] * 0.05
     );
     assert!(
-        outside.len() * 10_000 <= outside_per_10k * n_ok,
+        outside.is_empty(),
         "{} of {n_ok} points outside the tolerances (cpu vs gpu):\n{}",
         outside.len(),
         outside[..outside.len().min(20)].join("\n")
