@@ -58,8 +58,20 @@ fn rectangular_flat_blade_ctm_matches_the_closed_form() {
     for dbeta_deg in [-10.0, 0.0, 15.0] {
         let dbeta = f64::to_radians(dbeta_deg);
         let cond = condition(&blade, &d.fluid, RPM, 10.0);
-        let l = blade.loads(&cond, dbeta, None, true, None);
-        let expect = ctm_closed(c, e, 20f64.to_radians() + dbeta) * span;
+        let mut rec = Vec::new();
+        let l = blade.loads(&cond, dbeta, None, true, Some(&mut rec));
+        // Per panel: every panel has the same chord and angle, so the same CTM per span.
+        let per_span = ctm_closed(c, e, 20f64.to_radians() + dbeta);
+        assert_eq!(rec.len(), blade.panels.len());
+        for r in &rec {
+            assert!(
+                (r.dm_ctm_dr - per_span).abs() < 1e-12 * per_span.abs(),
+                "r {}: {} vs {per_span}",
+                r.r,
+                r.dm_ctm_dr
+            );
+        }
+        let expect = per_span * span;
         assert!(
             (l.inertial.ctm - expect).abs() < 1e-12 * expect.abs(),
             "dbeta {dbeta_deg}: {} vs {expect}",
@@ -436,6 +448,52 @@ fn massed_sweep_columns_and_design_id_reproduction() {
         .unwrap()
         .ends_with(",band_width_max_deg,pareto_rank,crowding"));
     assert_eq!(designs.lines().count(), 1 + 36);
+    // The base has no friction: its column says 0 (no friction is μ = 0), never nan.
+    let column = |text: &str, name: &str| -> Vec<String> {
+        let mut lines = text.lines();
+        let k = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name}"));
+        lines
+            .map(|l| l.split(',').nth(k).unwrap().to_string())
+            .collect()
+    };
+    for text in [&points, &designs] {
+        assert!(column(text, "friction_coefficient")
+            .iter()
+            .all(|x| x == "0"));
+        assert!(!text.contains("nan"), "a nan field");
+    }
+    // Issue 15's check on the shipped space: at every `ok` point |M_pivot| ≤ 1e-6·|M_ctm| and
+    // dM/dδβ < 0 (measured on the whole space: worst |M_pivot|/|M_ctm| 1.5e-12 over 118,885 points).
+    let num = |name: &str| -> Vec<f64> {
+        column(&points, name)
+            .iter()
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let (m, ctm, slope) = (
+        num("M_pivot_Nm"),
+        num("M_ctm_Nm"),
+        num("dM_ddbeta_Nm_per_rad"),
+    );
+    let mut ok = 0;
+    for (i, status) in column(&points, "status").iter().enumerate() {
+        if status == "ok" {
+            ok += 1;
+            assert!(
+                m[i].abs() <= 1e-6 * ctm[i].abs(),
+                "row {i}: M {} vs M_ctm {}",
+                m[i],
+                ctm[i]
+            );
+            assert!(slope[i] < 0.0, "row {i}: dM/ddbeta {}", slope[i]);
+        }
+    }
+    assert!(ok >= 500, "{ok} ok points");
     let one = dir.path().join("one");
     let o = Command::new(bin)
         .args([
@@ -459,4 +517,53 @@ fn massed_sweep_columns_and_design_id_reproduction() {
     let reproduced: Vec<&str> = rows.lines().skip(1).collect();
     assert_eq!(from_sweep.len(), 40);
     assert_eq!(from_sweep, reproduced);
+}
+
+/// Why a flattened massed blade is `not_converged` (issue 15): the trim or the stop is found, but
+/// some sections have no root of QPROP's residual there. The Graupner 10x8 as solid nylon without a
+/// counterweight at J 0.1, δβ −26° (the CTM's flat-pitch side; the tip at −12° from the plane of
+/// rotation): every section the solve flags is scanned over the whole ψ circle on 200,000 samples
+/// (3e-5 rad apart, 3,000 times finer than the solver's 64-sample scan), and each sign change of the
+/// residual is a jump (QPROP's stall switch), not a root: both sides at least 1e-3·Ωr·c from zero,
+/// where the solver accepts a root at 1e-6·Ωr·c. On the shipped massed space the same tip angle
+/// (below about −5° at J ≤ 0.3) marks the not_converged points with and without mass.
+#[test]
+fn flattened_blade_sections_have_no_root() {
+    use freepitch::physics::section::section_residual;
+    let d = graupner_with(&solid(), false);
+    let blade = d.prepare().blade;
+    let v = 0.1 * rotor_speeds(RPM, blade.tip_radius).1;
+    let cond = condition(&blade, &d.fluid, RPM, v);
+    let dbeta = f64::to_radians(-26.0);
+    let mut rec = Vec::new();
+    let l = blade.loads(
+        &cond,
+        dbeta,
+        Some(&mut PsiCache::cold()),
+        false,
+        Some(&mut rec),
+    );
+    assert!(l.unconverged_sections >= 3, "{l:?}");
+    let n = 200_000;
+    for (i, _) in rec.iter().enumerate().filter(|(_, r)| !r.converged) {
+        let (p, af) = (&blade.panels[i], &blade.airfoils[i]);
+        let scale = cond.omega * p.r * p.chord;
+        let psi_u = v.atan2(cond.omega * p.r);
+        let f = |k: usize| {
+            let psi = psi_u - PI + 2.0 * PI * k as f64 / n as f64;
+            section_residual(psi, dbeta, p, &cond, af).residual
+        };
+        let mut fa = f(0);
+        for k in 1..=n {
+            let fb = f(k);
+            if (fa <= 0.0) != (fb <= 0.0) {
+                assert!(
+                    fa.abs().min(fb.abs()) > 1e-3 * scale,
+                    "panel {i} (r {}): a root near sample {k}: {fa} -> {fb}",
+                    p.r
+                );
+            }
+            fa = fb;
+        }
+    }
 }

@@ -713,8 +713,10 @@ fn read_axes(
 }
 
 /// The axis of mass parameter `s` (`given`: its values from the file): none without a `[mass]` table
-/// (refused if given); else the given values or the base's, a NaN where the base's table has no such
-/// setting (refused if given). Each value must make a valid table with the base's other settings.
+/// (refused if given); else the given values or the base's. Where the base's table has no such setting
+/// (refused if given) the axis holds the value that means its absence (`absent_mass_value`), so the
+/// CSV column says what the design has. Each value must make a valid table with the base's other
+/// settings.
 fn mass_axis(
     path: &Path,
     s: &ParamSpec,
@@ -742,7 +744,7 @@ fn mass_axis(
             )));
         }
         (Some((v, _)), Some(_)) => v,
-        (None, b) => vec![b.unwrap_or(f64::NAN)],
+        (None, b) => vec![b.unwrap_or_else(|| absent_mass_value(s.param))],
     };
     for &x in &values {
         let mut trial = base.clone();
@@ -755,6 +757,17 @@ fn mass_axis(
         param: s.param,
         values,
     }))
+}
+
+/// The CSV value of a mass setting the base's `[mass]` table leaves out: 0 for a counterweight's
+/// mass, arm and angle (no counterweight is a counterweight of 0 kg) and for the friction coefficient
+/// (no friction is μ = 0), which give the same moments; NaN for the density and thickness ratio of a
+/// table-defined section (m′, I_ξξ, I_ζζ read from its file), which have no value.
+fn absent_mass_value(p: Param) -> f64 {
+    match p {
+        Param::Density | Param::ThicknessRatio => f64::NAN,
+        _ => 0.0,
+    }
 }
 
 /// The base design's tabulated polars (station, settings and data as read), for the input hash: a
