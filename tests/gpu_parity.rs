@@ -19,7 +19,7 @@
 //! - T against the design's largest |T| over J, not its lowest J's: a massed blade resting flat at low J
 //!   has almost no thrust there (|T| at J 0.05 down to 1.6e-5 of the design's largest on the massed
 //!   space), which is no scale for a relative tolerance. For a propelling blade the two are the same
-//!   order (massless space: lowest-J |T| at least 0.31 of the largest), and with the lowest-J |T| the
+//!   order (massless space: lowest-J |T| at least 0.30 of the largest), and with the lowest-J |T| the
 //!   massed shard also has none outside.
 
 use freepitch::gpu::{GpuBackend, GpuContext};
