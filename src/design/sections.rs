@@ -1,6 +1,6 @@
 //! The shipped sections: Reynolds-dependent linear constants fitted offline to NeuralFoil polars of
 //! each section (`scripts/fit_sections.py` → `assets/sections.toml`, compiled in), named in a design by
-//! `section = "NAME"`. The default of a blade given without airfoil data is one of them with three
+//! `section = "NAME"`. The default of a blade given without airfoil data is one of them with five
 //! global corrections chosen on the UIUC database (`scripts/calibrate_default.py` →
 //! `assets/calibration.toml`; VALIDATION.md gives its leave-one-family-out errors).
 
@@ -19,7 +19,8 @@ const CALIBRATION_TOML: &str = include_str!("../../assets/calibration.toml");
 pub const DEFAULT_SECTION: &str = "default";
 
 /// Global corrections of a shipped section, the same on every blade: what a 2-D polar of a guessed
-/// section misses on a real one.
+/// section misses on a real one. They change the fitted constants only, so the default runs in the
+/// same linear kernel (CPU lanes and the shader's `KIND_LINEAR_RE`) as any shipped section.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Calibration {
@@ -32,6 +33,17 @@ pub struct Calibration {
     pub cd_scale: f64,
     /// Factor on the Reynolds number the constants are read at (an earlier or later transition).
     pub re_factor: f64,
+    /// Further factor on the drag curvatures cd2u, cd2l alone (the lift-dependent drag).
+    #[serde(default = "one")]
+    pub cd2_factor: f64,
+    /// Added to the ln(Re) slope of cl0 and clcd0 (a Reynolds dependence of the zero-lift angle
+    /// beyond the 2-D polars').
+    #[serde(default)]
+    pub cl0_re_slope: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Calibration {
@@ -48,9 +60,12 @@ impl Calibration {
             e.cl0[i] = base.cl0[i] + da * base.cla[i];
             e.clcd0[i] = base.clcd0[i] + da * base.cla[i];
             e.cd0[i] = base.cd0[i] * self.cd_scale;
-            e.cd2u[i] = base.cd2u[i] * self.cd_scale;
-            e.cd2l[i] = base.cd2l[i] * self.cd_scale;
+            e.cd2u[i] = base.cd2u[i] * self.cd_scale * self.cd2_factor;
+            e.cd2l[i] = base.cd2l[i] * self.cd_scale * self.cd2_factor;
         }
+        // cl0 and clcd0 together: the drag bucket moves with the lift curve.
+        e.cl0[1] += self.cl0_re_slope;
+        e.clcd0[1] += self.cl0_re_slope;
         e.reref = base.reref / self.re_factor;
         e
     }
@@ -174,17 +189,23 @@ mod tests {
         let cal = Calibration::shipped();
         let base = section(&cal.section).unwrap();
         let d = default_section();
-        // At the same effective Re (Re·re_factor against Re): drag scaled, lift shifted by cla·Δα.
+        // At the same effective Re (Re·re_factor against Re): drag scaled, lift shifted by cla·Δα
+        // and by the slope times x = ln(Re/reref) (clamped as the model clamps it).
         let da = cal.alpha_shift_deg.to_radians();
+        let v = d.re_variation.unwrap();
         for re in [1.5e4, 6e4, 2e5] {
             let b = base
                 .re_variation
                 .unwrap()
                 .at(re * cal.re_factor, base.reref);
-            let c = d.re_variation.unwrap().at(re, d.reref);
-            assert!((c[0] - (b[0] + da * b[1])).abs() < 1e-12, "cl0 at {re}");
+            let c = v.at(re, d.reref);
+            let x = (re / d.reref).ln().clamp(v.x_min, v.x_max);
+            let cl0 = b[0] + da * b[1] + cal.cl0_re_slope * x;
+            assert!((c[0] - cl0).abs() < 1e-12, "cl0 at {re}");
             assert!((c[1] - b[1]).abs() < 1e-12, "cla at {re}");
             assert!((c[4] - cal.cd_scale * b[4]).abs() < 1e-12, "cd0 at {re}");
+            let cd2u = cal.cd_scale * cal.cd2_factor * b[5];
+            assert!((c[5] - cd2u).abs() < 1e-12, "cd2u at {re}");
         }
     }
 }

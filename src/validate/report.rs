@@ -109,8 +109,9 @@ pub fn default_model_name() -> String {
          its constants functions of Reynolds number, fitted to NeuralFoil polars of `{}` \
          (`assets/sections.toml`, `scripts/fit_sections.py`), with the global corrections of \
          `assets/calibration.toml` (`scripts/calibrate_default.py`): zero-lift angle shift {} deg, drag \
-         factor {}, Reynolds factor {}.",
-        c.section, c.alpha_shift_deg, c.cd_scale, c.re_factor
+         factor {}, Reynolds factor {}, further factor on the drag curvatures {}, cl0 slope {} per \
+         ln(Re).",
+        c.section, c.alpha_shift_deg, c.cd_scale, c.re_factor, c.cd2_factor, c.cl0_re_slope
     )
 }
 
