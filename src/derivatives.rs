@@ -3,6 +3,7 @@
 
 use crate::analyze::{Analysis, AnalyzeRequest, SpeedAxis};
 use crate::batch::condition;
+use crate::design::params::Param;
 use crate::design::Design;
 use crate::error::{Error, Result};
 use crate::physics::sensitivity::{
@@ -10,6 +11,31 @@ use crate::physics::sensitivity::{
 };
 use crate::physics::PointStatus;
 use rayon::prelude::*;
+
+impl Parameter {
+    /// The design parameter of the table ([`crate::design::params::PARAMS`]) this is; `None` for
+    /// rpm, an operating setting.
+    pub fn param(self) -> Option<Param> {
+        match self {
+            Parameter::Cm0 => Some(Param::Cm0),
+            Parameter::StaticMargin => Some(Param::StaticMargin),
+            Parameter::PitchOffsetDeg => Some(Param::PitchOffset),
+            Parameter::ChordScale => Some(Param::ChordScale),
+            Parameter::Rpm => None,
+        }
+    }
+
+    /// The name used in files and by the Python package: the parameter table's key (a sweep's
+    /// axis and column), or `rpm`.
+    pub fn as_str(self) -> &'static str {
+        self.param().map_or("rpm", |p| p.spec().key)
+    }
+
+    /// The parameter called `name`, if any.
+    pub fn parse(name: &str) -> Option<Parameter> {
+        Parameter::ALL.into_iter().find(|p| p.as_str() == name)
+    }
+}
 
 /// The derivatives of every point of `a` (the analysis of `design` under `req`) with respect to
 /// each of `params`: `result[k][i]` is point `i`'s with respect to `params[k]`. A point that did not
@@ -69,4 +95,29 @@ pub fn analysis_derivatives(
     Ok((0..params.len())
         .map(|k| per_point.iter().map(|d| d[k]).collect())
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The names are the table's keys (the Python package's and the sweep's), and they round-trip.
+    #[test]
+    fn parameter_names_are_the_table_keys() {
+        let names: Vec<&str> = Parameter::ALL.iter().map(|p| p.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "cm0",
+                "static_margin",
+                "pitch_offset_deg",
+                "chord_scale",
+                "rpm"
+            ]
+        );
+        for p in Parameter::ALL {
+            assert_eq!(Parameter::parse(p.as_str()), Some(p));
+        }
+        assert_eq!(Parameter::parse("chord"), None);
+    }
 }

@@ -132,6 +132,23 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 /// Most designs per chunk of a space (`run.chunk_designs`).
 pub const MAX_CHUNK_DESIGNS: usize = 1_000_000;
 
+/// Integration panels of a blade (QPROP uses 25): at least two, and few enough to stay a strip
+/// theory.
+pub const PANELS: std::ops::RangeInclusive<usize> = 2..=2000;
+
+/// Checks a panel count given by `what` (a design file's `panels`, `--panels`).
+pub fn check_panels(what: &str, n: usize) -> Result<(), String> {
+    if PANELS.contains(&n) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} = {n} must be within {}..{}",
+            PANELS.start(),
+            PANELS.end()
+        ))
+    }
+}
+
 /// Checks a worker-thread count given by `flag`.
 pub fn check_threads(flag: &str, n: usize) -> Result<(), String> {
     if (1..=MAX_THREADS).contains(&n) {

@@ -5,12 +5,12 @@ use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
 use freepitch::batch::backend::{choose_backend, Backend, BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
+use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
 use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::outset::{FileSet, ANALYZE_FILES};
-use freepitch::physics::PivotSpec;
 use freepitch::simulate;
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
@@ -282,8 +282,8 @@ struct AnalyzeArgs {
     /// Section pitching moment about the a.c. (overrides the design).
     #[arg(long, allow_hyphen_values = true)]
     cm0: Option<f64>,
-    /// Static margin at --j-ref (overrides the design's pivot).
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "pivot")]
+    /// Static margin at --j-ref (overrides the design's pivot; not with --pivot).
+    #[arg(long, allow_hyphen_values = true)]
     static_margin: Option<f64>,
     /// Reference advance ratio of the static-margin weighting.
     #[arg(long, allow_hyphen_values = true)]
@@ -443,89 +443,34 @@ fn finite(flag: &str, x: f64) -> Result<f64, Error> {
     }
 }
 
+/// The design settings given as flags, applied by the library's one implementation (the Python
+/// package's too): the flags only parsed here.
 fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
-    if let Some(x) = a.cm0 {
-        d.cm0 = Some(finite("--cm0", x)?);
-    }
-    let current_j_ref = match d.pivot {
-        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
-            j_ref
-        }
-        None => freepitch::design::DEFAULT_J_REF,
+    let stops_deg = match &a.stops {
+        Some(text) => Some(
+            text.split_once(':')
+                .and_then(|(l, h)| Some((l.trim().parse().ok()?, h.trim().parse().ok()?)))
+                .ok_or_else(|| {
+                    Error::invalid(format!(
+                        "--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40"
+                    ))
+                })?,
+        ),
+        None => None,
     };
-    let j_ref = match a.j_ref {
-        Some(j) if !(j.is_finite() && j > 0.0) => {
-            return Err(Error::invalid(format!("--j-ref {j}: must be positive")))
-        }
-        Some(j) => j,
-        None => current_j_ref,
+    let overrides = Overrides {
+        cm0: a.cm0,
+        static_margin: a.static_margin,
+        pivot_x_over_c: a.pivot,
+        j_ref: a.j_ref,
+        straight_chord_fraction: a.straight_line,
+        stops_deg,
+        panels: a.panels,
+        rpm: a.rpm,
+        chord_scale: None,
+        pitch_offset_deg: None,
     };
-    if let Some(sm) = a.static_margin {
-        if !(sm.is_finite() && sm > 0.0) {
-            return Err(Error::invalid(format!(
-                "--static-margin {sm}: must be > 0 (no stable trim otherwise)"
-            )));
-        }
-        d.pivot = Some(PivotSpec::StaticMargin {
-            static_margin: sm,
-            j_ref,
-        });
-    } else if let Some(p) = a.pivot {
-        d.pivot = Some(PivotSpec::ChordFraction {
-            pivot_x_over_c: finite("--pivot", p)?,
-            j_ref,
-        });
-    } else if a.j_ref.is_some() {
-        d.pivot = d.pivot.map(|p| match p {
-            PivotSpec::StaticMargin { static_margin, .. } => PivotSpec::StaticMargin {
-                static_margin,
-                j_ref,
-            },
-            PivotSpec::ChordFraction { pivot_x_over_c, .. } => PivotSpec::ChordFraction {
-                pivot_x_over_c,
-                j_ref,
-            },
-        });
-    }
-    if let Some(s) = a.straight_line {
-        if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
-            return Err(Error::invalid(format!(
-                "--straight-line {s}: must be a chord fraction in [0, 1]"
-            )));
-        }
-        d.straight_chord_fraction = s;
-    }
-    if let Some(text) = &a.stops {
-        let (lo, hi) = text
-            .split_once(':')
-            .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40"
-                ))
-            })?;
-        if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
-            return Err(Error::invalid(format!(
-                "--stops {text}: the minimum must be below the maximum"
-            )));
-        }
-        d.stops_deg = (lo, hi);
-    }
-    if let Some(n) = a.panels {
-        if !(2..=2000).contains(&n) {
-            return Err(Error::invalid(format!(
-                "--panels {n}: must be within 2..2000"
-            )));
-        }
-        d.panels = n;
-    }
-    if let Some(rpm) = a.rpm {
-        freepitch::limits::RPM
-            .check("--rpm", rpm)
-            .map_err(Error::invalid)?;
-        d.rpm = Some(rpm);
-    }
-    d.validate()
+    overrides.apply_named(d, Names::Flags)
 }
 
 fn is_space(path: &std::path::Path) -> bool {

@@ -313,6 +313,37 @@ fn bad_inputs_are_refused() {
         &out,
         &["--static-margin"],
     );
+    // The library's one override rule (design::overrides, the Python package's too): both pivot
+    // settings refused, not one of them silently winning; the panel and rpm bounds of limits.rs.
+    refused(
+        &[
+            "analyze",
+            &graupner(),
+            "--static-margin",
+            "0.1",
+            "--pivot",
+            "0.3",
+            "--out",
+            o,
+        ],
+        &out,
+        &["give --static-margin or --pivot, not both"],
+    );
+    refused(
+        &["analyze", &graupner(), "--panels", "1", "--out", o],
+        &out,
+        &["--panels = 1 must be within 2..2000"],
+    );
+    refused(
+        &["analyze", &graupner(), "--rpm", "2e6", "--out", o],
+        &out,
+        &["--rpm = 2000000 rpm is outside [1, 1000000]"],
+    );
+    refused(
+        &["analyze", &graupner(), "--straight-line", "1.5", "--out", o],
+        &out,
+        &["--straight-line 1.5: must be a chord fraction in [0, 1]"],
+    );
     // --out naming an existing file.
     let file = write(dir, "afile", "x");
     refused(

@@ -155,7 +155,9 @@ def analyze(
     at ``dbeta_deg``: the columns of the CLI's ``points.csv``, the same numbers.
 
     ``overrides`` replace the design's settings: cm0, static_margin, pivot_x_over_c, j_ref,
-    straight_chord_fraction, stops_deg=(min, max), panels, chord_scale, pitch_offset_deg.
+    straight_chord_fraction, stops_deg=(min, max), panels, chord_scale, pitch_offset_deg, with the
+    rules of the CLI's flags (one implementation): static_margin and pivot_x_over_c each place the
+    pivot, so giving both is refused.
     ``derivatives`` (a list of names from ``parameters()``, or True for all) adds the columns
     ``d<output>/d<parameter>`` for thrust_N, torque_Nm, power_W, eta and dbeta_deg: exact through
     the trim (implicit function theorem on M_pivot = 0); zero dδβ where the blade rests on a stop

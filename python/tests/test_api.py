@@ -38,6 +38,18 @@ def test_bad_settings_are_refused_by_name():
         freepitch.sweep(DESIGNS / "heinzen-graupner-10x8.space.toml", backend="tpu")
 
 
+def test_overrides_follow_the_clis_rules():
+    """One implementation (design::overrides) behind these keywords and analyze's flags
+    (tests/cli_analyze.rs checks the same rules by flag): both pivot settings refused, rpm and
+    panels within limits.rs's bounds."""
+    with pytest.raises(freepitch.FreepitchError, match="give static_margin or pivot_x_over_c, not both"):
+        freepitch.analyze(GRAUPNER, j=[0.5], static_margin=0.1, pivot_x_over_c=0.3)
+    with pytest.raises(freepitch.FreepitchError, match=r"rpm = 2000000 rpm is outside \[1, 1000000\]"):
+        freepitch.analyze(GRAUPNER, j=[0.5], rpm=2e6)
+    with pytest.raises(freepitch.FreepitchError, match="panels = 1 must be within 2..2000"):
+        freepitch.analyze(GRAUPNER, j=[0.5], panels=1)
+
+
 def test_dict_design_error_names_the_key():
     with pytest.raises(freepitch.FreepitchError, match="design dict"):
         freepitch.analyze({"name": "x", "geometry": {"blades": 2}}, j=[0.5])

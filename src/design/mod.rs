@@ -113,9 +113,7 @@ impl Design {
         if lo < -90.0 || hi > 90.0 {
             return bad(format!("stops {lo}:{hi} deg must lie within -90:90"));
         }
-        if self.panels < 2 || self.panels > 2000 {
-            return bad(format!("panels = {} must be within 2..2000", self.panels));
-        }
+        crate::limits::check_panels("panels", self.panels).or_else(bad)?;
         let s = self.straight_chord_fraction;
         if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
             return bad(format!("straight chord fraction {s} must be within [0, 1]"));
@@ -523,12 +521,7 @@ impl SectionTemplate {
             fluid: f.fluid.unwrap_or_default(),
             panels: f.solver.and_then(|s| s.panels).unwrap_or(DEFAULT_PANELS),
         };
-        if t.panels < 2 || t.panels > 2000 {
-            return Err(Error::file(
-                path,
-                format!("panels = {} must be within 2..2000", t.panels),
-            ));
-        }
+        crate::limits::check_panels("panels", t.panels).map_err(|m| Error::file(path, m))?;
         Ok(t)
     }
 }

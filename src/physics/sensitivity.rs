@@ -53,21 +53,7 @@ impl Parameter {
         Parameter::Rpm,
     ];
 
-    /// The name used in files and by the Python package (the sweep's column names).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Parameter::Cm0 => "cm0",
-            Parameter::StaticMargin => "static_margin",
-            Parameter::PitchOffsetDeg => "pitch_offset_deg",
-            Parameter::ChordScale => "chord_scale",
-            Parameter::Rpm => "rpm",
-        }
-    }
-
-    /// The parameter called `name`, if any.
-    pub fn parse(name: &str) -> Option<Parameter> {
-        Parameter::ALL.into_iter().find(|p| p.as_str() == name)
-    }
+    // Names: `crate::derivatives` (from the design-parameter table; physics knows no file names).
 }
 
 /// Derivatives of the rotor loads with respect to one quantity.
@@ -291,18 +277,5 @@ pub fn point_derivatives(b: &BladePartials, s: &PointState, param: Parameter) ->
         power: dpower,
         eta: deta,
         dbeta_deg: ddbeta.to_degrees(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parameter_names_round_trip() {
-        for p in Parameter::ALL {
-            assert_eq!(Parameter::parse(p.as_str()), Some(p));
-        }
-        assert_eq!(Parameter::parse("chord"), None);
     }
 }
