@@ -11,6 +11,7 @@ use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::outset::{FileSet, ANALYZE_FILES};
+use freepitch::physics::lanes::SimdKernel;
 use freepitch::simulate;
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
@@ -477,7 +478,7 @@ fn is_space(path: &std::path::Path) -> bool {
     path.to_string_lossy().ends_with(".space.toml")
 }
 
-fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
+fn run_analyze_space(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let mut space = load_space(&a.design)?;
     if a.no_mass {
         space.drop_mass();
@@ -497,7 +498,7 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
         .into());
     }
     let p = space.params(id);
-    let (pivot, pts) = solve_design(&space, &p);
+    let (pivot, pts) = solve_design(&space, &p, &cpu);
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let mass = space.base.mass.is_some();
     let mut text = points_header(mass) + "\n";
@@ -548,7 +549,7 @@ fn backend_choice(b: BackendArg) -> BackendChoice {
     }
 }
 
-fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
+fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let mut space = load_space(&a.space)?;
     if a.no_mass {
         space.drop_mass();
@@ -585,6 +586,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         .install(|| {
             choose_backend(
                 backend_choice(a.backend),
+                cpu,
                 &calibration,
                 &freepitch::gpu::open_backend,
             )
@@ -599,6 +601,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         shard,
         resume: a.resume,
         distributions: a.distributions,
+        cpu,
     };
     let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
     // The figures are the report layer's, drawn from the finished files.
@@ -623,7 +626,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
+fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     use freepitch::sweep::bench::{jobs, throughput};
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
         return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
@@ -641,10 +644,10 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         .context("starting worker threads")?;
     let (free, fixed) = (jobs(&space, false), jobs(&space, true));
     let (trim_pps, trim_n, trim_s) = pool
-        .install(|| throughput(&CpuBackend, &free, a.seconds))
+        .install(|| throughput(&cpu, &free, a.seconds))
         .map_err(|e| Error::invalid(e.to_string()))?;
     let (fixed_pps, fixed_n, fixed_s) = pool
-        .install(|| throughput(&CpuBackend, &fixed, a.seconds))
+        .install(|| throughput(&cpu, &fixed, a.seconds))
         .map_err(|e| Error::invalid(e.to_string()))?;
     // The report is printed after bench.json is written: a reader that stops early (`| true`)
     // must not cost the measurement.
@@ -661,12 +664,12 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         shard: None,
         resume: false,
         distributions: false,
+        cpu,
     };
-    let summary =
-        pool.install(|| run_sweep(&space, &opts, &CpuBackend, &freepitch::sweep::Silent))?;
+    let summary = pool.install(|| run_sweep(&space, &opts, &cpu, &freepitch::sweep::Silent))?;
     let _ = std::fs::remove_dir_all(&tmp);
     let threads = pool.current_num_threads();
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+    let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|t| {
             t.lines()
@@ -682,8 +685,8 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         space.len() * space.j.len()
     );
     report_line!(
-        "  CPU path ({threads} threads, {cpu}, {} kernel):",
-        freepitch::physics::lanes::kernel_name()
+        "  CPU path ({threads} threads, {cpu_model}, {} kernel):",
+        cpu.simd.name()
     );
     report_line!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
     report_line!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
@@ -740,9 +743,9 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     let json = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "space": a.space.display().to_string(),
-        "cpu_model": cpu,
+        "cpu_model": cpu_model,
         "threads": threads,
-        "simd_kernel": freepitch::physics::lanes::kernel_name(),
+        "simd_kernel": cpu.simd.name(),
         "cpu_trimmed_points_per_s": trim_pps,
         "cpu_fixed_points_per_s": fixed_pps,
         "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
@@ -781,9 +784,9 @@ fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     if is_space(&a.design) {
-        return run_analyze_space(a);
+        return run_analyze_space(a, cpu);
     }
     if a.design_id.is_some() {
         return Err(Error::invalid("--design-id needs a space file (*.space.toml)").into());
@@ -1001,20 +1004,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // A diagnostic switch (README, "Eight sections at a time"): the portable kernel on any CPU.
-    match std::env::var("FREEPITCH_SIMD").as_deref() {
-        Err(_) | Ok("auto") => {}
-        Ok("portable") => freepitch::physics::lanes::use_portable_kernel(true),
-        Ok(other) => {
-            eprintln!("error: FREEPITCH_SIMD={other:?}: expected \"auto\" or \"portable\"");
-            return ExitCode::from(2);
-        }
-    }
+    // A diagnostic switch (README, "Eight sections at a time"): the portable kernel on any CPU,
+    // handed to the CPU path of the commands that run the batched solve.
+    let simd = match std::env::var("FREEPITCH_SIMD").as_deref() {
+        Err(_) => SimdKernel::Auto,
+        Ok(text) => match SimdKernel::parse(text) {
+            Some(k) => k,
+            None => {
+                eprintln!("error: FREEPITCH_SIMD={text:?}: expected \"auto\" or \"portable\"");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let cpu = CpuBackend { simd };
     let result = match cli.command {
-        Command::Analyze(a) => run_analyze(a),
-        Command::Sweep(a) => run_sweep_cmd(a),
+        Command::Analyze(a) => run_analyze(a, cpu),
+        Command::Sweep(a) => run_sweep_cmd(a, cpu),
         Command::Merge(a) => run_merge(a),
-        Command::Bench(a) => run_bench(a),
+        Command::Bench(a) => run_bench(a, cpu),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
         Command::Report(a) => run_report(a),

@@ -175,8 +175,9 @@ fn parity(
         shard: shard.map(|s| Shard::parse(s).unwrap()),
         resume: false,
         distributions: false,
+        cpu: CpuBackend::default(),
     };
-    run_sweep(&space, &opts(&cpu_dir), &CpuBackend, &Silent).unwrap();
+    run_sweep(&space, &opts(&cpu_dir), &CpuBackend::default(), &Silent).unwrap();
     let gpu = GpuBackend { context: ctx };
     run_sweep(&space, &opts(&gpu_dir), &gpu, &Silent).unwrap();
     let run: serde_json::Value =

@@ -195,3 +195,48 @@ fn portable_and_avx2_kernels_give_the_same_bytes() {
     assert!(err.contains("FREEPITCH_SIMD"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The kernel is a setting of each caller, not of the process: two sweeps run at once in one
+/// process, one on `SimdKernel::Auto` and one on `SimdKernel::Portable`, each record their own
+/// kernel in run.json and write the same bytes.
+#[test]
+fn two_callers_in_one_process_choose_their_own_kernel() {
+    use freepitch::batch::backend::CpuBackend;
+    use freepitch::physics::lanes::SimdKernel;
+    use freepitch::sweep::{run_sweep, Silent, SweepOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let space = freepitch::sweep::space::load_space(
+        &Path::new(ROOT).join("designs/heinzen-graupner-10x8.space.toml"),
+    )
+    .unwrap();
+    let run = |simd: SimdKernel| {
+        let out = dir.path().join(format!("{simd:?}"));
+        let cpu = CpuBackend { simd };
+        let opts = SweepOptions {
+            out: out.clone(),
+            shard: None,
+            resume: false,
+            distributions: false,
+            cpu,
+        };
+        run_sweep(&space, &opts, &cpu, &Silent).unwrap();
+        out
+    };
+    let (auto, portable) = std::thread::scope(|s| {
+        let a = s.spawn(|| run(SimdKernel::Auto));
+        let p = s.spawn(|| run(SimdKernel::Portable));
+        (a.join().unwrap(), p.join().unwrap())
+    });
+    let kernel = |d: &Path| {
+        let run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("run.json")).unwrap()).unwrap();
+        run["simd_kernel"].as_str().unwrap().to_string()
+    };
+    assert_eq!(kernel(&auto), SimdKernel::Auto.name());
+    assert_eq!(kernel(&portable), "portable");
+    for f in ["points.csv", "fixed_points.csv", "designs.csv"] {
+        let x = std::fs::read(auto.join(f)).unwrap();
+        let y = std::fs::read(portable.join(f)).unwrap();
+        assert!(x == y, "{f} differs between the two kernels");
+    }
+}

@@ -3,7 +3,7 @@
 //! results into plain lists (the Python layer, `freepitch/__init__.py`, makes arrays and frames).
 
 use freepitch::analyze::{analyze as run_analyze, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{choose_backend, BackendChoice};
+use freepitch::batch::backend::{choose_backend, BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
 use freepitch::derivatives::analysis_derivatives;
 use freepitch::design::overrides::Overrides;
@@ -322,10 +322,11 @@ fn sweep(
         shard: None,
         resume: false,
         distributions,
+        cpu: CpuBackend::default(),
     };
     run_engine(py, || -> PyResult<String> {
         let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
-        let (b, note) = choose_backend(choice, &calibration, &freepitch::gpu::open_backend)
+        let (b, note) = choose_backend(choice, opts.cpu, &calibration, &freepitch::gpu::open_backend)
             .map_err(|e| invalid(format!("backend {backend}: {e}")))?;
         run_sweep(&space, &opts, b.as_ref(), &Silent).map_err(py_err)?;
         Ok(note)

@@ -2,9 +2,10 @@
 //! twin, along its operating points) and says what it is. The CPU path is here; the GPU path
 //! (`crate::gpu`) implements the same trait on top of this module and nothing above it.
 
-use super::{solve_points, Hold, OperatingPoint, PointResult};
+use super::{solve_points_with, Hold, OperatingPoint, PointResult};
 use crate::design::Fluid;
-use crate::physics::{Airfoil, Blade};
+use crate::physics::lanes::SimdKernel;
+use crate::physics::{Airfoil, Blade, PsiCache};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -68,7 +69,11 @@ pub trait Backend: Sync + Send {
 
 /// The f64 reference path, parallel over jobs with rayon (each job sequential along its points, so
 /// warm starts and results do not depend on the thread count).
-pub struct CpuBackend;
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CpuBackend {
+    /// The kernel of the eight-lane section solve (both give the same bits).
+    pub simd: SimdKernel,
+}
 
 impl Backend for CpuBackend {
     fn describe(&self) -> String {
@@ -85,7 +90,10 @@ impl CpuBackend {
     pub fn solve_all(&self, jobs: &[Job]) -> Vec<Vec<PointResult>> {
         jobs.par_iter()
             .with_max_len(1)
-            .map(|j| solve_points(&j.blade, &j.fluid, j.rpm, &j.points, j.hold))
+            .map(|j| {
+                let cache = PsiCache::cold().with_kernel(self.simd);
+                solve_points_with(&j.blade, &j.fluid, j.rpm, &j.points, j.hold, cache)
+            })
             .collect()
     }
 }
@@ -105,14 +113,16 @@ pub enum BackendChoice {
 /// Opens the GPU backend (given by the caller, so this layer does not depend on the GPU code).
 pub type OpenGpu<'a> = &'a dyn Fn() -> Result<Box<dyn Backend>, BackendError>;
 
-/// Picks the backend; returns it with a one-line explanation of the choice.
+/// Picks the backend; returns it with a one-line explanation of the choice. `cpu` is the CPU
+/// path with its settings, used when the choice falls on it.
 pub fn choose_backend(
     choice: BackendChoice,
+    cpu: CpuBackend,
     calibration: &[Job],
     open_gpu: OpenGpu,
 ) -> Result<(Box<dyn Backend>, String), BackendError> {
     match choice {
-        BackendChoice::Cpu => Ok((Box::new(CpuBackend), "backend cpu".into())),
+        BackendChoice::Cpu => Ok((Box::new(cpu), "backend cpu".into())),
         BackendChoice::Gpu => {
             let b = open_gpu()?;
             let note = format!("backend {}", b.describe());
@@ -123,7 +133,7 @@ pub fn choose_backend(
                 Ok(b) => b,
                 Err(e) => {
                     return Ok((
-                        Box::new(CpuBackend),
+                        Box::new(cpu),
                         format!("backend auto: {e}; using the CPU path"),
                     ))
                 }
@@ -138,7 +148,7 @@ pub fn choose_backend(
                 b.solve(calibration).ok()?;
                 Some(t.elapsed().as_secs_f64())
             };
-            let cpu_s = time(&CpuBackend).unwrap_or(f64::INFINITY);
+            let cpu_s = time(&cpu).unwrap_or(f64::INFINITY);
             match time(gpu.as_ref()) {
                 Some(gpu_s) if gpu_s < cpu_s => {
                     let note = format!(
@@ -147,7 +157,7 @@ pub fn choose_backend(
                     Ok((gpu, note))
                 }
                 gpu_s => Ok((
-                    Box::new(CpuBackend),
+                    Box::new(cpu),
                     format!(
                         "backend auto: only a software adapter ({adapter}); the CPU path was faster on a calibration sample ({cpu_s:.3} s vs {}): using the CPU path",
                         gpu_s.map_or("failed".to_string(), |s| format!("{s:.3} s"))

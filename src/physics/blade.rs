@@ -3,7 +3,7 @@
 
 use super::airfoil::LinearConsts;
 use super::airfoil::SectionModel;
-use super::lanes::{F64x8, Kernel, Portable, LANES, M8};
+use super::lanes::{F64x8, Kernel, Portable, SimdKernel, LANES, M8};
 use super::mass::{ctm_per_span, BladeMass, InertialMoments};
 use super::real::Mask;
 use super::section::{
@@ -101,6 +101,8 @@ pub struct PsiCache {
     roots: Vec<CachedRoot>,
     /// How evaluations start.
     mode: CacheMode,
+    /// The kernel of the batched (eight-lane) solve.
+    kernel: SimdKernel,
 }
 
 /// How a [`PsiCache`] starts each evaluation's sections.
@@ -252,6 +254,7 @@ impl PsiCache {
         PsiCache {
             roots: Vec::new(),
             mode: CacheMode::Cold,
+            kernel: SimdKernel::Auto,
         }
     }
     /// A cold cache that never starts from an anchor: every section solved from QPROP's ψ₀ at every
@@ -260,7 +263,12 @@ impl PsiCache {
         PsiCache {
             roots: Vec::new(),
             mode: CacheMode::StrictlyCold,
+            kernel: SimdKernel::Auto,
         }
+    }
+    /// The same cache with its batched solve on `kernel` (default: [`SimdKernel::Auto`]).
+    pub fn with_kernel(self, kernel: SimdKernel) -> Self {
+        PsiCache { kernel, ..self }
     }
     /// Forget the warm starts.
     pub fn clear(&mut self) {
@@ -281,7 +289,7 @@ impl<A: SectionModel> Blade<A> {
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
         #[cfg(target_arch = "x86_64")]
-        if super::lanes::avx2() {
+        if cache.kernel.avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { self.solve_lanes_avx2::<N>(c, dbeta, cache, count, add) };
             return;

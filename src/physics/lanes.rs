@@ -19,36 +19,48 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 /// Lanes of a batched section solve.
 pub const LANES: usize = 8;
 
-/// Set by [`use_portable_kernel`]: the batched solve stays on the portable kernel.
-static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Keeps the batched solve on the portable kernel even where the CPU has AVX2 (a diagnostic
-/// switch, `FREEPITCH_SIMD=portable` on the command line: both kernels give the same bits, which
-/// tests/lanes.rs checks through it).
-pub fn use_portable_kernel(yes: bool) {
-    PORTABLE_ONLY.store(yes, std::sync::atomic::Ordering::Relaxed);
+/// Which kernel the batched section solve runs on: a setting its caller passes down (in
+/// [`PsiCache`](super::blade::PsiCache), from the CPU backend's options), so two solves in one
+/// process may differ. Both kernels give the same bits (tests/lanes.rs checks it), so this is a
+/// diagnostic switch (`FREEPITCH_SIMD=portable` on the command line) and a benchmark axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SimdKernel {
+    /// AVX2 where the CPU has it, else portable.
+    #[default]
+    Auto,
+    /// The portable kernel even where the CPU has AVX2.
+    Portable,
 }
 
-/// Whether the batched solve runs on the AVX2 kernel: the CPU has AVX2 and the portable kernel
-/// was not asked for.
-pub fn avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        !PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
-            && std::arch::is_x86_feature_detected!("avx2")
+impl SimdKernel {
+    /// Parses `auto` or `portable` (the values of `FREEPITCH_SIMD`).
+    pub fn parse(text: &str) -> Option<SimdKernel> {
+        match text {
+            "auto" => Some(SimdKernel::Auto),
+            "portable" => Some(SimdKernel::Portable),
+            _ => None,
+        }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
 
-/// The kernel the batched solve runs on, for provenance: "avx2" or "portable".
-pub fn kernel_name() -> &'static str {
-    if avx2() {
-        "avx2"
-    } else {
-        "portable"
+    /// Whether the batched solve runs on the AVX2 kernel: asked for (auto) and the CPU has AVX2.
+    pub fn avx2(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self == SimdKernel::Auto && std::arch::is_x86_feature_detected!("avx2")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// The kernel the batched solve runs on, for provenance: "avx2" or "portable".
+    pub fn name(self) -> &'static str {
+        if self.avx2() {
+            "avx2"
+        } else {
+            "portable"
+        }
     }
 }
 

@@ -102,6 +102,9 @@ pub struct SweepOptions {
     pub resume: bool,
     /// Also write the spanwise distributions of every free point (`distributions/*.csv`).
     pub distributions: bool,
+    /// The CPU path's settings (its SIMD kernel): the fallback when the backend fails, and the
+    /// kernel `run.json` records.
+    pub cpu: backend::CpuBackend,
 }
 
 /// What a finished sweep reports.

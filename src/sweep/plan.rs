@@ -3,12 +3,15 @@
 
 use super::*;
 
-/// Solves one design of the space along its J grid (the rows `analyze SPACE --design-id` writes).
-pub fn solve_design(space: &Space, p: &DesignParams) -> (PivotGeometry, Vec<PointResult>) {
+/// Solves one design of the space along its J grid on the CPU path `cpu` (the rows
+/// `analyze SPACE --design-id` writes).
+pub fn solve_design(
+    space: &Space,
+    p: &DesignParams,
+    cpu: &backend::CpuBackend,
+) -> (PivotGeometry, Vec<PointResult>) {
     let (job, pivot) = design_job(space, p, false);
-    let mut pts = backend::CpuBackend
-        .solve_all(std::slice::from_ref(&job))
-        .remove(0);
+    let mut pts = cpu.solve_all(std::slice::from_ref(&job)).remove(0);
     crate::batch::mark_physical(&mut pts);
     (pivot, pts)
 }

@@ -130,7 +130,7 @@ impl Plan<'_> {
                 let (next, done) = rayon::join(
                     || {
                         next.map(|ch| {
-                            let (results, failure) = solve_chunk(active, &ch, obs);
+                            let (results, failure) = solve_chunk(active, &opts.cpu, &ch, obs);
                             (ch, results, failure)
                         })
                     },
@@ -154,7 +154,7 @@ impl Plan<'_> {
                 if let Some((ch, results, failure)) = next {
                     if let Some(msg) = failure {
                         fallback = Some(msg);
-                        active = &backend::CpuBackend;
+                        active = &opts.cpu;
                     }
                     solved = Some((ch, results));
                 }
@@ -231,7 +231,7 @@ fn provenance(
         "chunk_designs": plan.chunk,
         "gpu": backend.provenance(),
         "threads": rayon::current_num_threads(),
-        "simd_kernel": crate::physics::lanes::kernel_name(),
+        "simd_kernel": opts.cpu.simd.name(),
         "designs_total": space.len(),
         "shard": opts.shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
         "design_range": [plan.range.0, plan.range.1],
@@ -248,10 +248,11 @@ fn provenance(
     })
 }
 
-/// Solves a chunk on `active`, or on the CPU path when `active` fails (a device lost or out of
-/// memory mid-sweep): then the message saying so comes back too, and the sweep finishes on the CPU.
+/// Solves a chunk on `active`, or on the CPU path `cpu` when `active` fails (a device lost or out
+/// of memory mid-sweep): then the message saying so comes back too, and the sweep finishes on the CPU.
 pub(super) fn solve_chunk(
     active: &dyn Backend,
+    cpu: &backend::CpuBackend,
     ch: &ChunkJobs,
     obs: &dyn Observer,
 ) -> (Vec<Vec<PointResult>>, Option<String>) {
@@ -265,7 +266,7 @@ pub(super) fn solve_chunk(
                 ch.hi
             );
             obs.notice(&msg);
-            (backend::CpuBackend.solve_all(&ch.jobs), Some(msg))
+            (cpu.solve_all(&ch.jobs), Some(msg))
         }
     };
     // Whichever backend solved them, the points outside the model are marked here.
