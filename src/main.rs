@@ -3,11 +3,10 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{choose_backend, Backend, BackendChoice, CpuBackend};
+use freepitch::batch::backend::{choose_backend, BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
 use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
-use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::outset::{FileSet, ANALYZE_FILES};
@@ -627,7 +626,7 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
 }
 
 fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
-    use freepitch::sweep::bench::{jobs, throughput};
+    use freepitch::sweep::bench::{run_bench, BenchRequest};
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
         return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
     }
@@ -642,123 +641,25 @@ fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting worker threads")?;
-    let (free, fixed) = (jobs(&space, false), jobs(&space, true));
-    let (trim_pps, trim_n, trim_s) = pool
-        .install(|| throughput(&cpu, &free, a.seconds))
-        .map_err(|e| Error::invalid(e.to_string()))?;
-    let (fixed_pps, fixed_n, fixed_s) = pool
-        .install(|| throughput(&cpu, &fixed, a.seconds))
-        .map_err(|e| Error::invalid(e.to_string()))?;
-    // The report is printed after bench.json is written: a reader that stops early (`| true`)
-    // must not cost the measurement.
-    let mut report = String::new();
-    macro_rules! report_line {
-        ($($arg:tt)*) => {{
-            use std::fmt::Write as _;
-            let _ = writeln!(report, $($arg)*);
-        }};
-    }
-    let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
-    let opts = SweepOptions {
-        out: tmp.clone(),
-        shard: None,
-        resume: false,
-        distributions: false,
+    let req = BenchRequest {
+        space: &space,
+        space_file: a.space.display().to_string(),
+        seconds: a.seconds,
         cpu,
+        open_gpu: (!a.cpu_only).then_some(&freepitch::gpu::open_backend),
     };
-    let summary = pool.install(|| run_sweep(&space, &opts, &cpu, &freepitch::sweep::Silent))?;
-    let _ = std::fs::remove_dir_all(&tmp);
-    let threads = pool.current_num_threads();
-    let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into());
-    report_line!(
-        "freepitch bench on {} ({} designs x {} J = {} trimmed points per pass)",
-        space.name,
-        space.len(),
-        space.j.len(),
-        space.len() * space.j.len()
-    );
-    report_line!(
-        "  CPU path ({threads} threads, {cpu_model}, {} kernel):",
-        cpu.simd.name()
-    );
-    report_line!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
-    report_line!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
-    report_line!(
-        "    sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
-        summary.points as f64 / summary.wall_s
-    );
-    let gpu_json = if a.cpu_only {
-        report_line!("  GPU path: skipped (--cpu-only)");
-        serde_json::Value::Null
-    } else {
-        match GpuContext::new() {
-            Err(e) => {
-                report_line!("  GPU path: {e}");
-                serde_json::json!({"error": e})
-            }
-            Ok(context) => {
-                let gpu = GpuBackend { context };
-                gpu.solve(&free[..free.len().min(8)])
-                    .map_err(|e| Error::invalid(e.to_string()))?; // warm-up: pipeline, buffers
-                let before = gpu.context.timings();
-                let (g_pps, g_n, g_s) = throughput(&gpu, &free, a.seconds)
-                    .map_err(|e| Error::invalid(e.to_string()))?;
-                let after = gpu.context.timings();
-                let compute_pps =
-                    (after.points - before.points) as f64 / (after.compute_s - before.compute_s);
-                let label = if gpu.context.adapter.software {
-                    "  (software rasteriser: these are CPU timings, not GPU timings)"
-                } else {
-                    ""
-                };
-                report_line!("  GPU path ({}):{label}", gpu.describe());
-                report_line!("    trimmed points/s end to end (pack, upload, compute, readback): {g_pps:>12.0}   ({g_n} points in {g_s:.2} s)");
-                report_line!("    trimmed points/s of compute alone (submit to completion):     {compute_pps:>12.0}");
-                report_line!(
-                    "    ratio GPU end to end / CPU path: {:.2}x",
-                    g_pps / trim_pps
-                );
-                serde_json::json!({
-                    "adapter": gpu.context.adapter.name,
-                    "driver": gpu.context.adapter.driver,
-                    "wgpu_backend": gpu.context.adapter.backend,
-                    "device_type": gpu.context.adapter.device_type,
-                    "software_rasteriser": gpu.context.adapter.software,
-                    "trimmed_points_per_s": g_pps,
-                    "compute_only_trimmed_points_per_s": compute_pps,
-                    "upload_s": after.upload_s - before.upload_s,
-                    "compute_s": after.compute_s - before.compute_s,
-                    "readback_s": after.readback_s - before.readback_s,
-                })
-            }
-        }
-    };
-    let json = serde_json::json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "space": a.space.display().to_string(),
-        "cpu_model": cpu_model,
-        "threads": threads,
-        "simd_kernel": cpu.simd.name(),
-        "cpu_trimmed_points_per_s": trim_pps,
-        "cpu_fixed_points_per_s": fixed_pps,
-        "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
-        "gpu": gpu_json,
-    });
+    let bench = pool.install(|| run_bench(&req))?;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         prepare_out_dir(dir, "--out")?;
     }
     write_atomic(
         &a.out,
-        &(serde_json::to_string_pretty(&json).expect("json") + "\n"),
+        &(serde_json::to_string_pretty(&bench.json).expect("json") + "\n"),
     )?;
-    report_line!("  wrote {}", a.out.display());
+    // Printed after bench.json is written: a reader that stops early (`| true`) must not cost the
+    // measurement.
+    print!("{}", bench.text);
+    println!("  wrote {}", a.out.display());
     Ok(())
 }
 

@@ -358,6 +358,55 @@ fn a_full_or_closed_stdout_is_an_error_not_a_panic() {
     assert!(v["cpu_trimmed_points_per_s"].as_f64().unwrap() > 0.0);
 }
 
+/// `freepitch bench` (sweep::bench::run_bench): the report reaches stdout after bench.json is
+/// written, and bench.json has exactly its documented keys.
+#[test]
+fn bench_prints_its_report_and_writes_its_schema() {
+    let t = tempfile::tempdir().unwrap();
+    let json = t.path().join("bench.json");
+    let space = format!("{ROOT}/tests/data/spaces/small.space.toml");
+    let o = run(&[
+        "bench",
+        &space,
+        "--seconds",
+        "0.05",
+        "--cpu-only",
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for line in [
+        "trimmed points/s (compute only):",
+        "fixed-pitch points/s (compute):",
+        "sweep end to end, trimmed points/s",
+        "GPU path: skipped (--cpu-only)",
+        "  wrote ",
+    ] {
+        assert!(stdout.contains(line), "'{line}' missing from:\n{stdout}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "cpu_fixed_points_per_s",
+            "cpu_model",
+            "cpu_trimmed_points_per_s",
+            "gpu",
+            "simd_kernel",
+            "space",
+            "sweep_end_to_end_trimmed_points_per_s",
+            "threads",
+            "version"
+        ]
+    );
+    assert!(v["gpu"].is_null());
+    assert!(v["cpu_fixed_points_per_s"].as_f64().unwrap() > 0.0);
+}
+
 #[test]
 fn merge_names_a_repeated_shard_range_the_right_way_round() {
     let t = tempfile::tempdir().unwrap();
