@@ -23,6 +23,47 @@ fn column(path: &Path, name: &str) -> Option<Vec<String>> {
     )
 }
 
+/// A number for a reader: four significant digits, trailing zeros dropped (`1.509`, not
+/// `1.5092939440158304`; `-5`, not `-5.000`). Text that is not a number is shown as it is.
+fn for_people(text: &str) -> String {
+    let Ok(x) = text.parse::<f64>() else {
+        return escape(text);
+    };
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{x:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// A table heading: the column name, and its unit where the name does not already end in it.
+fn heading(column: &str, unit: &str) -> String {
+    if unit.is_empty() || column.ends_with(&format!("_{unit}")) {
+        column.to_string()
+    } else {
+        format!("{column} [{unit}]")
+    }
+}
+
+/// The parameter columns of designs.csv (those of the parameter table it has), each with its
+/// heading and values.
+fn parameter_columns(designs: &Path) -> Vec<(String, Vec<String>)> {
+    crate::design::params::PARAMS
+        .iter()
+        .filter_map(|p| Some((heading(p.column, p.unit), column(designs, p.column)?)))
+        .collect()
+}
+
 fn headline_sweep(dir: &Path) -> Option<String> {
     let designs = dir.join("designs.csv");
     let ids = column(&designs, "design_id")?;
@@ -30,6 +71,10 @@ fn headline_sweep(dir: &Path) -> Option<String> {
     let width = column(&designs, "envelope_width_j")?;
     let eta = column(&designs, "eta_peak")?;
     let fixed_width = column(&designs, "fixed_envelope_width_j")?;
+    // The parameters the space varies head the table; the others are said once above it.
+    let (varied, fixed): (Vec<_>, Vec<_>) = parameter_columns(&designs)
+        .into_iter()
+        .partition(|(_, v)| v.iter().any(|x| x != &v[0]));
     let front: Vec<usize> = (0..ids.len()).filter(|&i| rank[i] == "1").collect();
     let mut best: Vec<usize> = front.clone();
     best.sort_by(|&a, &b| {
@@ -38,15 +83,36 @@ fn headline_sweep(dir: &Path) -> Option<String> {
             .unwrap_or(0.0)
             .total_cmp(&width[a].parse::<f64>().unwrap_or(0.0))
     });
+    let mut head = String::from("<tr><th>design_id</th>");
+    for (h, _) in &varied {
+        head += &format!("<th>{}</th>", escape(h));
+    }
+    head += "<th>envelope width ΔJ</th><th>fixed twin ΔJ</th><th>peak η</th></tr>";
     let mut rows = String::new();
     for &i in best.iter().take(10) {
+        rows += &format!("<tr><td>{}</td>", escape(&ids[i]));
+        for (_, v) in &varied {
+            rows += &format!("<td>{}</td>", for_people(&v[i]));
+        }
         rows += &format!(
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            ids[i], width[i], fixed_width[i], eta[i]
+            "<td>{}</td><td>{}</td><td>{}</td></tr>",
+            for_people(&width[i]),
+            for_people(&fixed_width[i]),
+            for_people(&eta[i])
         );
     }
+    let same: Vec<String> = fixed
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(h, v)| format!("{} {}", escape(h), for_people(&v[0])))
+        .collect();
+    let same = if same.is_empty() {
+        String::new()
+    } else {
+        format!("<p>The same for every design: {}.</p>", same.join(", "))
+    };
     Some(format!(
-        "<p>{} designs, {} on the Pareto front.</p><table><tr><th>design_id</th><th>envelope width (J)</th><th>fixed twin</th><th>peak η</th></tr>{rows}</table>",
+        "<p>{} designs, {} on the Pareto front; the widest efficient envelopes (ΔJ where η ≥ the space's fraction of its peak) of the front:</p>{same}<table>{head}{rows}</table>",
         ids.len(),
         front.len()
     ))
@@ -226,4 +292,22 @@ pub fn write_pngs(dir: &Path) -> Result<usize> {
         n += 1;
     }
     Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::for_people;
+
+    #[test]
+    fn numbers_are_rounded_for_people() {
+        assert_eq!(for_people("1.5092939440158304"), "1.509");
+        assert_eq!(for_people("0.05"), "0.05");
+        assert_eq!(for_people("-5"), "-5");
+        assert_eq!(for_people("123456.7"), "123457");
+        assert_eq!(for_people("0.000123456"), "0.0001235");
+        assert_eq!(for_people("-0.00001"), "-0.00001");
+        assert_eq!(for_people("0"), "0");
+        assert_eq!(for_people("NaN"), "NaN");
+        assert_eq!(for_people("ok"), "ok");
+    }
 }

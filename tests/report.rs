@@ -45,6 +45,40 @@ fn report_pages_are_self_contained() {
         assert_eq!(urls, ns, "external references in report.html");
         assert!(!html.contains("<script") && !html.contains("src="));
     }
+    // The sweep's headline table: each design's varied parameters (the space's four axes, by
+    // their designs.csv columns), the widths with units, numbers rounded to four significant digits.
+    let html = std::fs::read_to_string(sweep.join("report.html")).unwrap();
+    let table = &html[html.find("<table>").unwrap()..html.find("</table>").unwrap()];
+    for h in [
+        "<th>design_id</th>",
+        "<th>cm0</th>",
+        "<th>static_margin</th>",
+        "<th>straight_line</th>",
+        "<th>chord_scale</th>",
+        "<th>envelope width ΔJ</th>",
+        "<th>fixed twin ΔJ</th>",
+        "<th>peak η</th>",
+    ] {
+        assert!(table.contains(h), "headline table lacks {h}: {table}");
+    }
+    let cells: Vec<&str> = table
+        .split("<td>")
+        .skip(1)
+        .map(|c| c.split("</td>").next().unwrap())
+        .collect();
+    assert!(cells.len() >= 8, "{table}");
+    for c in &cells {
+        let significant = c.trim_start_matches(['-', '0', '.']);
+        let digits = significant.chars().filter(char::is_ascii_digit).count();
+        let x: f64 = c
+            .parse()
+            .unwrap_or_else(|_| panic!("cell {c:?} is not a number"));
+        // Four significant digits (more only for whole numbers such as design ids).
+        assert!(digits <= 4 || x.fract() == 0.0, "cell {c} not rounded");
+    }
+    // Parameters the space does not vary are said once: the base design's pitch offset.
+    assert!(html.contains("The same for every design: "), "{html}");
+    assert!(html.contains("pitch_offset_deg 0"), "{html}");
     let empty = t.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
     let o = Command::new(BIN)
