@@ -700,28 +700,7 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let rpm = design
         .rpm
         .ok_or_else(|| Error::invalid("no rpm: give --rpm RPM (or operating.rpm in the design)"))?;
-    let axis = match (&a.j, &a.v) {
-        (Some(j), _) => {
-            SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?)
-        }
-        (None, Some(v)) => {
-            let vs = parse_list(v).map_err(|m| Error::invalid(format!("--v {v}: {m}")))?;
-            SpeedAxis::V(vs)
-        }
-        (None, None) => match (&design.j, &design.v_mps) {
-            (Some(j), _) => SpeedAxis::J(j.clone()),
-            (None, Some(v)) => SpeedAxis::V(v.clone()),
-            _ => {
-                return Err(Error::invalid("no operating points: give --j LIST or --v LIST").into())
-            }
-        },
-    };
-    let negative = match &axis {
-        SpeedAxis::J(v) | SpeedAxis::V(v) => v.iter().any(|x| *x < 0.0),
-    };
-    if negative {
-        return Err(Error::invalid("negative J or V: the blade-element model covers forward flight and static only (V >= 0)").into());
-    }
+    let axis = speed_axis(&a, &design)?;
     let req = AnalyzeRequest {
         rpm,
         axis,
@@ -744,11 +723,56 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
+    write_analyze_figures(&a.out, &design, &req, &result, figure_j.as_deref())?;
+    if !a.quiet {
+        print!("{}", summary(&design, &req, &result));
+        println!("  wrote {}", a.out.join("points.csv").display());
+    }
+    Ok(())
+}
+
+/// The points of `analyze`: --j or --v, else the design's own list; none negative.
+fn speed_axis(a: &AnalyzeArgs, design: &Design) -> Result<SpeedAxis, Error> {
+    let axis = match (&a.j, &a.v) {
+        (Some(j), _) => {
+            SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?)
+        }
+        (None, Some(v)) => {
+            let vs = parse_list(v).map_err(|m| Error::invalid(format!("--v {v}: {m}")))?;
+            SpeedAxis::V(vs)
+        }
+        (None, None) => match (&design.j, &design.v_mps) {
+            (Some(j), _) => SpeedAxis::J(j.clone()),
+            (None, Some(v)) => SpeedAxis::V(v.clone()),
+            _ => {
+                return Err(Error::invalid(
+                    "no operating points: give --j LIST or --v LIST",
+                ))
+            }
+        },
+    };
+    let negative = match &axis {
+        SpeedAxis::J(v) | SpeedAxis::V(v) => v.iter().any(|x| *x < 0.0),
+    };
+    if negative {
+        return Err(Error::invalid("negative J or V: the blade-element model covers forward flight and static only (V >= 0)"));
+    }
+    Ok(axis)
+}
+
+/// analyze.svg (a free run beside its fixed-pitch twin) and, with --sections, sections.svg.
+fn write_analyze_figures(
+    out: &std::path::Path,
+    design: &Design,
+    req: &AnalyzeRequest,
+    result: &freepitch::analyze::Analysis,
+    figure_j: Option<&[f64]>,
+) -> anyhow::Result<()> {
     // The figure: a free run is drawn beside its fixed-pitch twin (δβ = 0) on the same points.
     let fixed_twin = match req.hold {
         Hold::Fixed { .. } => None,
         Hold::Free { .. } => Some(analyze(
-            &design,
+            design,
             &AnalyzeRequest {
                 hold: Hold::TWIN,
                 sections: false,
@@ -770,22 +794,12 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         &design.geometry.name
     };
     let svg = freepitch::plot::analyze_svg(title, free_pts, fixed_pts, stops)?;
-    write_atomic(&a.out.join("analyze.svg"), &svg)?;
+    write_atomic(&out.join("analyze.svg"), &svg)?;
     if req.sections {
         let tip = result.prepared.blade.tip_radius;
-        let at = figure_j;
-        let svg = freepitch::plot::sections_svg(
-            title,
-            &result.points,
-            &result.sections,
-            tip,
-            at.as_deref(),
-        )?;
-        write_atomic(&a.out.join("sections.svg"), &svg)?;
-    }
-    if !a.quiet {
-        print!("{}", summary(&design, &req, &result));
-        println!("  wrote {}", a.out.join("points.csv").display());
+        let svg =
+            freepitch::plot::sections_svg(title, &result.points, &result.sections, tip, figure_j)?;
+        write_atomic(&out.join("sections.svg"), &svg)?;
     }
     Ok(())
 }

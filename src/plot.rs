@@ -54,6 +54,22 @@ pub fn analyze_svg(
     } else {
         (j0 - 0.5, j0 + 0.5)
     };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let (top, bottom) = root.split_vertically(480);
+        let range = coefficient_range(&all);
+        draw_coefficients(&top, title, (j0, j1), range, free, fixed)?;
+        draw_free_dbeta(&bottom, (j0, j1), free, stops_deg)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// The y range of the coefficient panel: η (where it is an efficiency), 10·CT and 10·CP of the
+/// usable points, 5% headroom.
+fn coefficient_range(all: &[&PointResult]) -> (f64, f64) {
     let coeff_max = all
         .iter()
         .filter(|p| usable(p))
@@ -73,109 +89,123 @@ pub fn analyze_svg(
         .map(|p| (10.0 * p.ct).min(10.0 * p.cp))
         .fold(0.0f64, f64::min)
         * 1.05;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
-        let (top, bottom) = root.split_vertically(480);
-        let mut chart = ChartBuilder::on(&top)
-            .caption(
-                format!("{title}: efficiency and coefficients"),
-                ("sans-serif", 20),
-            )
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(j0..j1, coeff_min..coeff_max)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("advance ratio J = V/(nD)")
-            .y_desc("η,  10·CT,  10·CP")
-            .draw()
-            .map_err(plot_err)?;
-        type Getter = fn(&PointResult) -> f64;
-        let series: [(&str, Getter, RGBColor); 3] = [
-            ("η", |p| p.eta.max(0.0), BLUE),
-            ("10·CT", |p| 10.0 * p.ct, RED),
-            ("10·CP", |p| 10.0 * p.cp, GREEN),
-        ];
-        for (name, get, colour) in series {
-            for (pts, label, style) in [
-                (free, "free", colour.stroke_width(3)),
-                (fixed, "fixed δβ = 0", colour.mix(0.45).stroke_width(2)),
-            ] {
-                if pts.is_empty() {
-                    continue;
-                }
-                // η only where the blade thrusts (T > 0, P > 0); elsewhere it is not an efficiency.
-                let line: Vec<(f64, f64)> = pts
-                    .iter()
-                    .filter(|p| usable(p) && (name != "η" || (p.thrust > 0.0 && p.power > 0.0)))
-                    .map(|p| (p.j, get(p)))
-                    .collect();
-                chart
-                    .draw_series(LineSeries::new(line, style))
-                    .map_err(plot_err)?
-                    .label(format!("{name}, {label}"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            }
-        }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    (coeff_min, coeff_max)
+}
 
-        let d: Vec<(f64, f64)> = free
-            .iter()
-            .filter(|p| usable(p))
-            .map(|p| (p.j, p.dbeta.to_degrees()))
-            .collect();
-        let (mut lo, mut hi) = d
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, y)| {
-                (a.min(y), b.max(y))
-            });
-        if let Some((a, b)) = stops_deg {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-        if hi.is_nan() || lo.is_nan() || hi <= lo {
-            (lo, hi) = (-1.0, 1.0);
-        }
-        let pad = 0.05 * (hi - lo);
-        let mut chart = ChartBuilder::on(&bottom)
-            .caption("blade rotation δβ of the free blade", ("sans-serif", 20))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(j0..j1, (lo - pad)..(hi + pad))
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("advance ratio J = V/(nD)")
-            .y_desc("δβ [deg]")
-            .draw()
-            .map_err(plot_err)?;
-        if !d.is_empty() {
-            chart
-                .draw_series(LineSeries::new(d, BLUE.stroke_width(3)))
-                .map_err(plot_err)?
-                .label("δβ, free")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
-        }
-        if let Some((a, b)) = stops_deg {
-            for (v, name) in [(a, "lower stop"), (b, "upper stop")] {
-                chart
-                    .draw_series(LineSeries::new([(j0, v), (j1, v)], GREY.stroke_width(2)))
-                    .map_err(plot_err)?
-                    .label(format!("{name} {v}°"))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(2))
-                    });
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// The top panel: η, 10·CT and 10·CP against J, free and fixed.
+fn draw_coefficients(
+    top: &Area,
+    title: &str,
+    (j0, j1): (f64, f64),
+    (coeff_min, coeff_max): (f64, f64),
+    free: &[PointResult],
+    fixed: &[PointResult],
+) -> Result<()> {
+    let mut chart = ChartBuilder::on(top)
+        .caption(
+            format!("{title}: efficiency and coefficients"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(j0..j1, coeff_min..coeff_max)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("advance ratio J = V/(nD)")
+        .y_desc("η,  10·CT,  10·CP")
+        .draw()
+        .map_err(plot_err)?;
+    type Getter = fn(&PointResult) -> f64;
+    let series: [(&str, Getter, RGBColor); 3] = [
+        ("η", |p| p.eta.max(0.0), BLUE),
+        ("10·CT", |p| 10.0 * p.ct, RED),
+        ("10·CP", |p| 10.0 * p.cp, GREEN),
+    ];
+    for (name, get, colour) in series {
+        for (pts, label, style) in [
+            (free, "free", colour.stroke_width(3)),
+            (fixed, "fixed δβ = 0", colour.mix(0.45).stroke_width(2)),
+        ] {
+            if pts.is_empty() {
+                continue;
             }
+            // η only where the blade thrusts (T > 0, P > 0); elsewhere it is not an efficiency.
+            let line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| usable(p) && (name != "η" || (p.thrust > 0.0 && p.power > 0.0)))
+                .map(|p| (p.j, get(p)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(line, style))
+                .map_err(plot_err)?
+                .label(format!("{name}, {label}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
-        root.present().map_err(plot_err)?;
     }
-    Ok(svg)
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    Ok(())
+}
+
+/// The bottom panel: the free blade's δβ against J, with the stops.
+fn draw_free_dbeta(
+    bottom: &Area,
+    (j0, j1): (f64, f64),
+    free: &[PointResult],
+    stops_deg: Option<(f64, f64)>,
+) -> Result<()> {
+    let d: Vec<(f64, f64)> = free
+        .iter()
+        .filter(|p| usable(p))
+        .map(|p| (p.j, p.dbeta.to_degrees()))
+        .collect();
+    let (mut lo, mut hi) = d
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, y)| {
+            (a.min(y), b.max(y))
+        });
+    if let Some((a, b)) = stops_deg {
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    if hi.is_nan() || lo.is_nan() || hi <= lo {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo);
+    let mut chart = ChartBuilder::on(bottom)
+        .caption("blade rotation δβ of the free blade", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(j0..j1, (lo - pad)..(hi + pad))
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("advance ratio J = V/(nD)")
+        .y_desc("δβ [deg]")
+        .draw()
+        .map_err(plot_err)?;
+    if !d.is_empty() {
+        chart
+            .draw_series(LineSeries::new(d, BLUE.stroke_width(3)))
+            .map_err(plot_err)?
+            .label("δβ, free")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
+    }
+    if let Some((a, b)) = stops_deg {
+        for (v, name) in [(a, "lower stop"), (b, "upper stop")] {
+            chart
+                .draw_series(LineSeries::new([(j0, v), (j1, v)], GREY.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(format!("{name} {v}°"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(2)));
+        }
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    Ok(())
 }
 
 /// The sweep's Pareto view from its `designs.csv`: every design (envelope width against peak η), the

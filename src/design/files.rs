@@ -52,6 +52,42 @@ fn numbers(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>> {
 /// `Radd Cadd Badd`, then stations `r c β` optionally followed by the ten per-station constants
 /// `CL0 CLa CLmin CLmax CD0 CD2u CD2l CLCD0 REref REexp`.
 pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
+    let (name, mut rows) = qprop_name_and_rows(path, text)?;
+    let head = qprop_header(path, text, &mut rows)?;
+    let (b_line, ref b) = head[0];
+    let blades = b[0];
+    if blades < 1.0 || blades.fract() != 0.0 {
+        return Err(Error::parse(
+            path,
+            b_line,
+            format!("blade count {blades} must be a positive integer"),
+        ));
+    }
+    let base = qprop_base_airfoil(path, &head)?;
+    let scale = QpropScale {
+        fac: (head[5].1[0], head[5].1[1], head[5].1[2]),
+        add: (head[6].1[0], head[6].1[1], head[6].1[2]),
+    };
+    let stations = qprop_stations(path, rows, &base, &scale)?;
+    let tip_radius = qprop_tip_radius(path, b_line, b, &stations.r, &scale)?;
+    Ok(Geometry {
+        name,
+        blades: blades as u32,
+        tip_radius,
+        r: stations.r,
+        chord: stations.chord,
+        beta: stations.beta,
+        airfoils: stations.airfoils,
+        polars: Vec::new(),
+    })
+}
+
+/// Numbered data lines of a file: (1-based line, its numbers).
+type Rows = std::vec::IntoIter<(usize, Vec<f64>)>;
+
+/// The name (first non-blank line) and the numeric lines after it, comments dropped. A name line
+/// of numbers is a UIUC file without its header, said so.
+fn qprop_name_and_rows(path: &Path, text: &str) -> Result<(String, Rows)> {
     // The name is the first non-blank line (QPROP's own files may start with a blank line).
     let mut lines = text
         .lines()
@@ -83,6 +119,12 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         }
         data.push((i + 1, numbers(path, i + 1, body)?));
     }
+    Ok((name, data.into_iter()))
+}
+
+/// The seven header lines (blades and radius, the airfoil constants, the scale factors and
+/// offsets), each with its line and exactly its count of numbers.
+fn qprop_header(path: &Path, text: &str, rows: &mut Rows) -> Result<Vec<(usize, Vec<f64>)>> {
     let headers = [
         ("B [R]", 1),
         ("CL0 CLa", 2),
@@ -93,7 +135,6 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         ("Radd Cadd Badd", 3),
     ];
     let last_line = text.lines().count();
-    let mut rows = data.into_iter();
     let mut head = Vec::new();
     for (label, need) in headers {
         let (line, v) = rows.next().ok_or_else(|| {
@@ -114,15 +155,11 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         }
         head.push((line, v));
     }
-    let (b_line, ref b) = head[0];
-    let blades = b[0];
-    if blades < 1.0 || blades.fract() != 0.0 {
-        return Err(Error::parse(
-            path,
-            b_line,
-            format!("blade count {blades} must be a positive integer"),
-        ));
-    }
+    Ok(head)
+}
+
+/// The header's airfoil constants, checked; an error names the header line that holds the bad one.
+fn qprop_base_airfoil(path: &Path, head: &[(usize, Vec<f64>)]) -> Result<LinearAirfoil> {
     let base = LinearAirfoil {
         cl0: head[1].1[0],
         cla: head[1].1[1],
@@ -147,8 +184,33 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
         };
         Error::parse(path, line, m)
     })?;
-    let (rfac, cfac, bfac) = (head[5].1[0], head[5].1[1], head[5].1[2]);
-    let (radd, cadd, badd) = (head[6].1[0], head[6].1[1], head[6].1[2]);
+    Ok(base)
+}
+
+/// QPROP's station transform: r = r_file·Rfac + Radd, and so on for c and β.
+struct QpropScale {
+    /// (Rfac, Cfac, Bfac).
+    fac: (f64, f64, f64),
+    /// (Radd, Cadd, Badd).
+    add: (f64, f64, f64),
+}
+
+/// The stations of a QPROP file, transformed, β in radians.
+struct QpropStations {
+    r: Vec<f64>,
+    chord: Vec<f64>,
+    beta: Vec<f64>,
+    airfoils: Vec<LinearAirfoil>,
+}
+
+/// The station lines: 'r c beta', or those and ten per-station airfoil constants (else `base`).
+fn qprop_stations(
+    path: &Path,
+    rows: Rows,
+    base: &LinearAirfoil,
+    scale: &QpropScale,
+) -> Result<QpropStations> {
+    let ((rfac, cfac, bfac), (radd, cadd, badd)) = (scale.fac, scale.add);
     let (mut r, mut chord, mut beta, mut airfoils, mut line_of) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (line, v) in rows {
@@ -184,14 +246,31 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
             af.validate().map_err(|m| Error::parse(path, line, m))?;
             af
         } else {
-            base
+            *base
         };
         airfoils.push(af);
         line_of.push(line);
     }
     check_stations(&r, &chord, &beta).map_err(|m| station_error(path, &line_of, m))?;
+    Ok(QpropStations {
+        r,
+        chord,
+        beta,
+        airfoils,
+    })
+}
+
+/// The tip radius: the `B [R]` line's R (transformed) when given, else the last station's.
+fn qprop_tip_radius(
+    path: &Path,
+    b_line: usize,
+    b: &[f64],
+    r: &[f64],
+    scale: &QpropScale,
+) -> Result<f64> {
+    let last = *r.last().expect("checked");
     let tip_radius = match b.get(1) {
-        Some(&rad) if rad > 0.0 => rad * rfac + radd,
+        Some(&rad) if rad > 0.0 => rad * scale.fac.0 + scale.add.0,
         Some(&rad) => {
             return Err(Error::parse(
                 path,
@@ -199,25 +278,16 @@ pub fn parse_qprop(path: &Path, text: &str) -> Result<Geometry> {
                 format!("radius R = {rad} must be positive"),
             ))
         }
-        None => *r.last().expect("checked"),
+        None => last,
     };
-    if tip_radius < *r.last().expect("checked") {
+    if tip_radius < last {
         return Err(Error::parse(
             path,
             b_line,
             "radius R is smaller than the last station's radius",
         ));
     }
-    Ok(Geometry {
-        name,
-        blades: blades as u32,
-        tip_radius,
-        r,
-        chord,
-        beta,
-        airfoils,
-        polars: Vec::new(),
-    })
+    Ok(tip_radius)
 }
 
 /// Maps a "station N: …" message to the file line of station N.

@@ -552,25 +552,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
     let Some(g) = f.geometry.take() else {
         return Err(Error::file(path, "missing [geometry]"));
     };
-    let diameter = match (g.diameter_m, g.diameter_in) {
-        (Some(_), Some(_)) => {
-            return Err(Error::file(
-                path,
-                "geometry: give diameter_m or diameter_in, not both",
-            ))
-        }
-        (Some(d), None) => Some(d),
-        (None, Some(d)) => Some(d * 0.0254),
-        (None, None) => None,
-    };
-    if let Some(d) = diameter {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(Error::file(
-                path,
-                format!("geometry: diameter {d} m must be positive"),
-            ));
-        }
-    }
+    let diameter = toml_diameter(path, &g)?;
     let airfoil = section_airfoil(path, &f)?;
     let inline = g.r_over_r.is_some() || g.c_over_r.is_some() || g.beta_deg.is_some();
     let mut geometry = match (&g.file, inline) {
@@ -586,70 +568,8 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
                 "geometry: missing file (or r_over_R, c_over_R, beta_deg)",
             ))
         }
-        (Some(file), false) => {
-            let gpath = path.parent().unwrap_or(Path::new(".")).join(file);
-            let gtext = files::read_text(&gpath)
-                .map_err(|e| Error::file(path, format!("geometry.file \"{file}\": {e}")))?;
-            if files::looks_like_uiuc(&gtext) {
-                let d = diameter
-                    .or_else(|| files::uiuc_diameter_from_name(&gpath))
-                    .ok_or_else(|| {
-                        Error::file(
-                            path,
-                            "geometry: a UIUC file needs diameter_m or diameter_in",
-                        )
-                    })?;
-                files::parse_uiuc(&gpath, &gtext, d, g.blades.unwrap_or(2), airfoil)?
-            } else {
-                let mut geo = files::parse_qprop(&gpath, &gtext)?;
-                if f.airfoil.is_some() || f.section.is_some() {
-                    geo.airfoils = vec![airfoil; geo.r.len()];
-                }
-                if let Some(b) = g.blades {
-                    geo.blades = b;
-                }
-                if let Some(d) = diameter {
-                    geo = geo.modified(1.0, 0.0, 0.5 * d);
-                }
-                geo
-            }
-        }
-        (None, true) => {
-            let (Some(r), Some(c), Some(b)) = (g.r_over_r, g.c_over_r, g.beta_deg) else {
-                return Err(Error::file(
-                    path,
-                    "geometry: r_over_R, c_over_R and beta_deg must all be given",
-                ));
-            };
-            if r.len() != c.len() || r.len() != b.len() {
-                return Err(Error::file(path, format!(
-                    "geometry: r_over_R ({}), c_over_R ({}) and beta_deg ({}) must have the same length",
-                    r.len(), c.len(), b.len()
-                )));
-            }
-            let d = diameter.ok_or_else(|| {
-                Error::file(
-                    path,
-                    "geometry: inline stations need diameter_m or diameter_in",
-                )
-            })?;
-            let rt = 0.5 * d;
-            geometry::check_stations(&r, &c, &b)
-                .map_err(|m| Error::file(path, format!("geometry: {m}")))?;
-            if *r.last().expect("checked") > 1.0 + 1e-9 {
-                return Err(Error::file(path, "geometry: r_over_R exceeds 1"));
-            }
-            Geometry {
-                name: String::new(),
-                blades: g.blades.unwrap_or(2),
-                tip_radius: rt,
-                r: r.iter().map(|x| x * rt).collect(),
-                chord: c.iter().map(|x| x * rt).collect(),
-                beta: b.iter().map(|x| x.to_radians()).collect(),
-                airfoils: vec![airfoil; r.len()],
-                polars: Vec::new(),
-            }
-        }
+        (Some(file), false) => file_geometry(path, &f, &g, file, diameter, airfoil)?,
+        (None, true) => inline_geometry(path, &g, diameter, airfoil)?,
     };
     if geometry.blades == 0 {
         return Err(Error::file(path, "geometry: blades must be at least 1"));
@@ -669,24 +589,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
             .unwrap_or_default()
     });
     let p = f.pitch.unwrap_or_default();
-    let j_ref = p.j_ref.unwrap_or(DEFAULT_J_REF);
-    let pivot = match (p.static_margin, p.pivot_x_over_c) {
-        (Some(_), Some(_)) => {
-            return Err(Error::file(
-                path,
-                "[pitch]: give static_margin or pivot_x_over_c, not both",
-            ))
-        }
-        (Some(sm), None) => Some(PivotSpec::StaticMargin {
-            static_margin: sm,
-            j_ref,
-        }),
-        (None, Some(x)) => Some(PivotSpec::ChordFraction {
-            pivot_x_over_c: x,
-            j_ref,
-        }),
-        (None, None) => None,
-    };
+    let pivot = toml_pivot(path, &p)?;
     let op = f.operating.unwrap_or_default();
     let mass = match f.mass {
         Some(m) => Some(mass::parse_mass(path, text, m, &geometry)?),
@@ -711,4 +614,132 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
     };
     design.validate()?;
     Ok(design)
+}
+
+/// `[geometry]`'s diameter [m], from diameter_m or diameter_in (not both), if given.
+fn toml_diameter(path: &Path, g: &GeometrySection) -> Result<Option<f64>> {
+    let diameter = match (g.diameter_m, g.diameter_in) {
+        (Some(_), Some(_)) => {
+            return Err(Error::file(
+                path,
+                "geometry: give diameter_m or diameter_in, not both",
+            ))
+        }
+        (Some(d), None) => Some(d),
+        (None, Some(d)) => Some(d * 0.0254),
+        (None, None) => None,
+    };
+    if let Some(d) = diameter {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Error::file(
+                path,
+                format!("geometry: diameter {d} m must be positive"),
+            ));
+        }
+    }
+    Ok(diameter)
+}
+
+/// Stations from `geometry.file` (relative to the design file): UIUC (which needs a diameter) or
+/// QPROP (the design's airfoil, blade count and diameter replacing the file's where given).
+fn file_geometry(
+    path: &Path,
+    f: &DesignFile,
+    g: &GeometrySection,
+    file: &str,
+    diameter: Option<f64>,
+    airfoil: LinearAirfoil,
+) -> Result<Geometry> {
+    let gpath = path.parent().unwrap_or(Path::new(".")).join(file);
+    let gtext = files::read_text(&gpath)
+        .map_err(|e| Error::file(path, format!("geometry.file \"{file}\": {e}")))?;
+    let geometry = if files::looks_like_uiuc(&gtext) {
+        let d = diameter
+            .or_else(|| files::uiuc_diameter_from_name(&gpath))
+            .ok_or_else(|| {
+                Error::file(
+                    path,
+                    "geometry: a UIUC file needs diameter_m or diameter_in",
+                )
+            })?;
+        files::parse_uiuc(&gpath, &gtext, d, g.blades.unwrap_or(2), airfoil)?
+    } else {
+        let mut geo = files::parse_qprop(&gpath, &gtext)?;
+        if f.airfoil.is_some() || f.section.is_some() {
+            geo.airfoils = vec![airfoil; geo.r.len()];
+        }
+        if let Some(b) = g.blades {
+            geo.blades = b;
+        }
+        if let Some(d) = diameter {
+            geo = geo.modified(1.0, 0.0, 0.5 * d);
+        }
+        geo
+    };
+    Ok(geometry)
+}
+
+/// Inline stations as fractions of the tip radius: all three lists, equally long, r/R ≤ 1.
+fn inline_geometry(
+    path: &Path,
+    g: &GeometrySection,
+    diameter: Option<f64>,
+    airfoil: LinearAirfoil,
+) -> Result<Geometry> {
+    let (Some(r), Some(c), Some(b)) = (&g.r_over_r, &g.c_over_r, &g.beta_deg) else {
+        return Err(Error::file(
+            path,
+            "geometry: r_over_R, c_over_R and beta_deg must all be given",
+        ));
+    };
+    if r.len() != c.len() || r.len() != b.len() {
+        return Err(Error::file(path, format!(
+                "geometry: r_over_R ({}), c_over_R ({}) and beta_deg ({}) must have the same length",
+                r.len(), c.len(), b.len()
+            )));
+    }
+    let d = diameter.ok_or_else(|| {
+        Error::file(
+            path,
+            "geometry: inline stations need diameter_m or diameter_in",
+        )
+    })?;
+    let rt = 0.5 * d;
+    geometry::check_stations(r, c, b).map_err(|m| Error::file(path, format!("geometry: {m}")))?;
+    if *r.last().expect("checked") > 1.0 + 1e-9 {
+        return Err(Error::file(path, "geometry: r_over_R exceeds 1"));
+    }
+    Ok(Geometry {
+        name: String::new(),
+        blades: g.blades.unwrap_or(2),
+        tip_radius: rt,
+        r: r.iter().map(|x| x * rt).collect(),
+        chord: c.iter().map(|x| x * rt).collect(),
+        beta: b.iter().map(|x| x.to_radians()).collect(),
+        airfoils: vec![airfoil; r.len()],
+        polars: Vec::new(),
+    })
+}
+
+/// `[pitch]`'s pivot: a static margin or a chord fraction (not both), at its j_ref.
+fn toml_pivot(path: &Path, p: &PitchSection) -> Result<Option<PivotSpec>> {
+    let j_ref = p.j_ref.unwrap_or(DEFAULT_J_REF);
+    let pivot = match (p.static_margin, p.pivot_x_over_c) {
+        (Some(_), Some(_)) => {
+            return Err(Error::file(
+                path,
+                "[pitch]: give static_margin or pivot_x_over_c, not both",
+            ))
+        }
+        (Some(sm), None) => Some(PivotSpec::StaticMargin {
+            static_margin: sm,
+            j_ref,
+        }),
+        (None, Some(x)) => Some(PivotSpec::ChordFraction {
+            pivot_x_over_c: x,
+            j_ref,
+        }),
+        (None, None) => None,
+    };
+    Ok(pivot)
 }

@@ -259,186 +259,18 @@ pub fn load_aircraft(path: &Path) -> Result<Aircraft> {
 /// Parses the aircraft format (docs/mission.md); every message names the file, line and key.
 pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
     let f: AircraftFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
-    let bad = |key: &str, msg: String| {
-        let leaf = key.rsplit('.').next().unwrap_or(key);
-        Error::parse(path, key_line(text, leaf), format!("{key}: {msg}"))
-    };
-    let positive = |key: &str, x: f64| -> Result<f64> {
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
-        } else {
-            Err(bad(key, format!("{x} must be a positive number")))
-        }
-    };
+    let ck = Checker { path, text };
     let b = &f.aircraft;
-    positive("aircraft.mass_kg", b.mass_kg)?;
-    positive("aircraft.wing_area_m2", b.wing_area_m2)?;
-    positive("aircraft.aspect_ratio", b.aspect_ratio)?;
-    if !(b.oswald_e.is_finite() && b.oswald_e > 0.0 && b.oswald_e <= 1.0) {
-        return Err(bad(
-            "aircraft.oswald_e",
-            format!("{} must be within (0, 1]", b.oswald_e),
-        ));
-    }
-    for (key, x) in [
-        ("aircraft.cd0_wing", b.cd0_wing),
-        ("aircraft.cd0_extra", b.cd0_extra),
-    ] {
-        if !(x.is_finite() && x >= 0.0) {
-            return Err(bad(key, format!("{x} must be >= 0")));
-        }
-    }
-    if b.n_props == 0 {
-        return Err(bad(
-            "aircraft.n_props",
-            "must be at least 1 propeller".into(),
-        ));
-    }
-    if let Some(c) = b.cl_max {
-        positive("aircraft.cl_max", c)?;
-    }
-    let atm = f.atmosphere.unwrap_or_default();
-    let (mut fluid, altitude_m) = match (atm.rho, atm.altitude_m) {
-        (Some(_), Some(_)) => {
-            return Err(bad(
-                "atmosphere.altitude_m",
-                "give rho or altitude_m, not both".into(),
-            ))
-        }
-        (Some(rho), None) => (
-            Fluid {
-                rho: positive("atmosphere.rho", rho)?,
-                ..Fluid::default()
-            },
-            None,
-        ),
-        (None, Some(h)) => {
-            if !(h.is_finite() && (-500.0..=11_000.0).contains(&h)) {
-                return Err(bad(
-                    "atmosphere.altitude_m",
-                    format!("{h} must be within -500..11000 m (ISA troposphere)"),
-                ));
-            }
-            (isa_troposphere(h), Some(h))
-        }
-        (None, None) => (Fluid::default(), None),
-    };
-    if let Some(mu) = atm.mu {
-        fluid.mu = positive("atmosphere.mu", mu)?;
-    }
-    if let Some(a) = atm.speed_of_sound {
-        fluid.speed_of_sound = positive("atmosphere.speed_of_sound", a)?;
-    }
-    let max_speed = match f.speeds.max_speed.as_deref() {
-        None | Some("listed") => MaxSpeedMethod::Listed,
-        Some("bisect") => MaxSpeedMethod::Bisect,
-        Some(m) => {
-            return Err(bad(
-                "speeds.max_speed",
-                format!("'{m}' is not one of listed, bisect"),
-            ))
-        }
-    };
-    let mut speeds = match f.speeds.v_mps {
-        ListSpec::Text(t) => parse_list(&t).map_err(|m| bad("speeds.v_mps", m))?,
-        ListSpec::Values(v) => v,
-    };
-    if speeds.is_empty() {
-        return Err(bad(
-            "speeds.v_mps",
-            "no speeds: give at least one flight speed".into(),
-        ));
-    }
-    if let Some(u) = speeds.iter().find(|u| !(u.is_finite() && **u > 0.0)) {
-        return Err(bad(
-            "speeds.v_mps",
-            format!("{u}: flight speeds must be positive"),
-        ));
-    }
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
+    ck.body(b)?;
+    let (fluid, altitude_m) = ck.atmosphere(&f.atmosphere.unwrap_or_default())?;
+    let (speeds, max_speed) = ck.speeds(f.speeds)?;
     let legs_given = !f.legs.is_empty();
-    let mut legs = Vec::new();
-    for (i, l) in f.legs.iter().enumerate() {
-        let key = |k: &str| format!("legs[{i}].{k}");
-        let v = positive(&key("v_mps"), l.v_mps)?;
-        let time_s = match (l.time_s, l.distance_m) {
-            (Some(t), None) => positive(&key("time_s"), t)?,
-            (None, Some(d)) => positive(&key("distance_m"), d)? / v,
-            _ => {
-                return Err(bad(
-                    &key("time_s"),
-                    "give time_s or distance_m (one of them)".into(),
-                ))
-            }
-        };
-        let climb = l.climb_rate_mps.unwrap_or(0.0);
-        if !(climb.is_finite() && climb.abs() < v) {
-            return Err(bad(
-                &key("climb_rate_mps"),
-                format!("{climb} must be finite and smaller in size than v_mps"),
-            ));
-        }
-        let name = l.name.clone().unwrap_or_else(|| format!("leg{i}"));
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(bad(
-                &key("name"),
-                format!("'{name}' must be letters, digits and '_' (it names CSV columns)"),
-            ));
-        }
-        if legs.iter().any(|x: &Leg| x.name == name) {
-            return Err(bad(&key("name"), format!("'{name}' is used twice")));
-        }
-        legs.push(Leg {
-            name,
-            v_mps: v,
-            time_s,
-            climb_rate_mps: climb,
-        });
-    }
-    if !legs_given {
-        legs = speeds
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| Leg {
-                name: format!("speed{i}"),
-                v_mps: v,
-                time_s: DEFAULT_LEG_TIME_S,
-                climb_rate_mps: 0.0,
-            })
-            .collect();
-    }
-    let lim = &f.limits;
-    let opt_positive = |key: &str, x: Option<f64>| -> Result<f64> {
-        match x {
-            None => Ok(f64::INFINITY),
-            Some(x) => positive(key, x),
-        }
+    let legs = if legs_given {
+        ck.legs(&f.legs)?
+    } else {
+        default_legs(&speeds)
     };
-    let limits = Limits {
-        min_rpm: match lim.min_rpm {
-            None => DEFAULT_MIN_RPM,
-            Some(x) => positive("limits.min_rpm", x)?,
-        },
-        max_rpm: opt_positive("limits.max_rpm", lim.max_rpm)?,
-        max_tip_mach: opt_positive("limits.max_tip_mach", lim.max_tip_mach)?,
-        max_power_w: opt_positive("limits.max_power_w", lim.max_power_w)?,
-    };
-    if limits.max_rpm.is_infinite() && limits.max_tip_mach.is_infinite() {
-        return Err(bad(
-            "limits.max_rpm",
-            "give limits.max_rpm or limits.max_tip_mach (the rpm search needs an upper end)".into(),
-        ));
-    }
-    if limits.min_rpm >= limits.max_rpm {
-        return Err(bad(
-            "limits.min_rpm",
-            format!(
-                "{} must be below limits.max_rpm {}",
-                limits.min_rpm, limits.max_rpm
-            ),
-        ));
-    }
+    let limits = ck.limits(&f.limits)?;
     let name = f.name.unwrap_or_else(|| {
         path.file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -466,6 +298,221 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
         legs_given,
         limits,
     })
+}
+
+/// One leg per listed speed, [`DEFAULT_LEG_TIME_S`] each, level: a file without `[[legs]]`.
+fn default_legs(speeds: &[f64]) -> Vec<Leg> {
+    speeds
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| Leg {
+            name: format!("speed{i}"),
+            v_mps: v,
+            time_s: DEFAULT_LEG_TIME_S,
+            climb_rate_mps: 0.0,
+        })
+        .collect()
+}
+
+/// The checks of an aircraft file's values, each refusal naming the key and its line.
+struct Checker<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn bad(&self, key: &str, msg: String) -> Error {
+        let leaf = key.rsplit('.').next().unwrap_or(key);
+        Error::parse(
+            self.path,
+            key_line(self.text, leaf),
+            format!("{key}: {msg}"),
+        )
+    }
+
+    fn positive(&self, key: &str, x: f64) -> Result<f64> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.bad(key, format!("{x} must be a positive number")))
+        }
+    }
+
+    /// `[aircraft]`: mass, wing, drag polar and propeller count.
+    fn body(&self, b: &BodySection) -> Result<()> {
+        self.positive("aircraft.mass_kg", b.mass_kg)?;
+        self.positive("aircraft.wing_area_m2", b.wing_area_m2)?;
+        self.positive("aircraft.aspect_ratio", b.aspect_ratio)?;
+        if !(b.oswald_e.is_finite() && b.oswald_e > 0.0 && b.oswald_e <= 1.0) {
+            return Err(self.bad(
+                "aircraft.oswald_e",
+                format!("{} must be within (0, 1]", b.oswald_e),
+            ));
+        }
+        for (key, x) in [
+            ("aircraft.cd0_wing", b.cd0_wing),
+            ("aircraft.cd0_extra", b.cd0_extra),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(self.bad(key, format!("{x} must be >= 0")));
+            }
+        }
+        if b.n_props == 0 {
+            return Err(self.bad("aircraft.n_props", "must be at least 1 propeller".into()));
+        }
+        if let Some(c) = b.cl_max {
+            self.positive("aircraft.cl_max", c)?;
+        }
+        Ok(())
+    }
+
+    /// `[atmosphere]`: the air (rho, or an ISA altitude, and the overrides), and the altitude.
+    fn atmosphere(&self, atm: &AtmosphereSection) -> Result<(Fluid, Option<f64>)> {
+        let (mut fluid, altitude_m) = match (atm.rho, atm.altitude_m) {
+            (Some(_), Some(_)) => {
+                return Err(self.bad(
+                    "atmosphere.altitude_m",
+                    "give rho or altitude_m, not both".into(),
+                ))
+            }
+            (Some(rho), None) => (
+                Fluid {
+                    rho: self.positive("atmosphere.rho", rho)?,
+                    ..Fluid::default()
+                },
+                None,
+            ),
+            (None, Some(h)) => {
+                if !(h.is_finite() && (-500.0..=11_000.0).contains(&h)) {
+                    return Err(self.bad(
+                        "atmosphere.altitude_m",
+                        format!("{h} must be within -500..11000 m (ISA troposphere)"),
+                    ));
+                }
+                (isa_troposphere(h), Some(h))
+            }
+            (None, None) => (Fluid::default(), None),
+        };
+        if let Some(mu) = atm.mu {
+            fluid.mu = self.positive("atmosphere.mu", mu)?;
+        }
+        if let Some(a) = atm.speed_of_sound {
+            fluid.speed_of_sound = self.positive("atmosphere.speed_of_sound", a)?;
+        }
+        Ok((fluid, altitude_m))
+    }
+
+    /// `[speeds]`: the flight speeds, sorted without repeats, and the max-speed method.
+    fn speeds(&self, sp: SpeedsSection) -> Result<(Vec<f64>, MaxSpeedMethod)> {
+        let max_speed = match sp.max_speed.as_deref() {
+            None | Some("listed") => MaxSpeedMethod::Listed,
+            Some("bisect") => MaxSpeedMethod::Bisect,
+            Some(m) => {
+                return Err(self.bad(
+                    "speeds.max_speed",
+                    format!("'{m}' is not one of listed, bisect"),
+                ))
+            }
+        };
+        let mut speeds = match sp.v_mps {
+            ListSpec::Text(t) => parse_list(&t).map_err(|m| self.bad("speeds.v_mps", m))?,
+            ListSpec::Values(v) => v,
+        };
+        if speeds.is_empty() {
+            return Err(self.bad(
+                "speeds.v_mps",
+                "no speeds: give at least one flight speed".into(),
+            ));
+        }
+        if let Some(u) = speeds.iter().find(|u| !(u.is_finite() && **u > 0.0)) {
+            return Err(self.bad(
+                "speeds.v_mps",
+                format!("{u}: flight speeds must be positive"),
+            ));
+        }
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        Ok((speeds, max_speed))
+    }
+
+    /// `[[legs]]`: each leg's speed, duration (time or distance), climb rate and column name.
+    fn legs(&self, given: &[LegSection]) -> Result<Vec<Leg>> {
+        let mut legs: Vec<Leg> = Vec::new();
+        for (i, l) in given.iter().enumerate() {
+            let key = |k: &str| format!("legs[{i}].{k}");
+            let v = self.positive(&key("v_mps"), l.v_mps)?;
+            let time_s = match (l.time_s, l.distance_m) {
+                (Some(t), None) => self.positive(&key("time_s"), t)?,
+                (None, Some(d)) => self.positive(&key("distance_m"), d)? / v,
+                _ => {
+                    return Err(self.bad(
+                        &key("time_s"),
+                        "give time_s or distance_m (one of them)".into(),
+                    ))
+                }
+            };
+            let climb = l.climb_rate_mps.unwrap_or(0.0);
+            if !(climb.is_finite() && climb.abs() < v) {
+                return Err(self.bad(
+                    &key("climb_rate_mps"),
+                    format!("{climb} must be finite and smaller in size than v_mps"),
+                ));
+            }
+            let name = l.name.clone().unwrap_or_else(|| format!("leg{i}"));
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(self.bad(
+                    &key("name"),
+                    format!("'{name}' must be letters, digits and '_' (it names CSV columns)"),
+                ));
+            }
+            if legs.iter().any(|x| x.name == name) {
+                return Err(self.bad(&key("name"), format!("'{name}' is used twice")));
+            }
+            legs.push(Leg {
+                name,
+                v_mps: v,
+                time_s,
+                climb_rate_mps: climb,
+            });
+        }
+        Ok(legs)
+    }
+
+    /// `[limits]`: the rpm range (an upper end from max_rpm or max_tip_mach) and the power cap.
+    fn limits(&self, lim: &LimitsSection) -> Result<Limits> {
+        let opt_positive = |key: &str, x: Option<f64>| -> Result<f64> {
+            match x {
+                None => Ok(f64::INFINITY),
+                Some(x) => self.positive(key, x),
+            }
+        };
+        let limits = Limits {
+            min_rpm: match lim.min_rpm {
+                None => DEFAULT_MIN_RPM,
+                Some(x) => self.positive("limits.min_rpm", x)?,
+            },
+            max_rpm: opt_positive("limits.max_rpm", lim.max_rpm)?,
+            max_tip_mach: opt_positive("limits.max_tip_mach", lim.max_tip_mach)?,
+            max_power_w: opt_positive("limits.max_power_w", lim.max_power_w)?,
+        };
+        if limits.max_rpm.is_infinite() && limits.max_tip_mach.is_infinite() {
+            return Err(self.bad(
+                "limits.max_rpm",
+                "give limits.max_rpm or limits.max_tip_mach (the rpm search needs an upper end)"
+                    .into(),
+            ));
+        }
+        if limits.min_rpm >= limits.max_rpm {
+            return Err(self.bad(
+                "limits.min_rpm",
+                format!(
+                    "{} must be below limits.max_rpm {}",
+                    limits.min_rpm, limits.max_rpm
+                ),
+            ));
+        }
+        Ok(limits)
+    }
 }
 
 #[cfg(test)]

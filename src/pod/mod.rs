@@ -161,32 +161,8 @@ pub struct Prediction {
 
 /// Decomposes `snaps` and fits the surrogate. See the module documentation.
 pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
-    let m = snaps.configurations();
-    let n = snaps.points().len();
-    if m < 2 {
-        return Err(snaps.error(format!(
-            "{m} configuration: POD needs at least 2 (the covariance divides by m − 1)"
-        )));
-    }
-    match opts.modes {
-        ModeSelection::Count(0) => return Err(Error::invalid("--modes 0: keep at least one mode")),
-        ModeSelection::Count(k) if k > m => {
-            return Err(snaps.error(format!(
-                "{m} configurations, fewer than the {k} modes asked (--modes {k}): there are at most {} modes",
-                m.min(n)
-            )))
-        }
-        ModeSelection::Count(k) if k > n => {
-            return Err(snaps.error(format!(
-                "{n} points, fewer than the {k} modes asked (--modes {k}): there are at most {} modes",
-                m.min(n)
-            )))
-        }
-        ModeSelection::Energy(f) if !(f > 0.0 && f <= 1.0) => {
-            return Err(Error::invalid(format!("--energy {f}: must be a fraction in (0, 1]")))
-        }
-        _ => {}
-    }
+    let (m, n) = (snaps.configurations(), snaps.points().len());
+    check_options(snaps, opts)?;
     let mut last = std::time::Instant::now();
     let mut lap = move || {
         let now = std::time::Instant::now();
@@ -194,16 +170,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         last = now;
         dt
     };
-    let mean = opts.center.then(|| {
-        let mut mu = vec![0.0; n];
-        for i in 0..m {
-            for (a, v) in mu.iter_mut().zip(snaps.row(i)) {
-                *a += v;
-            }
-        }
-        mu.iter_mut().for_each(|a| *a /= m as f64);
-        mu
-    });
+    let mean = opts.center.then(|| mean_distribution(snaps));
     let centred: Option<Vec<f64>> = mean.as_ref().map(|mu| {
         snaps
             .values()
@@ -225,16 +192,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
             }
         )));
     }
-    let k = match opts.modes {
-        ModeSelection::Count(k) => k,
-        // The last cumulative is exactly 1, so any f ≤ 1 is reached.
-        ModeSelection::Energy(f) => spectrum
-            .cumulative
-            .iter()
-            .position(|&c| c >= f)
-            .map_or(m.min(n), |j| j + 1),
-    };
-    let basis = factored.truncate(k);
+    let basis = factored.truncate(mode_count(opts.modes, &spectrum, m.min(n)));
     let svd_s = lap();
     let reconstruction = basis::reconstruction_errors(values, n, &basis.modes, &basis.coefficients)
         .into_iter()
@@ -244,30 +202,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
 
     let surrogate = Surrogate::fit(snaps, &basis.coefficients, opts.surrogate)?;
     let surrogate_s = lap();
-    let candidates = surrogate.leave_one_out()?;
-    let loo = candidates
-        .par_iter()
-        .enumerate()
-        .map(|(i, cands)| {
-            let target = &values[i * n..(i + 1) * n];
-            let mut worst = ErrorNorms { rms: 0.0, max: 0.0 };
-            for c in cands {
-                let (rms, max) = basis::distribution_error(target, c, &basis.modes);
-                // NaN (no fit possible without this configuration) propagates.
-                worst.rms = if rms.is_nan() {
-                    rms
-                } else {
-                    worst.rms.max(rms)
-                };
-                worst.max = if max.is_nan() {
-                    max
-                } else {
-                    worst.max.max(max)
-                };
-            }
-            worst
-        })
-        .collect();
+    let loo = leave_one_out_errors(&surrogate, values, n, &basis.modes)?;
     let timings = PodTimings {
         svd_s,
         reconstruction_s,
@@ -301,6 +236,90 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         surrogate,
         timings,
     })
+}
+
+/// At least two configurations, and a mode selection the snapshots can give.
+fn check_options(snaps: &Snapshots, opts: &PodOptions) -> Result<()> {
+    let (m, n) = (snaps.configurations(), snaps.points().len());
+    if m < 2 {
+        return Err(snaps.error(format!(
+            "{m} configuration: POD needs at least 2 (the covariance divides by m − 1)"
+        )));
+    }
+    match opts.modes {
+        ModeSelection::Count(0) => Err(Error::invalid("--modes 0: keep at least one mode")),
+        ModeSelection::Count(k) if k > m => Err(snaps.error(format!(
+            "{m} configurations, fewer than the {k} modes asked (--modes {k}): there are at most {} modes",
+            m.min(n)
+        ))),
+        ModeSelection::Count(k) if k > n => Err(snaps.error(format!(
+            "{n} points, fewer than the {k} modes asked (--modes {k}): there are at most {} modes",
+            m.min(n)
+        ))),
+        ModeSelection::Energy(f) if !(f > 0.0 && f <= 1.0) => Err(Error::invalid(format!(
+            "--energy {f}: must be a fraction in (0, 1]"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The mean of the snapshot rows, point by point.
+fn mean_distribution(snaps: &Snapshots) -> Vec<f64> {
+    let m = snaps.configurations();
+    let mut mu = vec![0.0; snaps.points().len()];
+    for i in 0..m {
+        for (a, v) in mu.iter_mut().zip(snaps.row(i)) {
+            *a += v;
+        }
+    }
+    mu.iter_mut().for_each(|a| *a /= m as f64);
+    mu
+}
+
+/// Modes kept: the count asked, or the fewest reaching the energy fraction (at most `most`).
+fn mode_count(selection: ModeSelection, spectrum: &Spectrum, most: usize) -> usize {
+    match selection {
+        ModeSelection::Count(k) => k,
+        // The last cumulative is exactly 1, so any f ≤ 1 is reached.
+        ModeSelection::Energy(f) => spectrum
+            .cumulative
+            .iter()
+            .position(|&c| c >= f)
+            .map_or(most, |j| j + 1),
+    }
+}
+
+/// Each configuration's worst leave-one-out distribution error over the surrogate's candidate
+/// predictions without it; NaN (no fit possible without this configuration) propagates.
+fn leave_one_out_errors(
+    surrogate: &Surrogate,
+    values: &[f64],
+    n: usize,
+    modes: &[Vec<f64>],
+) -> Result<Vec<ErrorNorms>> {
+    let candidates = surrogate.leave_one_out()?;
+    Ok(candidates
+        .par_iter()
+        .enumerate()
+        .map(|(i, cands)| {
+            let target = &values[i * n..(i + 1) * n];
+            let mut worst = ErrorNorms { rms: 0.0, max: 0.0 };
+            for c in cands {
+                let (rms, max) = basis::distribution_error(target, c, modes);
+                worst.rms = if rms.is_nan() {
+                    rms
+                } else {
+                    worst.rms.max(rms)
+                };
+                worst.max = if max.is_nan() {
+                    max
+                } else {
+                    worst.max.max(max)
+                };
+            }
+            worst
+        })
+        .collect())
 }
 
 struct Spectrum {

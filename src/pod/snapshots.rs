@@ -249,17 +249,7 @@ fn show(text: &str) -> String {
 /// Reads header and rows. Which columns are numbers is decided on the first data row and held to in
 /// every later row, so a stray word in a numeric column is reported where it is, not skipped.
 fn read_table(path: &Path, params: &[String]) -> Result<Table> {
-    let mut seen_param = HashMap::new();
-    for p in params {
-        if seen_param.insert(p.as_str(), ()).is_some() {
-            return Err(Error::invalid(format!("--params: '{p}' is given twice")));
-        }
-    }
-    if params.is_empty() {
-        return Err(Error::invalid(
-            "--params: name at least one parameter column",
-        ));
-    }
+    check_param_names(params)?;
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut lines = Lines::new(std::io::BufReader::with_capacity(1 << 20, file), path);
     let Some((header_line, header)) = lines.next_record()? else {
@@ -269,48 +259,7 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
         ));
     };
     let header: Vec<String> = header.into_iter().map(|f| f.into_owned()).collect();
-    let mut index = HashMap::new();
-    for (c, name) in header.iter().enumerate() {
-        if name.is_empty() {
-            return Err(Error::parse(
-                path,
-                header_line,
-                format!("column {} has no name", c + 1),
-            ));
-        }
-        if let Some(first) = index.insert(name.as_str(), c) {
-            return Err(Error::parse(
-                path,
-                header_line,
-                format!(
-                    "column '{name}' appears twice (columns {} and {})",
-                    first + 1,
-                    c + 1
-                ),
-            ));
-        }
-    }
-    let mut param_cols = Vec::with_capacity(params.len());
-    for p in params {
-        match index.get(p.as_str()) {
-            Some(&c) => param_cols.push(c),
-            None => {
-                let shown: Vec<&str> = header.iter().take(8).map(String::as_str).collect();
-                let more = if header.len() > 8 {
-                    format!(", … ({} columns)", header.len())
-                } else {
-                    String::new()
-                };
-                return Err(Error::file(
-                    path,
-                    format!(
-                        "no column '{p}' for --params (the header has {}{more})",
-                        shown.join(", ")
-                    ),
-                ));
-            }
-        }
-    }
+    let param_cols = param_columns(path, header_line, &header, params)?;
     let n_cols = header.len();
     let mut numeric = vec![true; n_cols];
     let mut slot = vec![usize::MAX; n_cols];
@@ -339,33 +288,12 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
             // The first row decides which columns hold numbers.
             first_line = line;
             first_row = rec.iter().map(|f| f.to_string()).collect();
-            for (c, text) in first_row.iter().enumerate() {
-                match classify(text) {
-                    Cell::Number(_) => {
-                        slot[c] = width;
-                        width += 1;
-                    }
-                    Cell::NonFinite => {
-                        return Err(Error::parse(
-                            path,
-                            line,
-                            format!("column '{}': '{text}' is not a finite number", header[c]),
-                        ))
-                    }
-                    Cell::Text => numeric[c] = false,
-                }
-            }
-            if let Some(&c) = param_cols.iter().find(|&&c| !numeric[c]) {
-                return Err(Error::parse(
-                    path,
-                    line,
-                    format!(
-                        "column '{}' (a --params column): {} is not a number",
-                        header[c],
-                        show(&first_row[c])
-                    ),
-                ));
-            }
+            let kinds = ColumnKinds {
+                numeric: &mut numeric,
+                slot: &mut slot,
+                width: &mut width,
+            };
+            classify_first_row(path, line, &header, &first_row, &param_cols, kinds)?;
         }
         for (c, text) in rec.iter().enumerate() {
             let text: &str = text;
@@ -416,6 +344,127 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
         cells,
         lines: rows,
     })
+}
+
+/// The --params names: at least one, none twice.
+fn check_param_names(params: &[String]) -> Result<()> {
+    let mut seen_param = HashMap::new();
+    for p in params {
+        if seen_param.insert(p.as_str(), ()).is_some() {
+            return Err(Error::invalid(format!("--params: '{p}' is given twice")));
+        }
+    }
+    if params.is_empty() {
+        return Err(Error::invalid(
+            "--params: name at least one parameter column",
+        ));
+    }
+    Ok(())
+}
+
+/// The header's column of each --params name; every column named, none twice.
+fn param_columns(
+    path: &Path,
+    header_line: usize,
+    header: &[String],
+    params: &[String],
+) -> Result<Vec<usize>> {
+    let mut index = HashMap::new();
+    for (c, name) in header.iter().enumerate() {
+        if name.is_empty() {
+            return Err(Error::parse(
+                path,
+                header_line,
+                format!("column {} has no name", c + 1),
+            ));
+        }
+        if let Some(first) = index.insert(name.as_str(), c) {
+            return Err(Error::parse(
+                path,
+                header_line,
+                format!(
+                    "column '{name}' appears twice (columns {} and {})",
+                    first + 1,
+                    c + 1
+                ),
+            ));
+        }
+    }
+    let mut param_cols = Vec::with_capacity(params.len());
+    for p in params {
+        match index.get(p.as_str()) {
+            Some(&c) => param_cols.push(c),
+            None => {
+                let shown: Vec<&str> = header.iter().take(8).map(String::as_str).collect();
+                let more = if header.len() > 8 {
+                    format!(", … ({} columns)", header.len())
+                } else {
+                    String::new()
+                };
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "no column '{p}' for --params (the header has {}{more})",
+                        shown.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(param_cols)
+}
+
+/// Where the first row's classification goes: which columns hold numbers, each number column's
+/// slot in a row of values, and how many there are.
+struct ColumnKinds<'a> {
+    numeric: &'a mut [bool],
+    slot: &'a mut [usize],
+    width: &'a mut usize,
+}
+
+/// Classifies the columns by the first row (`line`): numbers get a slot, text columns are
+/// ignored, a non-finite number or a text --params column is refused.
+fn classify_first_row(
+    path: &Path,
+    line: usize,
+    header: &[String],
+    first_row: &[String],
+    param_cols: &[usize],
+    kinds: ColumnKinds,
+) -> Result<()> {
+    let ColumnKinds {
+        numeric,
+        slot,
+        width,
+    } = kinds;
+    for (c, text) in first_row.iter().enumerate() {
+        match classify(text) {
+            Cell::Number(_) => {
+                slot[c] = *width;
+                *width += 1;
+            }
+            Cell::NonFinite => {
+                return Err(Error::parse(
+                    path,
+                    line,
+                    format!("column '{}': '{text}' is not a finite number", header[c]),
+                ))
+            }
+            Cell::Text => numeric[c] = false,
+        }
+    }
+    if let Some(&c) = param_cols.iter().find(|&&c| !numeric[c]) {
+        return Err(Error::parse(
+            path,
+            line,
+            format!(
+                "column '{}' (a --params column): {} is not a number",
+                header[c],
+                show(&first_row[c])
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Lines of a CSV file, numbered as an editor numbers them: blank lines and lines starting with `#`

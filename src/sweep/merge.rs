@@ -98,8 +98,44 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     }
     let mut runs: Vec<ShardRun> = dirs.iter().map(|d| read_run(d)).collect::<Result<_>>()?;
     runs.sort_by_key(|r| r.range.0);
+    check_shards(&runs)?;
     let first = &runs[0];
-    for r in &runs {
+    let _folder = crate::outset::FileSet::begin(out, "--out", &crate::outset::SWEEP_FILES)?;
+    let names = join_point_files(&runs, out)?;
+    let objectives: Vec<Objective> = first
+        .objectives
+        .iter()
+        .map(|s| {
+            let (dir, col) = s.split_once(':').unwrap_or(("max", s));
+            Objective {
+                column: col.to_string(),
+                maximise: dir == "max",
+            }
+        })
+        .collect();
+    let (header, records) = read_design_records(&runs, &objectives)?;
+    write_ranked(out, &records, first.resolution, &header)?;
+    let run = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),
+        "inputs_sha256": first.inputs,
+        "designs_total": first.total,
+        "design_range": [0, first.total],
+        "objectives": first.objectives,
+        "rank_resolution": first.resolution,
+        "files": crate::outset::files_record(out, &super::recorded_files(names.len() > 2))?,
+    });
+    write_atomic(
+        &out.join("run.json"),
+        &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
+    )?;
+    Ok(records.len())
+}
+
+/// The shards (sorted by range) come from the same inputs and cover 0..total once each.
+fn check_shards(runs: &[ShardRun]) -> Result<()> {
+    let first = &runs[0];
+    for r in runs {
         if r.inputs != first.inputs
             || r.total != first.total
             || r.objectives != first.objectives
@@ -113,7 +149,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         }
     }
     let mut next = 0;
-    for r in &runs {
+    for r in runs {
         if r.range.0 < next {
             return Err(Error::invalid(format!(
                 "merge: designs {}..{} are repeated ({} overlaps an earlier shard): give every shard exactly once",
@@ -138,7 +174,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             first.total
         )));
     }
-    let _folder = crate::outset::FileSet::begin(out, "--out", &crate::outset::SWEEP_FILES)?;
+    Ok(())
+}
+
+/// Concatenates the shards' point files (and distributions, when every shard has them) into
+/// `out`, one header each; returns the files written, relative to `out`.
+fn join_point_files(runs: &[ShardRun], out: &Path) -> Result<Vec<String>> {
     let mut names: Vec<String> = vec!["points.csv".into(), "fixed_points.csv".into()];
     if runs.iter().all(|r| r.dir.join("distributions").is_dir()) {
         prepare_out_dir(&out.join("distributions"), "--out")?;
@@ -156,22 +197,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     for name in &names {
         let mut f = AtomicFile::create(&out.join(name))?;
         let mut header = None;
-        for r in &runs {
+        for r in runs {
             append_body(&r.dir.join(name), &mut header, &mut f)?;
         }
         f.commit()?;
     }
-    let objectives: Vec<Objective> = first
-        .objectives
-        .iter()
-        .map(|s| {
-            let (dir, col) = s.split_once(':').unwrap_or(("max", s));
-            Objective {
-                column: col.to_string(),
-                maximise: dir == "max",
-            }
-        })
-        .collect();
+    Ok(names)
+}
+
+/// Every shard's designs.csv rows as records to re-rank (their own pareto_rank and crowding
+/// dropped), with the header they all share.
+fn read_design_records(
+    runs: &[ShardRun],
+    objectives: &[Objective],
+) -> Result<(String, Vec<DesignRecord>)> {
     // The first shard's header says whether the space has a mass model; every shard must match it.
     let first_designs = runs[0].dir.join("designs.csv");
     let first_line = BufReader::new(
@@ -183,9 +222,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     .map_err(|e| Error::io(&first_designs, e))?
     .unwrap_or_default();
     let header = super::designs_header(first_line == super::designs_header(true));
-    let idx = objective_indexes(&header, &objectives)?;
-    let mut records: Vec<DesignRecord> = Vec::with_capacity(first.total);
-    for r in &runs {
+    let idx = objective_indexes(&header, objectives)?;
+    let mut records: Vec<DesignRecord> = Vec::with_capacity(runs[0].total);
+    for r in runs {
         let path = r.dir.join("designs.csv");
         let f = std::fs::File::open(&path).map_err(|e| Error::io(&path, e))?;
         for (i, line) in BufReader::new(f).lines().enumerate() {
@@ -214,20 +253,5 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             )?);
         }
     }
-    write_ranked(out, &records, first.resolution, &header)?;
-    let run = serde_json::json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),
-        "inputs_sha256": first.inputs,
-        "designs_total": first.total,
-        "design_range": [0, first.total],
-        "objectives": first.objectives,
-        "rank_resolution": first.resolution,
-        "files": crate::outset::files_record(out, &super::recorded_files(names.len() > 2))?,
-    });
-    write_atomic(
-        &out.join("run.json"),
-        &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
-    )?;
-    Ok(records.len())
+    Ok((header, records))
 }
