@@ -3,14 +3,14 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{choose_backend, Backend, BackendChoice, CpuBackend};
+use freepitch::batch::backend::{choose_backend, BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
+use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
-use freepitch::gpu::{GpuBackend, GpuContext};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
 use freepitch::outset::{FileSet, ANALYZE_FILES};
-use freepitch::physics::PivotSpec;
+use freepitch::physics::lanes::SimdKernel;
 use freepitch::simulate;
 use freepitch::sweep::merge::merge;
 use freepitch::sweep::space::load_space;
@@ -282,8 +282,8 @@ struct AnalyzeArgs {
     /// Section pitching moment about the a.c. (overrides the design).
     #[arg(long, allow_hyphen_values = true)]
     cm0: Option<f64>,
-    /// Static margin at --j-ref (overrides the design's pivot).
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "pivot")]
+    /// Static margin at --j-ref (overrides the design's pivot; not with --pivot).
+    #[arg(long, allow_hyphen_values = true)]
     static_margin: Option<f64>,
     /// Reference advance ratio of the static-margin weighting.
     #[arg(long, allow_hyphen_values = true)]
@@ -443,96 +443,41 @@ fn finite(flag: &str, x: f64) -> Result<f64, Error> {
     }
 }
 
+/// The design settings given as flags, applied by the library's one implementation (the Python
+/// package's too): the flags only parsed here.
 fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
-    if let Some(x) = a.cm0 {
-        d.cm0 = Some(finite("--cm0", x)?);
-    }
-    let current_j_ref = match d.pivot {
-        Some(PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. }) => {
-            j_ref
-        }
-        None => freepitch::design::DEFAULT_J_REF,
+    let stops_deg = match &a.stops {
+        Some(text) => Some(
+            text.split_once(':')
+                .and_then(|(l, h)| Some((l.trim().parse().ok()?, h.trim().parse().ok()?)))
+                .ok_or_else(|| {
+                    Error::invalid(format!(
+                        "--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40"
+                    ))
+                })?,
+        ),
+        None => None,
     };
-    let j_ref = match a.j_ref {
-        Some(j) if !(j.is_finite() && j > 0.0) => {
-            return Err(Error::invalid(format!("--j-ref {j}: must be positive")))
-        }
-        Some(j) => j,
-        None => current_j_ref,
+    let overrides = Overrides {
+        cm0: a.cm0,
+        static_margin: a.static_margin,
+        pivot_x_over_c: a.pivot,
+        j_ref: a.j_ref,
+        straight_chord_fraction: a.straight_line,
+        stops_deg,
+        panels: a.panels,
+        rpm: a.rpm,
+        chord_scale: None,
+        pitch_offset_deg: None,
     };
-    if let Some(sm) = a.static_margin {
-        if !(sm.is_finite() && sm > 0.0) {
-            return Err(Error::invalid(format!(
-                "--static-margin {sm}: must be > 0 (no stable trim otherwise)"
-            )));
-        }
-        d.pivot = Some(PivotSpec::StaticMargin {
-            static_margin: sm,
-            j_ref,
-        });
-    } else if let Some(p) = a.pivot {
-        d.pivot = Some(PivotSpec::ChordFraction {
-            pivot_x_over_c: finite("--pivot", p)?,
-            j_ref,
-        });
-    } else if a.j_ref.is_some() {
-        d.pivot = d.pivot.map(|p| match p {
-            PivotSpec::StaticMargin { static_margin, .. } => PivotSpec::StaticMargin {
-                static_margin,
-                j_ref,
-            },
-            PivotSpec::ChordFraction { pivot_x_over_c, .. } => PivotSpec::ChordFraction {
-                pivot_x_over_c,
-                j_ref,
-            },
-        });
-    }
-    if let Some(s) = a.straight_line {
-        if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
-            return Err(Error::invalid(format!(
-                "--straight-line {s}: must be a chord fraction in [0, 1]"
-            )));
-        }
-        d.straight_chord_fraction = s;
-    }
-    if let Some(text) = &a.stops {
-        let (lo, hi) = text
-            .split_once(':')
-            .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "--stops {text}: expected MIN:MAX in degrees, e.g. --stops=-30:40"
-                ))
-            })?;
-        if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
-            return Err(Error::invalid(format!(
-                "--stops {text}: the minimum must be below the maximum"
-            )));
-        }
-        d.stops_deg = (lo, hi);
-    }
-    if let Some(n) = a.panels {
-        if !(2..=2000).contains(&n) {
-            return Err(Error::invalid(format!(
-                "--panels {n}: must be within 2..2000"
-            )));
-        }
-        d.panels = n;
-    }
-    if let Some(rpm) = a.rpm {
-        freepitch::limits::RPM
-            .check("--rpm", rpm)
-            .map_err(Error::invalid)?;
-        d.rpm = Some(rpm);
-    }
-    d.validate()
+    overrides.apply_named(d, Names::Flags)
 }
 
 fn is_space(path: &std::path::Path) -> bool {
     path.to_string_lossy().ends_with(".space.toml")
 }
 
-fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
+fn run_analyze_space(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let mut space = load_space(&a.design)?;
     if a.no_mass {
         space.drop_mass();
@@ -552,7 +497,7 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
         .into());
     }
     let p = space.params(id);
-    let (pivot, pts) = solve_design(&space, &p);
+    let (pivot, pts) = solve_design(&space, &p, &cpu);
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let mass = space.base.mass.is_some();
     let mut text = points_header(mass) + "\n";
@@ -603,7 +548,7 @@ fn backend_choice(b: BackendArg) -> BackendChoice {
     }
 }
 
-fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
+fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let mut space = load_space(&a.space)?;
     if a.no_mass {
         space.drop_mass();
@@ -640,6 +585,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         .install(|| {
             choose_backend(
                 backend_choice(a.backend),
+                cpu,
                 &calibration,
                 &freepitch::gpu::open_backend,
             )
@@ -654,6 +600,7 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
         shard,
         resume: a.resume,
         distributions: a.distributions,
+        cpu,
     };
     let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
     // The figures are the report layer's, drawn from the finished files.
@@ -678,8 +625,8 @@ fn run_sweep_cmd(a: SweepArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
-    use freepitch::sweep::bench::{jobs, throughput};
+fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
+    use freepitch::sweep::bench::{run_bench, BenchRequest};
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
         return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
     }
@@ -694,123 +641,25 @@ fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting worker threads")?;
-    let (free, fixed) = (jobs(&space, false), jobs(&space, true));
-    let (trim_pps, trim_n, trim_s) = pool
-        .install(|| throughput(&CpuBackend, &free, a.seconds))
-        .map_err(|e| Error::invalid(e.to_string()))?;
-    let (fixed_pps, fixed_n, fixed_s) = pool
-        .install(|| throughput(&CpuBackend, &fixed, a.seconds))
-        .map_err(|e| Error::invalid(e.to_string()))?;
-    // The report is printed after bench.json is written: a reader that stops early (`| true`)
-    // must not cost the measurement.
-    let mut report = String::new();
-    macro_rules! report_line {
-        ($($arg:tt)*) => {{
-            use std::fmt::Write as _;
-            let _ = writeln!(report, $($arg)*);
-        }};
-    }
-    let tmp = std::env::temp_dir().join(format!("freepitch-bench-{}", std::process::id()));
-    let opts = SweepOptions {
-        out: tmp.clone(),
-        shard: None,
-        resume: false,
-        distributions: false,
+    let req = BenchRequest {
+        space: &space,
+        space_file: a.space.display().to_string(),
+        seconds: a.seconds,
+        cpu,
+        open_gpu: (!a.cpu_only).then_some(&freepitch::gpu::open_backend),
     };
-    let summary =
-        pool.install(|| run_sweep(&space, &opts, &CpuBackend, &freepitch::sweep::Silent))?;
-    let _ = std::fs::remove_dir_all(&tmp);
-    let threads = pool.current_num_threads();
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into());
-    report_line!(
-        "freepitch bench on {} ({} designs x {} J = {} trimmed points per pass)",
-        space.name,
-        space.len(),
-        space.j.len(),
-        space.len() * space.j.len()
-    );
-    report_line!(
-        "  CPU path ({threads} threads, {cpu}, {} kernel):",
-        freepitch::physics::lanes::kernel_name()
-    );
-    report_line!("    trimmed points/s (compute only): {trim_pps:>12.0}   ({trim_n} points in {trim_s:.2} s)");
-    report_line!("    fixed-pitch points/s (compute):  {fixed_pps:>12.0}   ({fixed_n} points in {fixed_s:.2} s)");
-    report_line!(
-        "    sweep end to end, trimmed points/s (with twins, metrics, ranking, CSVs): {:.0}",
-        summary.points as f64 / summary.wall_s
-    );
-    let gpu_json = if a.cpu_only {
-        report_line!("  GPU path: skipped (--cpu-only)");
-        serde_json::Value::Null
-    } else {
-        match GpuContext::new() {
-            Err(e) => {
-                report_line!("  GPU path: {e}");
-                serde_json::json!({"error": e})
-            }
-            Ok(context) => {
-                let gpu = GpuBackend { context };
-                gpu.solve(&free[..free.len().min(8)])
-                    .map_err(|e| Error::invalid(e.to_string()))?; // warm-up: pipeline, buffers
-                let before = gpu.context.timings();
-                let (g_pps, g_n, g_s) = throughput(&gpu, &free, a.seconds)
-                    .map_err(|e| Error::invalid(e.to_string()))?;
-                let after = gpu.context.timings();
-                let compute_pps =
-                    (after.points - before.points) as f64 / (after.compute_s - before.compute_s);
-                let label = if gpu.context.adapter.software {
-                    "  (software rasteriser: these are CPU timings, not GPU timings)"
-                } else {
-                    ""
-                };
-                report_line!("  GPU path ({}):{label}", gpu.describe());
-                report_line!("    trimmed points/s end to end (pack, upload, compute, readback): {g_pps:>12.0}   ({g_n} points in {g_s:.2} s)");
-                report_line!("    trimmed points/s of compute alone (submit to completion):     {compute_pps:>12.0}");
-                report_line!(
-                    "    ratio GPU end to end / CPU path: {:.2}x",
-                    g_pps / trim_pps
-                );
-                serde_json::json!({
-                    "adapter": gpu.context.adapter.name,
-                    "driver": gpu.context.adapter.driver,
-                    "wgpu_backend": gpu.context.adapter.backend,
-                    "device_type": gpu.context.adapter.device_type,
-                    "software_rasteriser": gpu.context.adapter.software,
-                    "trimmed_points_per_s": g_pps,
-                    "compute_only_trimmed_points_per_s": compute_pps,
-                    "upload_s": after.upload_s - before.upload_s,
-                    "compute_s": after.compute_s - before.compute_s,
-                    "readback_s": after.readback_s - before.readback_s,
-                })
-            }
-        }
-    };
-    let json = serde_json::json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "space": a.space.display().to_string(),
-        "cpu_model": cpu,
-        "threads": threads,
-        "simd_kernel": freepitch::physics::lanes::kernel_name(),
-        "cpu_trimmed_points_per_s": trim_pps,
-        "cpu_fixed_points_per_s": fixed_pps,
-        "sweep_end_to_end_trimmed_points_per_s": summary.points as f64 / summary.wall_s,
-        "gpu": gpu_json,
-    });
+    let bench = pool.install(|| run_bench(&req))?;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         prepare_out_dir(dir, "--out")?;
     }
     write_atomic(
         &a.out,
-        &(serde_json::to_string_pretty(&json).expect("json") + "\n"),
+        &(serde_json::to_string_pretty(&bench.json).expect("json") + "\n"),
     )?;
-    report_line!("  wrote {}", a.out.display());
+    // Printed after bench.json is written: a reader that stops early (`| true`) must not cost the
+    // measurement.
+    print!("{}", bench.text);
+    println!("  wrote {}", a.out.display());
     Ok(())
 }
 
@@ -836,9 +685,9 @@ fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     if is_space(&a.design) {
-        return run_analyze_space(a);
+        return run_analyze_space(a, cpu);
     }
     if a.design_id.is_some() {
         return Err(Error::invalid("--design-id needs a space file (*.space.toml)").into());
@@ -851,28 +700,7 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     let rpm = design
         .rpm
         .ok_or_else(|| Error::invalid("no rpm: give --rpm RPM (or operating.rpm in the design)"))?;
-    let axis = match (&a.j, &a.v) {
-        (Some(j), _) => {
-            SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?)
-        }
-        (None, Some(v)) => {
-            let vs = parse_list(v).map_err(|m| Error::invalid(format!("--v {v}: {m}")))?;
-            SpeedAxis::V(vs)
-        }
-        (None, None) => match (&design.j, &design.v_mps) {
-            (Some(j), _) => SpeedAxis::J(j.clone()),
-            (None, Some(v)) => SpeedAxis::V(v.clone()),
-            _ => {
-                return Err(Error::invalid("no operating points: give --j LIST or --v LIST").into())
-            }
-        },
-    };
-    let negative = match &axis {
-        SpeedAxis::J(v) | SpeedAxis::V(v) => v.iter().any(|x| *x < 0.0),
-    };
-    if negative {
-        return Err(Error::invalid("negative J or V: the blade-element model covers forward flight and static only (V >= 0)").into());
-    }
+    let axis = speed_axis(&a, &design)?;
     let req = AnalyzeRequest {
         rpm,
         axis,
@@ -895,11 +723,56 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let result = analyze(&design, &req)?;
     write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
+    write_analyze_figures(&a.out, &design, &req, &result, figure_j.as_deref())?;
+    if !a.quiet {
+        print!("{}", summary(&design, &req, &result));
+        println!("  wrote {}", a.out.join("points.csv").display());
+    }
+    Ok(())
+}
+
+/// The points of `analyze`: --j or --v, else the design's own list; none negative.
+fn speed_axis(a: &AnalyzeArgs, design: &Design) -> Result<SpeedAxis, Error> {
+    let axis = match (&a.j, &a.v) {
+        (Some(j), _) => {
+            SpeedAxis::J(parse_list(j).map_err(|m| Error::invalid(format!("--j {j}: {m}")))?)
+        }
+        (None, Some(v)) => {
+            let vs = parse_list(v).map_err(|m| Error::invalid(format!("--v {v}: {m}")))?;
+            SpeedAxis::V(vs)
+        }
+        (None, None) => match (&design.j, &design.v_mps) {
+            (Some(j), _) => SpeedAxis::J(j.clone()),
+            (None, Some(v)) => SpeedAxis::V(v.clone()),
+            _ => {
+                return Err(Error::invalid(
+                    "no operating points: give --j LIST or --v LIST",
+                ))
+            }
+        },
+    };
+    let negative = match &axis {
+        SpeedAxis::J(v) | SpeedAxis::V(v) => v.iter().any(|x| *x < 0.0),
+    };
+    if negative {
+        return Err(Error::invalid("negative J or V: the blade-element model covers forward flight and static only (V >= 0)"));
+    }
+    Ok(axis)
+}
+
+/// analyze.svg (a free run beside its fixed-pitch twin) and, with --sections, sections.svg.
+fn write_analyze_figures(
+    out: &std::path::Path,
+    design: &Design,
+    req: &AnalyzeRequest,
+    result: &freepitch::analyze::Analysis,
+    figure_j: Option<&[f64]>,
+) -> anyhow::Result<()> {
     // The figure: a free run is drawn beside its fixed-pitch twin (δβ = 0) on the same points.
     let fixed_twin = match req.hold {
         Hold::Fixed { .. } => None,
         Hold::Free { .. } => Some(analyze(
-            &design,
+            design,
             &AnalyzeRequest {
                 hold: Hold::TWIN,
                 sections: false,
@@ -921,22 +794,12 @@ fn run_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         &design.geometry.name
     };
     let svg = freepitch::plot::analyze_svg(title, free_pts, fixed_pts, stops)?;
-    write_atomic(&a.out.join("analyze.svg"), &svg)?;
+    write_atomic(&out.join("analyze.svg"), &svg)?;
     if req.sections {
         let tip = result.prepared.blade.tip_radius;
-        let at = figure_j;
-        let svg = freepitch::plot::sections_svg(
-            title,
-            &result.points,
-            &result.sections,
-            tip,
-            at.as_deref(),
-        )?;
-        write_atomic(&a.out.join("sections.svg"), &svg)?;
-    }
-    if !a.quiet {
-        print!("{}", summary(&design, &req, &result));
-        println!("  wrote {}", a.out.join("points.csv").display());
+        let svg =
+            freepitch::plot::sections_svg(title, &result.points, &result.sections, tip, figure_j)?;
+        write_atomic(&out.join("sections.svg"), &svg)?;
     }
     Ok(())
 }
@@ -1056,20 +919,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // A diagnostic switch (README, "Eight sections at a time"): the portable kernel on any CPU.
-    match std::env::var("FREEPITCH_SIMD").as_deref() {
-        Err(_) | Ok("auto") => {}
-        Ok("portable") => freepitch::physics::lanes::use_portable_kernel(true),
-        Ok(other) => {
-            eprintln!("error: FREEPITCH_SIMD={other:?}: expected \"auto\" or \"portable\"");
-            return ExitCode::from(2);
-        }
-    }
+    // A diagnostic switch (README, "Eight sections at a time"): the portable kernel on any CPU,
+    // handed to the CPU path of the commands that run the batched solve.
+    let simd = match std::env::var("FREEPITCH_SIMD").as_deref() {
+        Err(_) => SimdKernel::Auto,
+        Ok(text) => match SimdKernel::parse(text) {
+            Some(k) => k,
+            None => {
+                eprintln!("error: FREEPITCH_SIMD={text:?}: expected \"auto\" or \"portable\"");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let cpu = CpuBackend { simd };
     let result = match cli.command {
-        Command::Analyze(a) => run_analyze(a),
-        Command::Sweep(a) => run_sweep_cmd(a),
+        Command::Analyze(a) => run_analyze(a, cpu),
+        Command::Sweep(a) => run_sweep_cmd(a, cpu),
         Command::Merge(a) => run_merge(a),
-        Command::Bench(a) => run_bench(a),
+        Command::Bench(a) => run_bench(a, cpu),
         Command::Simulate(a) => run_simulate(a),
         Command::Pod(a) => run_pod(a),
         Command::Report(a) => run_report(a),
