@@ -555,7 +555,7 @@ fn run_analyze_space(a: AnalyzeArgs) -> anyhow::Result<()> {
     let (pivot, pts) = solve_design(&space, &p);
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let mass = space.base.mass.is_some();
-    let mut text = points_header(mass) + "\n";
+    let mut text = points_header(space.param_set()) + "\n";
     design_point_rows(&p, &pivot, &pts, mass, &mut text);
     write_atomic(&a.out.join("points.csv"), &text)?;
     if !a.quiet {

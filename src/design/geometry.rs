@@ -131,15 +131,34 @@ impl Geometry {
         self.beta.iter_mut().for_each(|b| *b += pitch_offset);
     }
 
+    /// Width [m] of each of `n` equal panels between the first and last station.
+    fn panel_width(&self, n: usize) -> f64 {
+        let r1 = *self.r.last().expect("stations checked non-empty");
+        (r1 - self.r[0]) / n as f64
+    }
+
+    /// Radius [m] of panel `i`'s midpoint of `n` (the midpoint rule of [`Geometry::blade`]).
+    fn panel_midpoint(&self, n: usize, i: usize) -> f64 {
+        self.r[0] + self.panel_width(n) * (i as f64 + 0.5)
+    }
+
+    /// The chord [m] and radius [m] at the midpoint of each of `n` panels, as [`Geometry::blade`]
+    /// makes them.
+    pub fn panel_chords(&self, n: usize) -> Vec<(f64, f64)> {
+        let chord = Spline::zero_third(&self.r, &self.chord);
+        (0..n)
+            .map(|i| self.panel_midpoint(n, i))
+            .map(|r| (chord.eval(r), r))
+            .collect()
+    }
+
     /// QPROP's discretisation: `n` equal panels between the first and last station, midpoint rule,
     /// chord, β and airfoil constants from cubic splines through the stations (zero third derivative at
     /// the ends, as QPROP), or the stations' polars blended in r. The pivot arms are
     /// zero until [`crate::physics::pivot::place_pivot`] sets them. `cm0` (if given) replaces the
     /// stations' CM0 (linear model) or is added to the tables' cm.
     pub fn blade(&self, n: usize, cm0: Option<f64>) -> Blade<Airfoil> {
-        let r0 = self.r[0];
-        let r1 = *self.r.last().expect("stations checked non-empty");
-        let dr = (r1 - r0) / n as f64;
+        let dr = self.panel_width(n);
         let chord = Spline::zero_third(&self.r, &self.chord);
         let beta = Spline::zero_third(&self.r, &self.beta);
         let uniform_airfoil = self.airfoils.windows(2).all(|w| w[0] == w[1]);
@@ -155,7 +174,7 @@ impl Geometry {
         let mut panels = Vec::with_capacity(n);
         let mut airfoils = Vec::with_capacity(n);
         for i in 0..n {
-            let r = r0 + dr * (i as f64 + 0.5);
+            let r = self.panel_midpoint(n, i);
             panels.push(Panel {
                 r,
                 dr,

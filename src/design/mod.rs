@@ -8,6 +8,7 @@ pub mod overrides;
 pub mod params;
 pub mod polars;
 pub mod sections;
+pub mod shape;
 pub mod spline;
 
 use crate::error::{Error, Result};

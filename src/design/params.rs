@@ -7,6 +7,7 @@
 //! with the next `grid_rank`, so existing design ids and column orders do not move).
 
 use super::mass::SectionMassSpec;
+use super::shape;
 use super::{Design, DEFAULT_J_REF};
 use crate::list::tidy;
 use crate::physics::mass::{Counterweight, PivotFriction};
@@ -49,10 +50,26 @@ pub enum Param {
     CounterweightAngle,
     /// Pivot friction coefficient.
     FrictionCoefficient,
+    /// Chord multiplier at r/R 0.25 (`design::shape`; held over the hub).
+    ChordCp1,
+    /// Chord multiplier at r/R 0.5.
+    ChordCp2,
+    /// Chord multiplier at r/R 0.75.
+    ChordCp3,
+    /// Chord multiplier at the tip.
+    ChordCp4,
+    /// Twist offset at r/R 0.25 [deg] (held over the hub).
+    TwistCp1,
+    /// Twist offset at r/R 0.5 [deg].
+    TwistCp2,
+    /// Twist offset at r/R 0.75 [deg].
+    TwistCp3,
+    /// Twist offset at the tip [deg].
+    TwistCp4,
 }
 
 /// Number of parameters (entries of [`PARAMS`]).
-pub const PARAM_COUNT: usize = 17;
+pub const PARAM_COUNT: usize = 25;
 
 /// What a CSV column of a parameter holds.
 #[derive(Clone, Copy, Debug)]
@@ -143,6 +160,9 @@ fn counterweight_mut(d: &mut Design) -> Option<&mut Counterweight> {
 fn friction_mut(d: &mut Design) -> Option<&mut PivotFriction> {
     d.mass.as_mut()?.friction.as_mut()
 }
+
+const MULTIPLIER_RULE: &str = "must be a finite chord multiplier > 0";
+const TWIST_RULE: &str = "must be within -20..20 deg (design::shape::TWIST_LIMIT_DEG)";
 
 /// The parameter table, in CSV column order (entry k is `Param` k).
 pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
@@ -474,12 +494,195 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         written: Written::Value,
         needs_mass: true,
     },
+    ParamSpec {
+        param: Param::ChordCp1,
+        key: "chord_cp1",
+        alias: None,
+        column: "chord_cp1",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 16,
+        discrete: false,
+        group: None,
+        base: |_| Some(1.0),
+        check: (shape::multiplier_ok, MULTIPLIER_RULE),
+        apply: |d, x| shape::apply_chord(&mut d.geometry, 0, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::ChordCp2,
+        key: "chord_cp2",
+        alias: None,
+        column: "chord_cp2",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 17,
+        discrete: false,
+        group: None,
+        base: |_| Some(1.0),
+        check: (shape::multiplier_ok, MULTIPLIER_RULE),
+        apply: |d, x| shape::apply_chord(&mut d.geometry, 1, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::ChordCp3,
+        key: "chord_cp3",
+        alias: None,
+        column: "chord_cp3",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 18,
+        discrete: false,
+        group: None,
+        base: |_| Some(1.0),
+        check: (shape::multiplier_ok, MULTIPLIER_RULE),
+        apply: |d, x| shape::apply_chord(&mut d.geometry, 2, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::ChordCp4,
+        key: "chord_cp4",
+        alias: None,
+        column: "chord_cp4",
+        unit: "",
+        changes_geometry: true,
+        grid_rank: 19,
+        discrete: false,
+        group: None,
+        base: |_| Some(1.0),
+        check: (shape::multiplier_ok, MULTIPLIER_RULE),
+        apply: |d, x| shape::apply_chord(&mut d.geometry, 3, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::TwistCp1,
+        key: "twist_cp1_deg",
+        alias: None,
+        column: "twist_cp1_deg",
+        unit: "deg",
+        changes_geometry: true,
+        grid_rank: 20,
+        discrete: false,
+        group: None,
+        base: |_| Some(0.0),
+        check: (shape::twist_ok, TWIST_RULE),
+        apply: |d, x| shape::apply_twist(&mut d.geometry, 0, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::TwistCp2,
+        key: "twist_cp2_deg",
+        alias: None,
+        column: "twist_cp2_deg",
+        unit: "deg",
+        changes_geometry: true,
+        grid_rank: 21,
+        discrete: false,
+        group: None,
+        base: |_| Some(0.0),
+        check: (shape::twist_ok, TWIST_RULE),
+        apply: |d, x| shape::apply_twist(&mut d.geometry, 1, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::TwistCp3,
+        key: "twist_cp3_deg",
+        alias: None,
+        column: "twist_cp3_deg",
+        unit: "deg",
+        changes_geometry: true,
+        grid_rank: 22,
+        discrete: false,
+        group: None,
+        base: |_| Some(0.0),
+        check: (shape::twist_ok, TWIST_RULE),
+        apply: |d, x| shape::apply_twist(&mut d.geometry, 2, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
+    ParamSpec {
+        param: Param::TwistCp4,
+        key: "twist_cp4_deg",
+        alias: None,
+        column: "twist_cp4_deg",
+        unit: "deg",
+        changes_geometry: true,
+        grid_rank: 23,
+        discrete: false,
+        group: None,
+        base: |_| Some(0.0),
+        check: (shape::twist_ok, TWIST_RULE),
+        apply: |d, x| shape::apply_twist(&mut d.geometry, 3, x),
+        written: Written::Value,
+        needs_mass: false,
+    },
 ];
+
+impl ParamSpec {
+    /// A parameter with an axis and a column only where its space uses it (the mass and the shape
+    /// parameters): the designs of such a space have its value, the others none.
+    pub fn optional(&self) -> bool {
+        self.needs_mass || self.param.is_shape()
+    }
+}
 
 impl Param {
     /// The table row of this parameter.
     pub fn spec(self) -> &'static ParamSpec {
         &PARAMS[self as usize]
+    }
+
+    /// A blade-shape parameter (`design::shape`): an axis and a column only in a space that gives a
+    /// shape axis (spaces without one keep their columns).
+    pub fn is_shape(self) -> bool {
+        use Param::*;
+        matches!(
+            self,
+            ChordCp1 | ChordCp2 | ChordCp3 | ChordCp4 | TwistCp1 | TwistCp2 | TwistCp3 | TwistCp4
+        )
+    }
+}
+
+/// Which optional parameters have columns: the mass parameters (designs with a `[mass]` table) and
+/// the shape parameters (a space with a shape axis).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ParamSet {
+    /// The mass parameters.
+    pub mass: bool,
+    /// The shape parameters.
+    pub shape: bool,
+}
+
+impl ParamSet {
+    /// Every set (a merge finds its shards' among them by their header).
+    pub const ALL: [ParamSet; 4] = [
+        ParamSet {
+            mass: false,
+            shape: false,
+        },
+        ParamSet {
+            mass: true,
+            shape: false,
+        },
+        ParamSet {
+            mass: false,
+            shape: true,
+        },
+        ParamSet {
+            mass: true,
+            shape: true,
+        },
+    ];
+
+    /// Whether parameter `s` has a column.
+    pub fn has(self, s: &ParamSpec) -> bool {
+        (self.mass || !s.needs_mass) && (self.shape || !s.param.is_shape())
     }
 }
 
@@ -523,13 +726,13 @@ impl ParamValues {
     }
 }
 
-/// The parameter columns, comma-separated, of every parameter (`geometry_only`: of those that
-/// change the geometry; `mass`: with the mass parameters), in table order.
-pub fn columns(geometry_only: bool, mass: bool) -> String {
+/// The parameter columns, comma-separated, of every parameter of `set` (`geometry_only`: of those
+/// that change the geometry), in table order.
+pub fn columns(geometry_only: bool, set: ParamSet) -> String {
     PARAMS
         .iter()
         .filter(|s| s.changes_geometry || !geometry_only)
-        .filter(|s| mass || !s.needs_mass)
+        .filter(|s| set.has(s))
         .map(|s| s.column)
         .collect::<Vec<_>>()
         .join(",")
@@ -556,34 +759,66 @@ mod tests {
                 }
             }
         }
-        // Geometry parameters vary slowest, so the designs of one geometry are contiguous.
-        let geometry_max = PARAMS
+        // The space reader puts the geometry axes first (the designs of one geometry contiguous),
+        // then sorts by rank; before the shape parameters every geometry rank was below every other,
+        // so that order is the plain rank order of the spaces written then (their ids do not move).
+        let old = |s: &&ParamSpec| !s.param.is_shape();
+        let rank = |geometry: bool| {
+            let of = move |s: &&ParamSpec| s.changes_geometry == geometry;
+            PARAMS.iter().filter(old).filter(of).map(|s| s.grid_rank)
+        };
+        assert!(rank(true).max() < rank(false).min());
+        // The shape parameters come after the others in the table and in rank.
+        let first_shape = PARAMS.iter().position(|s| s.param.is_shape());
+        assert_eq!(first_shape, Some(Param::ChordCp1 as usize));
+        assert!(PARAMS[Param::ChordCp1 as usize..]
             .iter()
-            .filter(|s| s.changes_geometry)
-            .map(|s| s.grid_rank)
-            .max();
-        let other_min = PARAMS
+            .all(|s| s.param.is_shape()));
+        let old_max = PARAMS.iter().filter(old).map(|s| s.grid_rank).max();
+        assert!(PARAMS
             .iter()
-            .filter(|s| !s.changes_geometry)
-            .map(|s| s.grid_rank)
-            .min();
-        assert!(geometry_max < other_min);
+            .filter(|s| s.param.is_shape())
+            .all(|s| Some(s.grid_rank) > old_max));
+    }
+
+    #[test]
+    fn twist_rule_states_the_limit() {
+        let limit = format!("{}", super::shape::TWIST_LIMIT_DEG);
+        assert!(
+            TWIST_RULE.contains(&format!("-{limit}..{limit} deg")),
+            "{TWIST_RULE}"
+        );
     }
 
     #[test]
     fn columns_are_the_shipped_headers() {
+        let set = |mass, shape| ParamSet { mass, shape };
         assert_eq!(
-            columns(true, true),
+            columns(true, set(true, false)),
             "diameter_m,blades,chord_scale,pitch_offset_deg"
         );
         assert_eq!(
-            columns(false, false),
+            columns(false, set(false, false)),
             "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg"
         );
         // issue 15's mass columns, after the others, only with a `[mass]` table.
         assert_eq!(
-            columns(false, true),
+            columns(false, set(true, false)),
             "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg,density_kgm3,thickness_ratio,counterweight_kg,counterweight_arm_m,counterweight_angle_deg,friction_coefficient"
+        );
+        // issue 18's shape columns, last, only in a space with a shape axis.
+        const SHAPE: &str = "chord_cp1,chord_cp2,chord_cp3,chord_cp4,twist_cp1_deg,twist_cp2_deg,twist_cp3_deg,twist_cp4_deg";
+        assert_eq!(
+            columns(true, set(false, true)),
+            format!("diameter_m,blades,chord_scale,pitch_offset_deg,{SHAPE}")
+        );
+        assert_eq!(
+            columns(false, set(false, true)),
+            format!("{},{SHAPE}", columns(false, set(false, false)))
+        );
+        assert_eq!(
+            columns(false, set(true, true)),
+            format!("{},{SHAPE}", columns(false, set(true, false)))
         );
     }
 }

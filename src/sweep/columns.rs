@@ -66,23 +66,28 @@ pub fn varying_axes(space: &Space) -> Vec<Param> {
 }
 
 /// The parameter columns shared by `points.csv` and `designs.csv`: the ids, then every parameter
-/// (the mass parameters only when `mass`: the designs have a `[mass]` table).
-pub fn param_columns(mass: bool) -> String {
-    format!("design_id,geometry_id,{}", params::columns(false, mass))
+/// of `set` (the mass parameters when the designs have a `[mass]` table, the shape parameters when
+/// the space has a shape axis).
+pub fn param_columns(set: ParamSet) -> String {
+    format!("design_id,geometry_id,{}", params::columns(false, set))
 }
 
-/// Geometry columns of `fixed_points.csv`: the geometry id, then the geometry parameters.
-pub fn geometry_columns() -> String {
-    format!("geometry_id,{}", params::columns(true, false))
+/// Geometry columns of `fixed_points.csv`: the geometry id, then the geometry parameters of `set`.
+pub fn geometry_columns(set: ParamSet) -> String {
+    format!("geometry_id,{}", params::columns(true, set))
 }
 
-/// Appends the [`param_columns`] fields of a design to `out` (a mass parameter when the design has
-/// it: its space has a mass model).
+/// Whether design `p` has a column for `s`: an optional parameter (mass, shape) when it has its
+/// value (its space uses it).
+fn has_column(p: &DesignParams, s: &params::ParamSpec) -> bool {
+    !s.optional() || p.values.get(s.param).is_some()
+}
+
+/// Appends the [`param_columns`] fields of a design to `out`.
 pub(super) fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &mut String) {
     use std::fmt::Write;
     write!(out, "{},{}", p.design_id, p.geometry_id).expect("writing into a String does not fail");
-    let used = |s: &&params::ParamSpec| !s.needs_mass || p.values.get(s.param).is_some();
-    for spec in params::PARAMS.iter().filter(used) {
+    for spec in params::PARAMS.iter().filter(|s| has_column(p, s)) {
         out.push(',');
         push_f64(out, p.values.written(spec, pivot));
     }
@@ -92,7 +97,8 @@ pub(super) fn push_param_fields(p: &DesignParams, pivot: &PivotGeometry, out: &m
 pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
     use std::fmt::Write;
     write!(out, "{}", p.geometry_id).expect("writing into a String does not fail");
-    for spec in params::PARAMS.iter().filter(|s| s.changes_geometry) {
+    let columns = |s: &&params::ParamSpec| s.changes_geometry && has_column(p, s);
+    for spec in params::PARAMS.iter().filter(columns) {
         out.push(',');
         push_f64(out, p.values.value(spec.param));
     }
@@ -102,27 +108,28 @@ pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
 /// [deg] (hysteresis: a blade that does not return).
 pub const BAND_METRIC: &str = "band_width_max_deg";
 
-/// Header of `designs.csv` (with the mass parameters and [`BAND_METRIC`] when `mass`).
-pub fn designs_header(mass: bool) -> String {
-    let mut h = vec![param_columns(mass), "pivot_x_m,mean_chord_m,rpm".into()];
+/// Header of `designs.csv`: the parameters of `set` (and [`BAND_METRIC`] with the mass ones).
+pub fn designs_header(set: ParamSet) -> String {
+    let mut h = vec![param_columns(set), "pivot_x_m,mean_chord_m,rpm".into()];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
-    if mass {
+    if set.mass {
         h.push(BAND_METRIC.into());
     }
     h.push("pareto_rank,crowding".into());
     h.join(",")
 }
 
-/// Header of `points.csv` (with the mass columns when the space's designs have a `[mass]` table).
-pub fn points_header(mass: bool) -> String {
-    format!("{},{}", param_columns(mass), point_columns(mass))
+/// Header of `points.csv`: the parameters of `set` (and the mass point columns with the mass ones).
+pub fn points_header(set: ParamSet) -> String {
+    format!("{},{}", param_columns(set), point_columns(set.mass))
 }
 
-/// Header of `fixed_points.csv` (with the mass point columns when `mass`).
-pub fn fixed_points_header(mass: bool) -> String {
-    format!("{},{}", geometry_columns(), point_columns(mass))
+/// Header of `fixed_points.csv`: the geometry parameters of `set` (and the mass point columns with
+/// the mass ones).
+pub fn fixed_points_header(set: ParamSet) -> String {
+    format!("{},{}", geometry_columns(set), point_columns(set.mass))
 }
 
 /// The widest friction dead band over a design's valid points [deg] (0 without friction).

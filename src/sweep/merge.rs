@@ -172,7 +172,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             }
         })
         .collect();
-    // The first shard's header says whether the space has a mass model; every shard must match it.
+    // The first shard's header says which optional parameters (mass, shape) the space has; every
+    // shard must match it.
     let first_designs = runs[0].dir.join("designs.csv");
     let first_line = BufReader::new(
         std::fs::File::open(&first_designs).map_err(|e| Error::io(&first_designs, e))?,
@@ -182,7 +183,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     .transpose()
     .map_err(|e| Error::io(&first_designs, e))?
     .unwrap_or_default();
-    let header = super::designs_header(first_line == super::designs_header(true));
+    let header = (crate::design::params::ParamSet::ALL.iter())
+        .map(|&set| super::designs_header(set))
+        .find(|h| *h == first_line)
+        .unwrap_or_else(|| super::designs_header(crate::design::params::ParamSet::default()));
     let idx = objective_indexes(&header, &objectives)?;
     let mut records: Vec<DesignRecord> = Vec::with_capacity(first.total);
     for r in &runs {

@@ -31,7 +31,7 @@ use crate::analyze::{point_columns, push_point_row};
 /// The backends live in the batch layer; this path is kept for callers written before it.
 pub use crate::batch::backend;
 use crate::batch::{Hold, OperatingPoint, PointResult};
-use crate::design::params::{self, Param};
+use crate::design::params::{self, Param, ParamSet};
 use crate::error::{Error, Result};
 use crate::metrics::{metrics, Metrics, METRIC_NAMES};
 use crate::output::{fmt_f64, prepare_out_dir, push_f64, write_atomic};

@@ -249,8 +249,8 @@ pub(super) fn open_outputs(
         ));
     }
     if first_chunk == 0 {
-        points.write(&(points_header(space.has_mass()) + "\n"))?;
-        fixed.write(&(fixed_points_header(space.has_mass()) + "\n"))?;
+        points.write(&(points_header(space.param_set()) + "\n"))?;
+        fixed.write(&(fixed_points_header(space.param_set()) + "\n"))?;
     }
     let mut records = Vec::with_capacity(end - start);
     if first_chunk > 0 {

@@ -21,7 +21,7 @@ pub fn run_sweep(
         .preferred_chunk_designs()
         .unwrap_or(space.chunk_designs)
         .max(1);
-    let header = designs_header(space.has_mass());
+    let header = designs_header(space.param_set());
     let idx = objective_indexes(&header, &space.objectives)?;
     let opened = open_outputs(space, opts, range, chunk, &idx)?;
     let first_chunk = opened.first_chunk;

@@ -1,7 +1,7 @@
 //! Design spaces (`*.space.toml`): a base design, axes, a grid or a seeded Latin-hypercube sample,
 //! the operating grid, and the ranking objectives. See the README for the schema.
 
-use crate::design::params::{Param, ParamSpec, ParamValues, PARAMS};
+use crate::design::params::{Param, ParamSet, ParamSpec, ParamValues, PARAMS};
 use crate::design::{self, files, line_of_offset, toml_error, Design};
 use crate::error::{Error, Result};
 use crate::list::parse_list;
@@ -211,6 +211,19 @@ impl Space {
     /// True when the designs have a mass model (the mass columns and axes).
     pub fn has_mass(&self) -> bool {
         self.base.mass.is_some()
+    }
+
+    /// True when the space has the shape axes (`design::shape`; the shape columns).
+    pub fn has_shape(&self) -> bool {
+        self.axes.iter().any(|a| a.param.is_shape())
+    }
+
+    /// The optional parameters the space's columns carry.
+    pub fn param_set(&self) -> ParamSet {
+        ParamSet {
+            mass: self.has_mass(),
+            shape: self.has_shape(),
+        }
     }
 
     /// Number of designs.
@@ -608,7 +621,31 @@ fn check_bounds(space: &Space) -> std::result::Result<(), String> {
         let j_max = space.j.last().copied().unwrap_or(0.0);
         d.check_v(&[j_max * nd]).map_err(at)?;
     }
+    if space.has_shape() {
+        check_shapes(space)?;
+    }
     Ok(())
+}
+
+/// Every design of a space with shape axes checked on its own (`design::shape::check`): a shape's
+/// chord and β along the blade do not grow with its control values, so the two extreme designs do
+/// not bound them. The lowest failing design id is named, with its shape values.
+fn check_shapes(space: &Space) -> std::result::Result<(), String> {
+    use rayon::prelude::*;
+    let failed = (0..space.len()).into_par_iter().find_map_first(|id| {
+        let p = space.params(id);
+        crate::design::shape::check(&space.design(&p))
+            .err()
+            .map(|m| (id, m))
+    });
+    let Some((id, m)) = failed else {
+        return Ok(());
+    };
+    let p = space.params(id);
+    let values: Vec<String> = (PARAMS.iter().filter(|s| s.param.is_shape()))
+        .map(|s| format!("{} {}", s.key, p.values.value(s.param)))
+        .collect();
+    Err(format!("axes: design {id} ({}): {m}", values.join(", ")))
 }
 
 /// The space file's `[axes]` as one axis per parameter the space uses, in grid order: each
@@ -698,7 +735,15 @@ fn read_axes(
             },
         ));
     }
-    axes.sort_by_key(|(rank, _)| *rank);
+    // A space without a shape key has no shape axes (nor columns): all of them with one.
+    if !PARAMS
+        .iter()
+        .any(|s| s.param.is_shape() && given.contains_key(s.key))
+    {
+        axes.retain(|(_, a)| !a.param.is_shape());
+    }
+    // Geometry axes first (vary slowest), so the designs sharing a geometry are contiguous.
+    axes.sort_by_key(|(rank, a)| (!a.param.spec().changes_geometry, *rank));
     let axes: Vec<Axis> = axes.into_iter().map(|(_, a)| a).collect();
     let extreme = |p: Param, f: fn(f64, f64) -> f64, start: f64| {
         let a = axes.iter().find(|a| a.param == p);
