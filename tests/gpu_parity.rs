@@ -133,6 +133,19 @@ fn gpu_matches_cpu_on_the_default_section() {
     );
 }
 
+/// The shipped blade-shape space (issue 18: chord and twist control points): the shape is applied
+/// to the stations on the CPU before the blade is packed, so the massless tolerances hold.
+#[test]
+fn gpu_matches_cpu_on_the_shape_space() {
+    parity(
+        "designs/heinzen-graupner-10x8-shape.space.toml",
+        false,
+        |_| {},
+        None,
+        0,
+    );
+}
+
 /// `outside_per_10k`: points ok on both allowed outside the η/T tolerances per 10,000 (0 for the
 /// massless spaces). The massed space's shard has one (design 370 J 1.35 on lavapipe: δβ within
 /// 7e-4°, η 0.8012 vs 0.8035, T 3.4645 vs 3.4670 N — a section on another root at the same δβ), so
