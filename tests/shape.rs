@@ -252,15 +252,21 @@ fn bad_shape_values_are_refused_by_file_and_key() {
             "r_over_R = [0.15, 0.25, 0.5, 0.75, 1.0]\nc_over_R = [0.1, 0.1, 0.1, 0.1, 0.1]\nbeta_deg = [40.0, 35.0, 25.0, 18.0, 13.0]",
         );
     let coarse = write(t.path(), "coarse.toml", &coarse);
-    let axes = "chord_cp1 = 0.01\nchord_cp2 = 6.0\nchord_cp3 = 0.01\nchord_cp4 = [0.01, 1.0]";
+    // Geometry 0 (every multiplier 0.01: a uniform chord) is fine; geometry 1, design 2 after the
+    // two cm0 values of geometry 0, is the first that fails.
+    let axes = "chord_cp1 = 0.01\nchord_cp2 = [0.01, 6.0]\nchord_cp3 = 0.01\nchord_cp4 = 0.01";
     let s = space(t.path(), "dip", coarse.to_str().unwrap(), axes, "");
+    let text = std::fs::read_to_string(&s)
+        .unwrap()
+        .replace("cm0 = 0.06", "cm0 = [0.04, 0.06]");
+    std::fs::write(&s, text).unwrap();
     refused(
         &s,
         &out,
         &[
             "dip.space.toml",
-            "design 0 (chord_cp1 0.01, chord_cp2 6, chord_cp3 0.01, chord_cp4 0.01",
-            "chord at r/R 0.88",
+            "design 2 (chord_cp1 0.01, chord_cp2 6, chord_cp3 0.01, chord_cp4 0.01",
+            "chord at r/R 0.8810 is -1.9460e-2 m",
             "must be positive everywhere",
         ],
     );

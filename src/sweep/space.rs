@@ -627,17 +627,25 @@ fn check_bounds(space: &Space) -> std::result::Result<(), String> {
     Ok(())
 }
 
-/// Every design of a space with shape axes checked on its own (`design::shape::check`): a shape's
-/// chord and β along the blade do not grow with its control values, so the two extreme designs do
-/// not bound them. The lowest failing design id is named, with its shape values.
+/// Every geometry of a space with shape axes checked on its own (`design::shape::check`, on the
+/// first design of each): a shape's chord and β along the blade do not grow with its control
+/// values, so the two extreme designs do not bound them. The lowest failing design id is named,
+/// with its shape values.
 fn check_shapes(space: &Space) -> std::result::Result<(), String> {
     use rayon::prelude::*;
-    let failed = (0..space.len()).into_par_iter().find_map_first(|id| {
-        let p = space.params(id);
-        crate::design::shape::check(&space.design(&p))
-            .err()
-            .map(|m| (id, m))
-    });
+    let step = match space.sampling {
+        Sampling::Grid => space.designs_per_geometry(),
+        Sampling::LatinHypercube { .. } => 1,
+    };
+    let failed = (0..space.len())
+        .into_par_iter()
+        .step_by(step)
+        .find_map_first(|id| {
+            let p = space.params(id);
+            crate::design::shape::check(&space.design(&p))
+                .err()
+                .map(|m| (id, m))
+        });
     let Some((id, m)) = failed else {
         return Ok(());
     };
