@@ -142,6 +142,13 @@ fn gpu_matches_cpu_on_the_default_section() {
     );
 }
 
+/// The shipped blade-shape space (issue 18: chord and twist control points): the shape is applied
+/// to the stations on the CPU before the blade is packed, so the massless tolerances hold.
+#[test]
+fn gpu_matches_cpu_on_the_shape_space() {
+    parity("designs/heinzen-graupner-10x8-shape.space.toml", false, |_| {}, None);
+}
+
 /// No point ok on both may be outside the tolerances. (The massed shard had one, design 370 at J 1.35,
 /// while the kernel accepted a first-order step of up to 2e-5 rad where the CPU accepts 1e-5: the step
 /// crossed a 7.3e-7 N·m jump of M on the steep massed slope and kept one side's loads; see TRIM_ACCEPT
