@@ -13,6 +13,7 @@ pub mod limits;
 pub mod list;
 pub mod metrics;
 pub mod mission;
+pub mod optimize;
 pub mod output;
 pub mod outset;
 pub mod physics;

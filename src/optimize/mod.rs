@@ -1,0 +1,8 @@
+//! `freepitch optimize`: a multi-objective search over a space's axes.
+//!
+//! [`nsga2`] is the engine (NSGA-II over a bounded variable vector, independent of propellers),
+//! [`hypervolume`] the exact measure of a front, [`rng`] the seeded generator.
+
+pub mod hypervolume;
+pub mod nsga2;
+pub mod rng;
