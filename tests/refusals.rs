@@ -389,3 +389,76 @@ fn merge_names_a_repeated_shard_range_the_right_way_round() {
         &["designs 288..576 are missing"],
     );
 }
+
+/// Issue 18: continuous axes (`{ min, max }`) refused by file and key: bounds the wrong way round,
+/// not finite, on a whole-number parameter, too few levels, or in a grid sweep with no levels.
+#[test]
+fn bad_continuous_axes_are_refused_by_key() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let out = d.join("o");
+    let o = out.to_str().unwrap();
+    let sweep = |file: &str, needles: &[&str]| {
+        refused(
+            &["sweep", file, "--backend", "cpu", "--quiet", "--out", o],
+            &out,
+            needles,
+        );
+    };
+    let lhs = "[sampling]\nmode = \"lhs\"\nn = 4\n";
+    let cases: [(&str, &str, &str, &[&str]); 6] = [
+        (
+            "r1",
+            "chord_scale = { min = 1.2, max = 0.8 }",
+            lhs,
+            &["axes.chord_scale", "min 1.2 must be below max 0.8"],
+        ),
+        (
+            "r2",
+            "chord_scale = { min = 1.0, max = 1.0 }",
+            lhs,
+            &["axes.chord_scale", "below max"],
+        ),
+        (
+            "r3",
+            "chord_scale = { min = nan, max = 1.2 }",
+            lhs,
+            &["axes.chord_scale", "finite"],
+        ),
+        (
+            "r4",
+            "blades = { min = 2.0, max = 4.0 }",
+            lhs,
+            &["axes.blades", "whole-number"],
+        ),
+        (
+            "r5",
+            "chord_scale = { min = 0.8, max = 1.2, levels = 1 }",
+            "",
+            &["axes.chord_scale", "levels must be at least 2"],
+        ),
+        (
+            "r6",
+            "chord_scale = { min = 0.8, max = 1.2 }",
+            "",
+            &["axes.chord_scale", "needs `levels = N`"],
+        ),
+    ];
+    for (name, axes, extra, needles) in cases {
+        let file = space(d, &format!("{name}.space.toml"), axes, extra);
+        let mut all = vec![format!("{name}.space.toml")];
+        all.extend(needles.iter().map(|s| s.to_string()));
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        sweep(&file, &all);
+    }
+    // The parameter's own rule holds for an interval's ends.
+    sweep(
+        &space(
+            d,
+            "r7.space.toml",
+            "chord_scale = { min = -1.0, max = 1.2 }",
+            lhs,
+        ),
+        &["r7.space.toml", "axes.chord_scale", "must be > 0"],
+    );
+}

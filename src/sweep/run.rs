@@ -12,6 +12,7 @@ pub fn run_sweep(
     backend: &dyn Backend,
     obs: &dyn Observer,
 ) -> Result<SweepSummary> {
+    space.check_sampled()?;
     let t0 = Instant::now();
     let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &crate::outset::SWEEP_FILES)?;
     let range = opts

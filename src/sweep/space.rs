@@ -18,6 +18,16 @@ enum AxisSpec {
     Text(String),
     Values(Vec<f64>),
     One(f64),
+    Range(RangeFile),
+}
+
+/// A continuous axis: `{ min = …, max = … }`, with `levels = N` for a grid sweep.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RangeFile {
+    min: f64,
+    max: f64,
+    levels: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]
@@ -105,8 +115,23 @@ pub struct Objective {
 pub struct Axis {
     /// The parameter.
     pub param: Param,
-    /// Its values, in the parameter's unit.
+    /// Its values, in the parameter's unit: a list's, or a continuous axis's levels (min and max
+    /// when it has none).
     pub values: Vec<f64>,
+    /// Set for a continuous axis (`{ min, max }`): `optimize` searches the interval; a list is a
+    /// choice among its values.
+    pub continuous: Option<Continuous>,
+}
+
+/// A continuous axis's interval, in the parameter's unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continuous {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound (> min).
+    pub max: f64,
+    /// Evenly spaced levels for a grid sweep (≥ 2), if given.
+    pub levels: Option<usize>,
 }
 
 impl Axis {
@@ -184,12 +209,58 @@ pub fn sha256_hex(parts: &[&[u8]]) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// An axis's values and, for `{ min, max }`, its interval (times `factor`, an alias's unit).
+fn axis_spec(
+    path: &Path,
+    key: &str,
+    spec: &AxisSpec,
+    factor: f64,
+) -> Result<(Vec<f64>, Option<Continuous>)> {
+    let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
+    let AxisSpec::Range(r) = spec else {
+        let v = axis_values(path, key, spec)?;
+        return Ok((v.iter().map(|x| x * factor).collect(), None));
+    };
+    if !(r.min.is_finite() && r.max.is_finite()) {
+        return Err(bad(format!(
+            "min {} and max {} must be finite numbers",
+            r.min, r.max
+        )));
+    }
+    if r.min >= r.max {
+        return Err(bad(format!(
+            "min {} must be below max {} (a single value is written `{key} = {}`)",
+            r.min, r.max, r.min
+        )));
+    }
+    if r.levels.is_some_and(|n| n < 2) {
+        return Err(bad("levels must be at least 2 (min and max)".into()));
+    }
+    let c = Continuous {
+        min: r.min * factor,
+        max: r.max * factor,
+        levels: r.levels,
+    };
+    let n = r.levels.unwrap_or(2);
+    let values = (0..n)
+        .map(|i| match i {
+            0 => c.min,
+            i if i == n - 1 => c.max,
+            i => c.min + (c.max - c.min) * i as f64 / (n - 1) as f64,
+        })
+        .collect();
+    Ok((values, Some(c)))
+}
+
 fn axis_values(path: &Path, key: &str, spec: &AxisSpec) -> Result<Vec<f64>> {
     let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
     let v = match spec {
         AxisSpec::One(x) => vec![*x],
         AxisSpec::Values(v) => v.clone(),
         AxisSpec::Text(t) => parse_list(t).map_err(bad)?,
+        AxisSpec::Range(_) => {
+            return Err(bad("give a list of values here, not { min, max }".into()))
+        }
     };
     if v.is_empty() {
         return Err(bad("empty list: give at least one value".into()));
@@ -224,6 +295,28 @@ impl Space {
     /// True when the space has no design (never, once validated).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Refuses a grid of a continuous axis without `levels` (the grid needs its values; a Latin
+    /// hypercube samples the interval; `optimize` searches it).
+    pub fn check_sampled(&self) -> Result<()> {
+        if self.sampling != Sampling::Grid {
+            return Ok(());
+        }
+        match self
+            .axes
+            .iter()
+            .find(|a| a.continuous.is_some_and(|c| c.levels.is_none()))
+        {
+            Some(a) => Err(Error::file(
+                &self.source,
+                format!(
+                    "axes.{}: a continuous axis in a grid sweep needs `levels = N` (or [sampling] mode = \"lhs\", or `freepitch optimize`)",
+                    a.param.spec().key
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The axis of parameter `p`, if the space uses it.
@@ -632,17 +725,25 @@ fn read_axes(
         }
     }
     // Values in the parameter's unit and the key they came from, when the file gives them.
-    let from_file = |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str)>> {
-        let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
-        match (found.next(), found.next()) {
-            (Some((a, ..)), Some((b, ..))) => Err(bad(format!("axes: give {a} or {b}, not both"))),
-            (Some((k, factor, v)), None) => {
-                let values = axis_values(path, k, v.get_ref())?;
-                Ok(Some((values.iter().map(|x| x * factor).collect(), k)))
+    let from_file =
+        |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str, Option<Continuous>)>> {
+            let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
+            match (found.next(), found.next()) {
+                (Some((a, ..)), Some((b, ..))) => {
+                    Err(bad(format!("axes: give {a} or {b}, not both")))
+                }
+                (Some((k, factor, v)), None) => {
+                    let (values, continuous) = axis_spec(path, k, v.get_ref(), factor)?;
+                    if continuous.is_some() && s.discrete {
+                        return Err(bad(format!(
+                            "axes.{k}: a whole-number parameter cannot be continuous: give a list"
+                        )));
+                    }
+                    Ok(Some((values, k, continuous)))
+                }
+                _ => Ok(None),
             }
-            _ => Ok(None),
-        }
-    };
+        };
     // Whether `s` is the member of its group the space uses: the one given, else the base's.
     let used_in_group = |s: &ParamSpec, group: &str| -> Result<bool> {
         let members: Vec<&ParamSpec> = PARAMS.iter().filter(|m| m.group == Some(group)).collect();
@@ -671,14 +772,17 @@ fn read_axes(
             }
         }
         if s.needs_mass {
-            if let Some(axis) = mass_axis(path, s, from_file(s)?, base)? {
-                axes.push((s.grid_rank, axis));
+            let given = from_file(s)?;
+            let continuous = given.as_ref().and_then(|g| g.2);
+            let given = given.map(|(v, k, _)| (v, k));
+            if let Some(axis) = mass_axis(path, s, given, base)? {
+                axes.push((s.grid_rank, Axis { continuous, ..axis }));
             }
             continue;
         }
-        let (values, key) = match (from_file(s)?, (s.base)(base)) {
+        let (values, key, continuous) = match (from_file(s)?, (s.base)(base)) {
             (Some(v), _) => v,
-            (None, Some(x)) => (vec![x], s.key),
+            (None, Some(x)) => (vec![x], s.key, None),
             (None, None) => {
                 let k = s.key;
                 return Err(bad(format!(
@@ -695,6 +799,7 @@ fn read_axes(
             Axis {
                 param: s.param,
                 values,
+                continuous,
             },
         ));
     }
@@ -754,6 +859,7 @@ fn mass_axis(
     Ok(Some(Axis {
         param: s.param,
         values,
+        continuous: None,
     }))
 }
 
