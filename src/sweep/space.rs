@@ -123,6 +123,9 @@ pub struct Axis {
     pub continuous: Option<Continuous>,
 }
 
+/// An axis as the file gives it: values, the key they came from, the interval if continuous.
+type GivenAxis = (Vec<f64>, &'static str, Option<Continuous>);
+
 /// A continuous axis's interval, in the parameter's unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Continuous {
@@ -725,25 +728,22 @@ fn read_axes(
         }
     }
     // Values in the parameter's unit and the key they came from, when the file gives them.
-    let from_file =
-        |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str, Option<Continuous>)>> {
-            let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
-            match (found.next(), found.next()) {
-                (Some((a, ..)), Some((b, ..))) => {
-                    Err(bad(format!("axes: give {a} or {b}, not both")))
+    let from_file = |s: &ParamSpec| -> Result<Option<GivenAxis>> {
+        let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
+        match (found.next(), found.next()) {
+            (Some((a, ..)), Some((b, ..))) => Err(bad(format!("axes: give {a} or {b}, not both"))),
+            (Some((k, factor, v)), None) => {
+                let (values, continuous) = axis_spec(path, k, v.get_ref(), factor)?;
+                if continuous.is_some() && s.discrete {
+                    return Err(bad(format!(
+                        "axes.{k}: a whole-number parameter cannot be continuous: give a list"
+                    )));
                 }
-                (Some((k, factor, v)), None) => {
-                    let (values, continuous) = axis_spec(path, k, v.get_ref(), factor)?;
-                    if continuous.is_some() && s.discrete {
-                        return Err(bad(format!(
-                            "axes.{k}: a whole-number parameter cannot be continuous: give a list"
-                        )));
-                    }
-                    Ok(Some((values, k, continuous)))
-                }
-                _ => Ok(None),
+                Ok(Some((values, k, continuous)))
             }
-        };
+            _ => Ok(None),
+        }
+    };
     // Whether `s` is the member of its group the space uses: the one given, else the base's.
     let used_in_group = |s: &ParamSpec, group: &str| -> Result<bool> {
         let members: Vec<&ParamSpec> = PARAMS.iter().filter(|m| m.group == Some(group)).collect();
