@@ -57,6 +57,8 @@ enum Command {
     Analyze(AnalyzeArgs),
     /// Evaluate a design space: metrics, Pareto ranking, CSVs.
     Sweep(SweepArgs),
+    /// Multi-objective search (NSGA-II) over a space's axes, with its [ranking] constraints.
+    Optimize(OptimizeArgs),
     /// Join shard outputs of one space and re-rank.
     Merge(MergeArgs),
     /// Measure trimmed and fixed-pitch points per second on a space (default: the shipped one).
@@ -235,6 +237,36 @@ struct SweepArgs {
     /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
     #[arg(long)]
     no_mass: bool,
+}
+
+#[derive(Args)]
+struct OptimizeArgs {
+    /// Space file (*.space.toml): continuous axes { min, max } are searched, lists chosen from.
+    space: PathBuf,
+    /// Designs to evaluate in all.
+    #[arg(long, default_value_t = 576)]
+    evaluations: usize,
+    /// Designs per generation (even, >= 4).
+    #[arg(long, default_value_t = 48)]
+    population: usize,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Compute backend.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
+    /// Continue an interrupted run in --out from its last finished generation.
+    #[arg(long)]
+    resume: bool,
+    /// Output folder (default results/<space name>-optimize/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Another run's designs.csv (the grid's): run.json states its feasible front's hypervolume.
+    #[arg(long)]
+    compare_designs: Option<PathBuf>,
+    /// No progress bar or summary.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -593,6 +625,76 @@ impl Observer for Bar {
             None => {}
         }
     }
+}
+
+struct GenerationBar(Option<indicatif::ProgressBar>, bool);
+
+impl freepitch::optimize::Observer for GenerationBar {
+    fn generation(&self, evaluations: usize, total: usize, hypervolume: f64) {
+        if let Some(b) = &self.0 {
+            b.set_length(total as u64);
+            b.set_position(evaluations as u64);
+            b.set_message(format!("hypervolume {hypervolume:.6}"));
+        }
+    }
+    fn notice(&self, message: &str) {
+        Bar(self.0.clone(), self.1).notice(message)
+    }
+}
+
+fn run_optimize_cmd(a: OptimizeArgs) -> anyhow::Result<()> {
+    let space = load_space(&a.space)?;
+    let out = (a.out.clone())
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-optimize", space.name)));
+    let bar = (!a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let b = indicatif::ProgressBar::new(a.evaluations as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} designs  {per_sec}  {msg}  ETA {eta}",
+            )
+            .expect("static template"),
+        );
+        b
+    });
+    let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
+    let (backend, note) = choose_backend(
+        backend_choice(a.backend),
+        &calibration,
+        &freepitch::gpu::open_backend,
+    )
+    .map_err(|e| Error::invalid(format!("--backend: {e}")))?;
+    if !a.quiet {
+        eprintln!("{note}");
+    }
+    let opts = freepitch::optimize::OptimizeOptions {
+        out: out.clone(),
+        evaluations: a.evaluations,
+        population: a.population,
+        seed: a.seed,
+        resume: a.resume,
+        compare_designs: a.compare_designs.clone(),
+        stop_after_generations: None,
+    };
+    let observer = GenerationBar(bar, a.quiet);
+    let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;
+    freepitch::optimize::write_figures(&out, &space.name)?;
+    if let Some(b) = &observer.0 {
+        b.finish_and_clear();
+    }
+    if !a.quiet {
+        let compare = s.compare_hypervolume.map_or(String::new(), |c| {
+            format!(" ({:.3}x the compared designs' {c:.6})", s.hypervolume / c)
+        });
+        println!(
+            "{}: {} designs in {} generations, {:.2} s ({:.0} designs/s); {} on the feasible front, hypervolume {:.6}{compare}",
+            space.name, s.evaluations, s.generations, s.wall_s, s.evaluations as f64 / s.wall_s, s.front, s.hypervolume
+        );
+        println!(
+            "  wrote {}/{{designs,pareto,history,points}}.csv, figures and run.json",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 fn backend_choice(b: BackendArg) -> BackendChoice {
@@ -1068,6 +1170,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
         Command::Sweep(a) => run_sweep_cmd(a),
+        Command::Optimize(a) => run_optimize_cmd(a),
         Command::Merge(a) => run_merge(a),
         Command::Bench(a) => run_bench(a),
         Command::Simulate(a) => run_simulate(a),

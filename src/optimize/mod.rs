@@ -5,4 +5,9 @@
 
 pub mod hypervolume;
 pub mod nsga2;
+pub mod plot;
 pub mod rng;
+mod run;
+
+pub use plot::write_figures;
+pub use run::{run_optimize, Observer, OptimizeOptions, OptimizeSummary, OPTIMIZE_FILES};

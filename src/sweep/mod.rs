@@ -7,6 +7,7 @@
 
 pub mod bench;
 mod columns;
+mod evaluate;
 pub mod merge;
 pub mod pareto;
 mod plan;
@@ -19,6 +20,7 @@ pub use columns::{
     band_width_max_deg, design_point_rows, designs_header, fixed_points_header, geometry_columns,
     param_columns, points_header, varying_axes, SectionValue, BAND_METRIC, DISTRIBUTIONS,
 };
+pub use evaluate::{evaluate_designs, Evaluated};
 pub use plan::{design_job, solve_design};
 pub use ranking::{objective_indexes, quantize, record_from_row, write_ranked, DesignRecord};
 pub use run::run_sweep;

@@ -50,6 +50,8 @@ struct OperatingFile {
 #[serde(deny_unknown_fields)]
 struct RankingFile {
     objectives: Option<Vec<String>>,
+    constraints: Option<Vec<String>>,
+    reference: Option<Vec<f64>>,
     envelope_fraction: Option<f64>,
     resolution: Option<f64>,
 }
@@ -108,6 +110,54 @@ pub struct Objective {
     pub column: String,
     /// True to maximise.
     pub maximise: bool,
+}
+
+/// How a constraint compares its column with its bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Comparison {
+    /// `>=`
+    AtLeast,
+    /// `<=`
+    AtMost,
+    /// `==`
+    Equal,
+}
+
+/// One constraint of `optimize`: a `designs.csv` column compared with a bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    /// Column name.
+    pub column: String,
+    /// The comparison.
+    pub comparison: Comparison,
+    /// The bound.
+    pub bound: f64,
+}
+
+impl Constraint {
+    /// The violation of `value`, normalised by |bound| (by 1 when the bound is below 1 in size, so
+    /// a count bounded by 0 counts its units): 0 when met, NaN values violate by 1.
+    pub fn violation(&self, value: f64) -> f64 {
+        if !value.is_finite() {
+            return 1.0;
+        }
+        let over = match self.comparison {
+            Comparison::AtLeast => self.bound - value,
+            Comparison::AtMost => value - self.bound,
+            Comparison::Equal => (value - self.bound).abs(),
+        };
+        over.max(0.0) / self.bound.abs().max(1.0)
+    }
+
+    /// As written in a space file.
+    pub fn text(&self) -> String {
+        let op = match self.comparison {
+            Comparison::AtLeast => ">=",
+            Comparison::AtMost => "<=",
+            Comparison::Equal => "==",
+        };
+        format!("{} {op} {}", self.column, self.bound)
+    }
 }
 
 /// One axis of a space: a parameter and its values (one value when the space does not vary it).
@@ -179,6 +229,11 @@ pub struct Space {
     pub j: Vec<f64>,
     /// Ranking objectives.
     pub objectives: Vec<Objective>,
+    /// `optimize`'s constraints (`[ranking] constraints`; the sweep records them only).
+    pub constraints: Vec<Constraint>,
+    /// `optimize`'s hypervolume reference point, one value per objective in its unit
+    /// (`[ranking] reference`, default 0 each).
+    pub reference: Vec<f64>,
     /// Efficient-envelope fraction of the peak η.
     pub envelope_fraction: f64,
     /// Ranking compares objectives rounded to this fraction of each objective's range.
@@ -458,6 +513,18 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let (rpm, j) = read_operating(path, &f.operating, &base)?;
     let (objectives, envelope_fraction, rank_resolution) =
         read_ranking(path, &f.ranking, base.mass.is_some())?;
+    let constraints = read_constraints(path, &f.ranking, base.mass.is_some())?;
+    let reference = match &f.ranking.reference {
+        None => vec![0.0; objectives.len()],
+        Some(r) if r.len() == objectives.len() && r.iter().all(|x| x.is_finite()) => r.clone(),
+        Some(r) => {
+            return Err(bad(format!(
+                "ranking.reference: {} finite values, one per objective (got {})",
+                objectives.len(),
+                r.len()
+            )))
+        }
+    };
     let chunk_designs = f.run.chunk_designs.unwrap_or(64);
     if chunk_designs == 0 {
         return Err(bad("run.chunk_designs: must be at least 1".into()));
@@ -481,6 +548,8 @@ pub fn load_space(path: &Path) -> Result<Space> {
         rpm,
         j,
         objectives,
+        constraints,
+        reference,
         envelope_fraction,
         rank_resolution,
         chunk_designs,
@@ -611,6 +680,45 @@ fn read_ranking(
         )));
     }
     Ok((objectives, envelope_fraction, rank_resolution))
+}
+
+/// `[ranking] constraints`: `"COLUMN >= X"`, `"COLUMN <= X"` or `"COLUMN == X"`, each column one
+/// an objective could be.
+fn read_constraints(path: &Path, ranking: &RankingFile, mass: bool) -> Result<Vec<Constraint>> {
+    let mut names = objective_columns();
+    if mass {
+        names.push(super::BAND_METRIC.to_string());
+    }
+    let list = ranking.constraints.as_deref().unwrap_or_default();
+    list.iter()
+        .map(|text| {
+            let bad = |m: String| Error::file(path, format!("ranking.constraints: '{text}': {m}"));
+            let (column, comparison, bound) = [
+                (">=", Comparison::AtLeast),
+                ("<=", Comparison::AtMost),
+                ("==", Comparison::Equal),
+            ]
+            .iter()
+            .find_map(|(op, c)| text.split_once(op).map(|(a, b)| (a.trim(), *c, b.trim())))
+            .ok_or_else(|| bad("write COLUMN >= X, COLUMN <= X or COLUMN == X".into()))?;
+            if !names.iter().any(|n| n == column) {
+                return Err(bad(format!(
+                    "unknown column '{column}' (one of {})",
+                    names.join(", ")
+                )));
+            }
+            let bound: f64 = bound
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| bad(format!("'{bound}' is not a finite number")))?;
+            Ok(Constraint {
+                column: column.to_string(),
+                comparison,
+                bound,
+            })
+        })
+        .collect()
 }
 
 /// The space's name (its output folder): `name`, else the file name without `.space.toml`.

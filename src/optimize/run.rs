@@ -1,0 +1,545 @@
+//! `freepitch optimize SPACE`: NSGA-II over the space's varied axes, every generation one batch
+//! on the backend, the designs' rows exactly a sweep's (plus `generation`).
+//!
+//! Variables: a continuous axis (`{ min, max }`) its interval, a list axis a choice among its
+//! values; axes with one value stay fixed. Objectives are the space's `[ranking] objectives`,
+//! constraints its `[ranking] constraints` (violations normalised, summed, feasibility first). The
+//! front is the non-dominated set of every feasible design evaluated so far, and its hypervolume
+//! (against `[ranking] reference`, default 0 per objective) is recorded per generation.
+//!
+//! Resumable per generation: after each one the engine's state, the rows and the history are
+//! written atomically to `.optimize-state.json`; `--resume` continues from it, and the finished
+//! files are the bytes an uninterrupted run writes.
+
+use super::hypervolume::hypervolume;
+use super::nsga2::{constrained_ranks, Evaluation, Nsga2, Settings, State, Variable};
+use crate::batch::backend::Backend;
+use crate::design::params::ParamValues;
+use crate::error::{Error, Result};
+use crate::output::{fmt_f64, write_atomic, AtomicFile};
+use crate::sweep::space::{DesignParams, Space};
+use crate::sweep::{designs_header, evaluate_designs, points_header, quantize, DesignRecord};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The files of an `optimize` run's complete set.
+pub const OPTIMIZE_FILES: [&str; 8] = [
+    "run.json",
+    "designs.csv",
+    "pareto.csv",
+    "history.csv",
+    "points.csv",
+    "front.svg",
+    "hypervolume.svg",
+    "report.html",
+];
+
+const STATE_FILE: &str = ".optimize-state.json";
+
+/// How to run an optimisation.
+#[derive(Clone, Debug)]
+pub struct OptimizeOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Designs to evaluate in all.
+    pub evaluations: usize,
+    /// Designs per generation.
+    pub population: usize,
+    /// Seed of the generator.
+    pub seed: u64,
+    /// Continue from the last finished generation in `out`.
+    pub resume: bool,
+    /// A grid's (or any run's) `designs.csv` whose feasible front's hypervolume run.json states
+    /// beside this run's.
+    pub compare_designs: Option<PathBuf>,
+    /// Stop after this many generations, leaving the state to resume from (tests of resume).
+    pub stop_after_generations: Option<usize>,
+}
+
+/// Progress reports (the library never prints).
+pub trait Observer: Sync {
+    /// A generation is done: `evaluations` of `total`, the front's hypervolume.
+    fn generation(&self, evaluations: usize, total: usize, hypervolume: f64);
+    /// Something the user should know.
+    fn notice(&self, _message: &str) {}
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct OptimizeSummary {
+    /// Designs evaluated.
+    pub evaluations: usize,
+    /// Generations (the first: the initial sample).
+    pub generations: usize,
+    /// Designs on the final feasible front.
+    pub front: usize,
+    /// Its hypervolume.
+    pub hypervolume: f64,
+    /// `--compare-designs`: that front's hypervolume.
+    pub compare_hypervolume: Option<f64>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// False when stopped early (`stop_after_generations`).
+    pub finished: bool,
+}
+
+/// What is saved after each generation.
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    inputs_sha256: String,
+    settings: (usize, usize, u64),
+    generation: usize,
+    engine: State,
+    rows: Vec<String>,
+    history: Vec<String>,
+}
+
+/// The search: the variables of the space's axes and how to turn them into designs and scores.
+struct Search<'a> {
+    space: &'a Space,
+    /// Per variable: its axis's index in `space.axes`.
+    axis_of: Vec<usize>,
+    variables: Vec<Variable>,
+    /// Objective columns of a row (maximised?) and the constraint columns.
+    objective_idx: Vec<(usize, bool)>,
+    constraint_idx: Vec<usize>,
+    /// Reference point, maximised sense.
+    reference: Vec<f64>,
+}
+
+impl<'a> Search<'a> {
+    fn new(space: &'a Space) -> Result<Self> {
+        let (mut axis_of, mut variables) = (Vec::new(), Vec::new());
+        for (k, a) in space.axes.iter().enumerate() {
+            let v = match a.continuous {
+                Some(c) => Variable::Continuous {
+                    min: c.min,
+                    max: c.max,
+                },
+                None if a.varies() => Variable::Choice {
+                    count: a.values.len(),
+                },
+                None => continue,
+            };
+            axis_of.push(k);
+            variables.push(v);
+        }
+        if variables.is_empty() {
+            return Err(Error::file(
+                &space.source,
+                "axes: nothing to optimise: give an axis { min, max } or a list of values",
+            ));
+        }
+        let header: Vec<String> = (designs_header(space.has_mass()).split(','))
+            .map(str::to_string)
+            .collect();
+        let col = |c: &str| {
+            header
+                .iter()
+                .position(|h| h == c)
+                .expect("a checked column")
+        };
+        let objective_idx = (space.objectives.iter())
+            .map(|o| (col(&o.column), o.maximise))
+            .collect();
+        let constraint_idx = space.constraints.iter().map(|c| col(&c.column)).collect();
+        let reference = (space.objectives.iter().zip(&space.reference))
+            .map(|(o, &r)| if o.maximise { r } else { -r })
+            .collect();
+        if !(1..=3).contains(&space.objectives.len()) {
+            return Err(Error::file(&space.source, "ranking.objectives: optimize takes 1 to 3 objectives (the hypervolume is exact for up to 3)"));
+        }
+        Ok(Search {
+            space,
+            axis_of,
+            variables,
+            objective_idx,
+            constraint_idx,
+            reference,
+        })
+    }
+
+    /// The design of variables `x`, numbered `id`.
+    fn design(&self, id: usize, x: &[f64]) -> DesignParams {
+        let mut values = ParamValues::empty();
+        for a in &self.space.axes {
+            values.set(a.param, a.values[0]);
+        }
+        for ((&k, v), &xi) in self.axis_of.iter().zip(&self.variables).zip(x) {
+            let a = &self.space.axes[k];
+            let value = match v {
+                Variable::Continuous { .. } => xi,
+                Variable::Choice { .. } => a.values[xi as usize],
+            };
+            values.set(a.param, value);
+        }
+        DesignParams {
+            design_id: id,
+            geometry_id: id,
+            values,
+        }
+    }
+
+    /// A row's objectives (maximised) and violation; a non-finite objective is a violation.
+    fn score(&self, row: &str) -> Evaluation {
+        let f: Vec<f64> = row
+            .split(',')
+            .map(|s| s.parse().unwrap_or(f64::NAN))
+            .collect();
+        let objectives: Vec<f64> = (self.objective_idx.iter())
+            .map(|&(i, max)| if max { f[i] } else { -f[i] })
+            .collect();
+        let mut violation: f64 = (self.space.constraints.iter().zip(&self.constraint_idx))
+            .map(|(c, &i)| c.violation(f[i]))
+            .sum();
+        if objectives.iter().any(|x| !x.is_finite()) {
+            violation += 1.0;
+        }
+        Evaluation {
+            objectives,
+            violation,
+        }
+    }
+
+    /// Hypervolume of the feasible evaluations.
+    fn hypervolume(&self, evals: &[Evaluation]) -> f64 {
+        let pts: Vec<Vec<f64>> = (evals.iter())
+            .filter(|e| e.feasible())
+            .map(|e| e.objectives.clone())
+            .collect();
+        hypervolume(&pts, &self.reference).expect("1 to 3 objectives, checked")
+    }
+}
+
+/// Runs the optimisation into `opts.out`.
+pub fn run_optimize(
+    space: &Space,
+    opts: &OptimizeOptions,
+    backend: &dyn Backend,
+    obs: &dyn Observer,
+) -> Result<OptimizeSummary> {
+    let t0 = Instant::now();
+    let search = Search::new(space)?;
+    if opts.evaluations < opts.population {
+        return Err(Error::invalid(format!(
+            "--evaluations {}: at least one population (--population {})",
+            opts.evaluations, opts.population
+        )));
+    }
+    let settings = Settings {
+        population: opts.population,
+        seed: opts.seed,
+        ..Settings::default()
+    };
+    let mut engine = Nsga2::new(search.variables.clone(), settings)
+        .map_err(|m| Error::invalid(format!("--population: {m}")))?;
+    let compare = (opts.compare_designs.as_deref())
+        .map(|p| compare_hypervolume(&search, p))
+        .transpose()?;
+    let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &OPTIMIZE_FILES)?;
+    let state_path = opts.out.join(STATE_FILE);
+    let key = (opts.evaluations, opts.population, opts.seed);
+    let (mut generation, mut rows, mut history) = (0, Vec::new(), Vec::new());
+    if opts.resume && state_path.exists() {
+        let saved = read_state(&state_path, space, key)?;
+        engine.restore(&saved.engine);
+        (generation, rows, history) = (saved.generation, saved.rows, saved.history);
+    } else {
+        let _ = std::fs::remove_file(&state_path);
+    }
+    let mut evals: Vec<Evaluation> = rows.iter().map(|r| search.score(r)).collect();
+    let mut fallback = None;
+    let mut ran = 0;
+    while rows.len() < opts.evaluations {
+        if opts.stop_after_generations.is_some_and(|n| ran >= n) {
+            return Ok(OptimizeSummary {
+                evaluations: rows.len(),
+                generations: generation,
+                front: 0,
+                hypervolume: search.hypervolume(&evals),
+                compare_hypervolume: compare.map(|c| c.1),
+                wall_s: t0.elapsed().as_secs_f64(),
+                finished: false,
+            });
+        }
+        let xs = if generation == 0 {
+            engine.initial()
+        } else {
+            engine.offspring(opts.population.min(opts.evaluations - rows.len()))
+        };
+        let params = (xs.iter().enumerate())
+            .map(|(i, x)| search.design(rows.len() + i, x))
+            .collect();
+        let done = evaluate_designs(space, params, backend, false);
+        if let Some(msg) = done.fallback {
+            obs.notice(&msg);
+            fallback = Some(msg);
+        }
+        let new: Vec<Evaluation> = done.rows.iter().map(|r| search.score(r)).collect();
+        rows.extend(done.rows.into_iter().map(|r| format!("{r},{generation}")));
+        evals.extend(new.iter().cloned());
+        engine.tell(xs, new);
+        let hv = search.hypervolume(&evals);
+        let feasible = evals.iter().filter(|e| e.feasible()).count();
+        history.push(format!(
+            "{generation},{},{feasible},{}",
+            rows.len(),
+            fmt_f64(hv)
+        ));
+        generation += 1;
+        ran += 1;
+        let saved = Saved {
+            inputs_sha256: space.inputs_sha256.clone(),
+            settings: key,
+            generation,
+            engine: engine.state(),
+            rows: rows.clone(),
+            history: history.clone(),
+        };
+        write_atomic(&state_path, &serde_json::to_string(&saved).expect("json"))?;
+        obs.generation(rows.len(), opts.evaluations, hv);
+    }
+    let hv = search.hypervolume(&evals);
+    let front = write_outputs(&search, &opts.out, &rows, &evals, &history, backend)?;
+    let summary = OptimizeSummary {
+        evaluations: rows.len(),
+        generations: generation,
+        front: front.len(),
+        hypervolume: hv,
+        compare_hypervolume: compare.as_ref().map(|c| c.1),
+        wall_s: t0.elapsed().as_secs_f64(),
+        finished: true,
+    };
+    let files = crate::outset::files_record(
+        &opts.out,
+        &["designs.csv", "pareto.csv", "history.csv", "points.csv"].map(String::from),
+    )?;
+    let run = provenance(
+        &search,
+        opts,
+        backend,
+        fallback.as_deref(),
+        &summary,
+        compare,
+        files,
+    );
+    write_atomic(
+        &opts.out.join("run.json"),
+        &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
+    )?;
+    let _ = std::fs::remove_file(&state_path);
+    Ok(summary)
+}
+
+fn read_state(path: &Path, space: &Space, key: (usize, usize, u64)) -> Result<Saved> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let saved: Saved = serde_json::from_str(&text)
+        .map_err(|e| Error::file(path, format!("--resume: unreadable state ({e})")))?;
+    if saved.inputs_sha256 != space.inputs_sha256 || saved.settings != key {
+        return Err(Error::file(path, "--resume: the space files or --evaluations/--population/--seed differ from the interrupted run's; run without --resume"));
+    }
+    Ok(saved)
+}
+
+/// `designs.csv` (every design, ranked feasibility first on the quantised objectives, then
+/// `generation`), `pareto.csv` (its rank-1 rows: the feasible front), `history.csv` and the front's
+/// `points.csv` (its designs solved again, on the same backend). Returns the front's indexes.
+fn write_outputs(
+    search: &Search,
+    dir: &Path,
+    rows: &[String],
+    evals: &[Evaluation],
+    history: &[String],
+    backend: &dyn Backend,
+) -> Result<Vec<usize>> {
+    let space = search.space;
+    // The sweep's ranking resolution, then feasibility first.
+    let records: Vec<DesignRecord> = (evals.iter())
+        .map(|e| DesignRecord {
+            row: String::new(),
+            objectives: e.objectives.clone(),
+        })
+        .collect();
+    let quantised = quantize(&records, space.rank_resolution);
+    let ranked: Vec<Evaluation> = (quantised.into_iter().zip(evals))
+        .map(|(objectives, e)| Evaluation {
+            objectives,
+            violation: e.violation,
+        })
+        .collect();
+    let (rank, crowd) = constrained_ranks(&ranked);
+    let header = format!("{},generation", designs_header(space.has_mass()));
+    let mut all = AtomicFile::create(&dir.join("designs.csv"))?;
+    let mut front = AtomicFile::create(&dir.join("pareto.csv"))?;
+    all.line(&header)?;
+    front.line(&header)?;
+    let mut ids = Vec::new();
+    for (i, row) in rows.iter().enumerate() {
+        // The row ends in its generation; the rank and crowding go before it.
+        let (head, generation) = row.rsplit_once(',').expect("a row with its generation");
+        let line = format!("{head},{},{},{generation}", rank[i] + 1, fmt_f64(crowd[i]));
+        if rank[i] == 0 && evals[i].feasible() {
+            front.line(&line)?;
+            ids.push(i);
+        }
+        all.line(&line)?;
+    }
+    all.commit()?;
+    front.commit()?;
+    let mut h = AtomicFile::create(&dir.join("history.csv"))?;
+    h.line("generation,evaluations,feasible,hypervolume")?;
+    for line in history {
+        h.line(line)?;
+    }
+    h.commit()?;
+    write_front_points(search, dir, rows, &ids, backend)?;
+    Ok(ids)
+}
+
+/// The front's designs solved again for `points.csv` (the same jobs, so the same points).
+fn write_front_points(
+    search: &Search,
+    dir: &Path,
+    rows: &[String],
+    ids: &[usize],
+    backend: &dyn Backend,
+) -> Result<()> {
+    let space = search.space;
+    let params: Vec<DesignParams> = ids
+        .iter()
+        .map(|&i| params_of_row(search, &rows[i]))
+        .collect();
+    let done = evaluate_designs(space, params, backend, true);
+    let mut f = AtomicFile::create(&dir.join("points.csv"))?;
+    f.line(&points_header(space.has_mass()))?;
+    for block in &done.points {
+        f.bytes(block.as_bytes())?;
+    }
+    f.commit()
+}
+
+/// A design's parameters read back from its row (printed round-trip exact).
+fn params_of_row(search: &Search, row: &str) -> DesignParams {
+    let f: Vec<&str> = row.split(',').collect();
+    let id: usize = f[0].parse().expect("a design id");
+    let mut values = ParamValues::empty();
+    let header = designs_header(search.space.has_mass());
+    let cols: Vec<&str> = header.split(',').collect();
+    for a in &search.space.axes {
+        let k = cols
+            .iter()
+            .position(|c| *c == a.param.spec().column)
+            .expect("every axis has a column");
+        values.set(a.param, f[k].parse().expect("a number"));
+    }
+    DesignParams {
+        design_id: id,
+        geometry_id: id,
+        values,
+    }
+}
+
+/// The hypervolume of another run's feasible designs (a grid's `designs.csv`): its rows, and the value.
+fn compare_hypervolume(search: &Search, path: &Path) -> Result<(usize, f64)> {
+    let text = crate::design::files::read_text(path)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |c: &str| {
+        header
+            .iter()
+            .position(|h| *h == c)
+            .ok_or_else(|| Error::file(path, format!("--compare-designs: no column '{c}'")))
+    };
+    let space = search.space;
+    let obj: Vec<(usize, bool)> = (space.objectives.iter())
+        .map(|o| Ok((col(&o.column)?, o.maximise)))
+        .collect::<Result<_>>()?;
+    let con: Vec<usize> = (space.constraints.iter())
+        .map(|c| col(&c.column))
+        .collect::<Result<_>>()?;
+    let mut pts = Vec::new();
+    let mut n = 0;
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| -> Result<f64> {
+            (f.get(k).and_then(|s| s.parse().ok())).ok_or_else(|| {
+                Error::parse(path, i + 2, format!("column {} is not a number", k + 1))
+            })
+        };
+        n += 1;
+        let mut feasible = true;
+        for (c, &k) in space.constraints.iter().zip(&con) {
+            feasible &= c.violation(num(k)?) <= 0.0;
+        }
+        let o: Vec<f64> = (obj.iter())
+            .map(|&(k, max)| num(k).map(|v| if max { v } else { -v }))
+            .collect::<Result<_>>()?;
+        if feasible && o.iter().all(|x| x.is_finite()) {
+            pts.push(o);
+        }
+    }
+    let hv = hypervolume(&pts, &search.reference).expect("1 to 3 objectives, checked");
+    Ok((n, hv))
+}
+
+fn provenance(
+    search: &Search,
+    opts: &OptimizeOptions,
+    backend: &dyn Backend,
+    fallback: Option<&str>,
+    summary: &OptimizeSummary,
+    compare: Option<(usize, f64)>,
+    files: serde_json::Value,
+) -> serde_json::Value {
+    let space = search.space;
+    let objectives: Vec<String> = (space.objectives.iter())
+        .map(|o| format!("{}:{}", if o.maximise { "max" } else { "min" }, o.column))
+        .collect();
+    let variables: Vec<serde_json::Value> = (search.axis_of.iter().zip(&search.variables))
+        .map(|(&k, v)| {
+            let key = space.axes[k].param.spec().key;
+            match *v {
+                Variable::Continuous { min, max } => {
+                    serde_json::json!({"axis": key, "min": min, "max": max})
+                }
+                Variable::Choice { .. } => {
+                    serde_json::json!({"axis": key, "values": space.axes[k].values})
+                }
+            }
+        })
+        .collect();
+    let s = Settings::default();
+    serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "space_file": space.source.display().to_string(),
+        "space_sha256": space.space_sha256,
+        "inputs_sha256": space.inputs_sha256,
+        "backend": backend.describe(),
+        "backend_fallback": fallback,
+        "gpu": backend.provenance(),
+        "threads": rayon::current_num_threads(),
+        "algorithm": "NSGA-II (Deb et al. 2002), feasibility-first constraints",
+        "population": opts.population,
+        "seed": opts.seed,
+        "crossover": {"sbx_eta": s.crossover_eta, "probability": s.crossover_probability},
+        "mutation": {"polynomial_eta": s.mutation_eta, "probability_per_variable": format!("1/{}", search.variables.len())},
+        "variables": variables,
+        "objectives": objectives,
+        "constraints": space.constraints.iter().map(|c| c.text()).collect::<Vec<_>>(),
+        "hypervolume_reference": space.reference,
+        "evaluations": summary.evaluations,
+        "generations": summary.generations,
+        "front_designs": summary.front,
+        "hypervolume": summary.hypervolume,
+        "compare": compare.map(|(n, hv)| serde_json::json!({
+            "designs_csv": opts.compare_designs.as_ref().map(|p| p.display().to_string()),
+            "designs": n,
+            "hypervolume": hv,
+            "ratio": summary.hypervolume / hv,
+        })),
+        "wall_s": summary.wall_s,
+        "designs_per_second": summary.evaluations as f64 / summary.wall_s,
+        "files": files,
+    })
+}

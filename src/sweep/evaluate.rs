@@ -1,0 +1,89 @@
+//! Designs given by their parameters (not by id) evaluated as one batch: what `optimize` hands the
+//! backend each generation. The same jobs, twins, statuses, metrics and rows as a sweep's chunk, so
+//! a design's row equals the one a sweep of that design alone writes.
+
+use super::run::solve_chunk;
+use super::*;
+
+/// Evaluated designs: their `designs.csv` rows (without `pareto_rank,crowding`) and, if asked,
+/// their `points.csv` rows; the fallback notice if the backend failed and the CPU path finished.
+pub struct Evaluated {
+    /// One row per design, in the order given.
+    pub rows: Vec<String>,
+    /// One block of point rows per design (empty unless asked for).
+    pub points: Vec<String>,
+    /// The backend's failure, if the CPU path solved the batch.
+    pub fallback: Option<String>,
+}
+
+/// Solves `params` (free jobs, then one fixed-pitch twin per distinct geometry) on `backend` in
+/// one batch, and formats their rows.
+pub fn evaluate_designs(
+    space: &Space,
+    params: Vec<DesignParams>,
+    backend: &dyn Backend,
+    with_points: bool,
+) -> Evaluated {
+    let (mut jobs, pivots): (Vec<Job>, Vec<PivotGeometry>) = params
+        .par_iter()
+        .map(|p| design_job(space, p, false))
+        .unzip();
+    // One twin per geometry: designs with equal geometry parameters share it.
+    let geometry = |p: &DesignParams| -> Vec<u64> {
+        (params::PARAMS.iter())
+            .filter(|s| s.changes_geometry)
+            .map(|s| p.values.value(s.param).to_bits())
+            .collect()
+    };
+    let mut twin_of: HashMap<Vec<u64>, usize> = HashMap::new();
+    let mut twins: Vec<usize> = Vec::new();
+    let twin_index: Vec<usize> = (params.iter())
+        .enumerate()
+        .map(|(i, p)| {
+            *twin_of.entry(geometry(p)).or_insert_with(|| {
+                twins.push(i);
+                twins.len() - 1
+            })
+        })
+        .collect();
+    jobs.par_extend(
+        twins
+            .par_iter()
+            .map(|&t| design_job(space, &params[t], true).0),
+    );
+    let rpms = jobs.iter().map(|j| j.rpm).collect();
+    let n = params.len();
+    let ch = ChunkJobs {
+        c: 0,
+        lo: 0,
+        hi: n,
+        params,
+        pivots,
+        rpms,
+        twins,
+        jobs,
+    };
+    let (results, fallback) = solve_chunk(backend, &ch, &Silent);
+    let fixed: Vec<Metrics> = (results[n..].par_iter())
+        .map(|pts| metrics(pts, space.envelope_fraction))
+        .collect();
+    let (rows, points): (Vec<String>, Vec<String>) = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let (p, pivot, pts) = (&ch.params[i], &ch.pivots[i], &results[i]);
+            let m = metrics(pts, space.envelope_fraction);
+            let band = space.has_mass().then(|| band_width_max_deg(pts));
+            let row = design_row(p, pivot, ch.rpms[i], &m, &fixed[twin_index[i]], band);
+            let mut text = String::new();
+            if with_points {
+                design_point_rows(p, pivot, pts, space.has_mass(), &mut text);
+            }
+            (row, text)
+        })
+        .unzip();
+    Evaluated {
+        rows,
+        points,
+        fallback,
+    }
+}
