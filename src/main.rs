@@ -246,8 +246,8 @@ struct OptimizeArgs {
     /// Designs to evaluate in all.
     #[arg(long, default_value_t = 576)]
     evaluations: usize,
-    /// Designs per generation (even, >= 4).
-    #[arg(long, default_value_t = 48)]
+    /// Designs per generation (even, >= 4; docs/optimize.md: 32 measured best on the shipped space).
+    #[arg(long, default_value_t = 32)]
     population: usize,
     /// Seed of the generator.
     #[arg(long, default_value_t = 1)]
@@ -678,6 +678,7 @@ fn run_optimize_cmd(a: OptimizeArgs) -> anyhow::Result<()> {
     let observer = GenerationBar(bar, a.quiet);
     let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;
     freepitch::optimize::write_figures(&out, &space.name)?;
+    freepitch::report::write_report(&out)?;
     if let Some(b) = &observer.0 {
         b.finish_and_clear();
     }
@@ -690,7 +691,7 @@ fn run_optimize_cmd(a: OptimizeArgs) -> anyhow::Result<()> {
             space.name, s.evaluations, s.generations, s.wall_s, s.evaluations as f64 / s.wall_s, s.front, s.hypervolume
         );
         println!(
-            "  wrote {}/{{designs,pareto,history,points}}.csv, figures and run.json",
+            "  wrote {}/{{designs,pareto,history,points}}.csv, figures, report.html and run.json",
             out.display()
         );
     }

@@ -96,7 +96,10 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
-    if dir.join("designs.csv").exists() {
+    let optimize = dir.join("history.csv").exists();
+    if optimize {
+        crate::optimize::write_figures(dir, &title)?;
+    } else if dir.join("designs.csv").exists() {
         // Rebuild the sweep's figure from its table (the figure always matches the CSV).
         crate::plot::write_sweep_figures(dir, &title)?;
     }
@@ -110,7 +113,9 @@ pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>freepitch report: {t}</title><style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 8px}}pre{{background:#f4f4f4;padding:8px;overflow:auto}}</style></head><body><h1>freepitch report: {t}</h1>",
         t = escape(&title)
     );
-    let kind = if dir.join("designs.csv").exists() {
+    let kind = if optimize {
+        "optimize"
+    } else if dir.join("designs.csv").exists() {
         "sweep"
     } else if dir.join("mission_designs.csv").exists() {
         "mission"

@@ -462,3 +462,62 @@ fn bad_continuous_axes_are_refused_by_key() {
         &["r7.space.toml", "axes.chord_scale", "must be > 0"],
     );
 }
+
+/// Issue 18: `[ranking] constraints` parsed strictly (unknown column, bad operator, bad number),
+/// refused by file and key before `optimize` writes anything; so is a space with nothing to vary.
+#[test]
+fn bad_constraints_are_refused_by_key() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let out = d.join("o");
+    let o = out.to_str().unwrap();
+    let axes = "chord_scale = { min = 0.8, max = 1.2 }";
+    let cases: [(&str, &str, &[&str]); 4] = [
+        (
+            "k1",
+            "ct_stat >= 0.08",
+            &["ranking.constraints", "unknown column 'ct_stat'"],
+        ),
+        (
+            "k2",
+            "ct_static > 0.08",
+            &["ranking.constraints", "write COLUMN >= X"],
+        ),
+        (
+            "k3",
+            "tip_mach <= 0.7",
+            &["ranking.constraints", "unknown column 'tip_mach'"],
+        ),
+        (
+            "k4",
+            "ct_static >= abc",
+            &["ranking.constraints", "'abc' is not a finite number"],
+        ),
+    ];
+    for (name, c, needles) in cases {
+        let ranking = format!("[ranking]\nconstraints = [\"{c}\"]\n");
+        let file = space(d, &format!("{name}.space.toml"), axes, &ranking);
+        let mut all = vec![format!("{name}.space.toml")];
+        all.extend(needles.iter().map(|s| s.to_string()));
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        refused(
+            &["optimize", &file, "--backend", "cpu", "--quiet", "--out", o],
+            &out,
+            &all,
+        );
+    }
+    let fixed = space(d, "k5.space.toml", "", "");
+    refused(
+        &[
+            "optimize",
+            &fixed,
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+            o,
+        ],
+        &out,
+        &["k5.space.toml", "nothing to optimise"],
+    );
+}
