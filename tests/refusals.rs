@@ -438,3 +438,135 @@ fn merge_names_a_repeated_shard_range_the_right_way_round() {
         &["designs 288..576 are missing"],
     );
 }
+
+/// Issue 18: continuous axes (`{ min, max }`) refused by file and key: bounds the wrong way round,
+/// not finite, on a whole-number parameter, too few levels, or in a grid sweep with no levels.
+#[test]
+fn bad_continuous_axes_are_refused_by_key() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let out = d.join("o");
+    let o = out.to_str().unwrap();
+    let sweep = |file: &str, needles: &[&str]| {
+        refused(
+            &["sweep", file, "--backend", "cpu", "--quiet", "--out", o],
+            &out,
+            needles,
+        );
+    };
+    let lhs = "[sampling]\nmode = \"lhs\"\nn = 4\n";
+    let cases: [(&str, &str, &str, &[&str]); 6] = [
+        (
+            "r1",
+            "chord_scale = { min = 1.2, max = 0.8 }",
+            lhs,
+            &["axes.chord_scale", "min 1.2 must be below max 0.8"],
+        ),
+        (
+            "r2",
+            "chord_scale = { min = 1.0, max = 1.0 }",
+            lhs,
+            &["axes.chord_scale", "below max"],
+        ),
+        (
+            "r3",
+            "chord_scale = { min = nan, max = 1.2 }",
+            lhs,
+            &["axes.chord_scale", "finite"],
+        ),
+        (
+            "r4",
+            "blades = { min = 2.0, max = 4.0 }",
+            lhs,
+            &["axes.blades", "whole-number"],
+        ),
+        (
+            "r5",
+            "chord_scale = { min = 0.8, max = 1.2, levels = 1 }",
+            "",
+            &["axes.chord_scale", "levels must be at least 2"],
+        ),
+        (
+            "r6",
+            "chord_scale = { min = 0.8, max = 1.2 }",
+            "",
+            &["axes.chord_scale", "needs `levels = N`"],
+        ),
+    ];
+    for (name, axes, extra, needles) in cases {
+        let file = space(d, &format!("{name}.space.toml"), axes, extra);
+        let mut all = vec![format!("{name}.space.toml")];
+        all.extend(needles.iter().map(|s| s.to_string()));
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        sweep(&file, &all);
+    }
+    // The parameter's own rule holds for an interval's ends.
+    sweep(
+        &space(
+            d,
+            "r7.space.toml",
+            "chord_scale = { min = -1.0, max = 1.2 }",
+            lhs,
+        ),
+        &["r7.space.toml", "axes.chord_scale", "must be > 0"],
+    );
+}
+
+/// Issue 18: `[ranking] constraints` parsed strictly (unknown column, bad operator, bad number),
+/// refused by file and key before `optimize` writes anything; so is a space with nothing to vary.
+#[test]
+fn bad_constraints_are_refused_by_key() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let out = d.join("o");
+    let o = out.to_str().unwrap();
+    let axes = "chord_scale = { min = 0.8, max = 1.2 }";
+    let cases: [(&str, &str, &[&str]); 4] = [
+        (
+            "k1",
+            "ct_stat >= 0.08",
+            &["ranking.constraints", "unknown column 'ct_stat'"],
+        ),
+        (
+            "k2",
+            "ct_static > 0.08",
+            &["ranking.constraints", "write COLUMN >= X"],
+        ),
+        (
+            "k3",
+            "tip_mach <= 0.7",
+            &["ranking.constraints", "unknown column 'tip_mach'"],
+        ),
+        (
+            "k4",
+            "ct_static >= abc",
+            &["ranking.constraints", "'abc' is not a finite number"],
+        ),
+    ];
+    for (name, c, needles) in cases {
+        let ranking = format!("[ranking]\nconstraints = [\"{c}\"]\n");
+        let file = space(d, &format!("{name}.space.toml"), axes, &ranking);
+        let mut all = vec![format!("{name}.space.toml")];
+        all.extend(needles.iter().map(|s| s.to_string()));
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        refused(
+            &["optimize", &file, "--backend", "cpu", "--quiet", "--out", o],
+            &out,
+            &all,
+        );
+    }
+    let fixed = space(d, "k5.space.toml", "", "");
+    refused(
+        &[
+            "optimize",
+            &fixed,
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+            o,
+        ],
+        &out,
+        &["k5.space.toml", "nothing to optimise"],
+    );
+}

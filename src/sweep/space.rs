@@ -18,6 +18,16 @@ enum AxisSpec {
     Text(String),
     Values(Vec<f64>),
     One(f64),
+    Range(RangeFile),
+}
+
+/// A continuous axis: `{ min = …, max = … }`, with `levels = N` for a grid sweep.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RangeFile {
+    min: f64,
+    max: f64,
+    levels: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]
@@ -40,6 +50,8 @@ struct OperatingFile {
 #[serde(deny_unknown_fields)]
 struct RankingFile {
     objectives: Option<Vec<String>>,
+    constraints: Option<Vec<String>>,
+    reference: Option<Vec<f64>>,
     envelope_fraction: Option<f64>,
     resolution: Option<f64>,
 }
@@ -100,13 +112,79 @@ pub struct Objective {
     pub maximise: bool,
 }
 
+/// How a constraint compares its column with its bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Comparison {
+    /// `>=`
+    AtLeast,
+    /// `<=`
+    AtMost,
+    /// `==`
+    Equal,
+}
+
+/// One constraint of `optimize`: a `designs.csv` column compared with a bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    /// Column name.
+    pub column: String,
+    /// The comparison.
+    pub comparison: Comparison,
+    /// The bound.
+    pub bound: f64,
+}
+
+impl Constraint {
+    /// The violation of `value`, normalised by |bound| (by 1 when the bound is below 1 in size, so
+    /// a count bounded by 0 counts its units): 0 when met, NaN values violate by 1.
+    pub fn violation(&self, value: f64) -> f64 {
+        if !value.is_finite() {
+            return 1.0;
+        }
+        let over = match self.comparison {
+            Comparison::AtLeast => self.bound - value,
+            Comparison::AtMost => value - self.bound,
+            Comparison::Equal => (value - self.bound).abs(),
+        };
+        over.max(0.0) / self.bound.abs().max(1.0)
+    }
+
+    /// As written in a space file.
+    pub fn text(&self) -> String {
+        let op = match self.comparison {
+            Comparison::AtLeast => ">=",
+            Comparison::AtMost => "<=",
+            Comparison::Equal => "==",
+        };
+        format!("{} {op} {}", self.column, self.bound)
+    }
+}
+
 /// One axis of a space: a parameter and its values (one value when the space does not vary it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
     /// The parameter.
     pub param: Param,
-    /// Its values, in the parameter's unit.
+    /// Its values, in the parameter's unit: a list's, or a continuous axis's levels (min and max
+    /// when it has none).
     pub values: Vec<f64>,
+    /// Set for a continuous axis (`{ min, max }`): `optimize` searches the interval; a list is a
+    /// choice among its values.
+    pub continuous: Option<Continuous>,
+}
+
+/// An axis as the file gives it: values, the key they came from, the interval if continuous.
+type GivenAxis = (Vec<f64>, &'static str, Option<Continuous>);
+
+/// A continuous axis's interval, in the parameter's unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continuous {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound (> min).
+    pub max: f64,
+    /// Evenly spaced levels for a grid sweep (≥ 2), if given.
+    pub levels: Option<usize>,
 }
 
 impl Axis {
@@ -151,6 +229,11 @@ pub struct Space {
     pub j: Vec<f64>,
     /// Ranking objectives.
     pub objectives: Vec<Objective>,
+    /// `optimize`'s constraints (`[ranking] constraints`; the sweep records them only).
+    pub constraints: Vec<Constraint>,
+    /// `optimize`'s hypervolume reference point, one value per objective in its unit
+    /// (`[ranking] reference`, default 0 each).
+    pub reference: Vec<f64>,
     /// Efficient-envelope fraction of the peak η.
     pub envelope_fraction: f64,
     /// Ranking compares objectives rounded to this fraction of each objective's range.
@@ -184,12 +267,58 @@ pub fn sha256_hex(parts: &[&[u8]]) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// An axis's values and, for `{ min, max }`, its interval (times `factor`, an alias's unit).
+fn axis_spec(
+    path: &Path,
+    key: &str,
+    spec: &AxisSpec,
+    factor: f64,
+) -> Result<(Vec<f64>, Option<Continuous>)> {
+    let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
+    let AxisSpec::Range(r) = spec else {
+        let v = axis_values(path, key, spec)?;
+        return Ok((v.iter().map(|x| x * factor).collect(), None));
+    };
+    if !(r.min.is_finite() && r.max.is_finite()) {
+        return Err(bad(format!(
+            "min {} and max {} must be finite numbers",
+            r.min, r.max
+        )));
+    }
+    if r.min >= r.max {
+        return Err(bad(format!(
+            "min {} must be below max {} (a single value is written `{key} = {}`)",
+            r.min, r.max, r.min
+        )));
+    }
+    if r.levels.is_some_and(|n| n < 2) {
+        return Err(bad("levels must be at least 2 (min and max)".into()));
+    }
+    let c = Continuous {
+        min: r.min * factor,
+        max: r.max * factor,
+        levels: r.levels,
+    };
+    let n = r.levels.unwrap_or(2);
+    let values = (0..n)
+        .map(|i| match i {
+            0 => c.min,
+            i if i == n - 1 => c.max,
+            i => c.min + (c.max - c.min) * i as f64 / (n - 1) as f64,
+        })
+        .collect();
+    Ok((values, Some(c)))
+}
+
 fn axis_values(path: &Path, key: &str, spec: &AxisSpec) -> Result<Vec<f64>> {
     let bad = |m: String| Error::file(path, format!("axes.{key}: {m}"));
     let v = match spec {
         AxisSpec::One(x) => vec![*x],
         AxisSpec::Values(v) => v.clone(),
         AxisSpec::Text(t) => parse_list(t).map_err(bad)?,
+        AxisSpec::Range(_) => {
+            return Err(bad("give a list of values here, not { min, max }".into()))
+        }
     };
     if v.is_empty() {
         return Err(bad("empty list: give at least one value".into()));
@@ -237,6 +366,28 @@ impl Space {
     /// True when the space has no design (never, once validated).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Refuses a grid of a continuous axis without `levels` (the grid needs its values; a Latin
+    /// hypercube samples the interval; `optimize` searches it).
+    pub fn check_sampled(&self) -> Result<()> {
+        if self.sampling != Sampling::Grid {
+            return Ok(());
+        }
+        match self
+            .axes
+            .iter()
+            .find(|a| a.continuous.is_some_and(|c| c.levels.is_none()))
+        {
+            Some(a) => Err(Error::file(
+                &self.source,
+                format!(
+                    "axes.{}: a continuous axis in a grid sweep needs `levels = N` (or [sampling] mode = \"lhs\", or `freepitch optimize`)",
+                    a.param.spec().key
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The axis of parameter `p`, if the space uses it.
@@ -375,6 +526,18 @@ pub fn load_space(path: &Path) -> Result<Space> {
     let (rpm, j) = read_operating(path, &f.operating, &base)?;
     let (objectives, envelope_fraction, rank_resolution) =
         read_ranking(path, &f.ranking, base.mass.is_some())?;
+    let constraints = read_constraints(path, &f.ranking, base.mass.is_some())?;
+    let reference = match &f.ranking.reference {
+        None => vec![0.0; objectives.len()],
+        Some(r) if r.len() == objectives.len() && r.iter().all(|x| x.is_finite()) => r.clone(),
+        Some(r) => {
+            return Err(bad(format!(
+                "ranking.reference: {} finite values, one per objective (got {})",
+                objectives.len(),
+                r.len()
+            )))
+        }
+    };
     let chunk_designs = f.run.chunk_designs.unwrap_or(64);
     if chunk_designs == 0 {
         return Err(bad("run.chunk_designs: must be at least 1".into()));
@@ -398,6 +561,8 @@ pub fn load_space(path: &Path) -> Result<Space> {
         rpm,
         j,
         objectives,
+        constraints,
+        reference,
         envelope_fraction,
         rank_resolution,
         chunk_designs,
@@ -528,6 +693,45 @@ fn read_ranking(
         )));
     }
     Ok((objectives, envelope_fraction, rank_resolution))
+}
+
+/// `[ranking] constraints`: `"COLUMN >= X"`, `"COLUMN <= X"` or `"COLUMN == X"`, each column one
+/// an objective could be.
+fn read_constraints(path: &Path, ranking: &RankingFile, mass: bool) -> Result<Vec<Constraint>> {
+    let mut names = objective_columns();
+    if mass {
+        names.push(super::BAND_METRIC.to_string());
+    }
+    let list = ranking.constraints.as_deref().unwrap_or_default();
+    list.iter()
+        .map(|text| {
+            let bad = |m: String| Error::file(path, format!("ranking.constraints: '{text}': {m}"));
+            let (column, comparison, bound) = [
+                (">=", Comparison::AtLeast),
+                ("<=", Comparison::AtMost),
+                ("==", Comparison::Equal),
+            ]
+            .iter()
+            .find_map(|(op, c)| text.split_once(op).map(|(a, b)| (a.trim(), *c, b.trim())))
+            .ok_or_else(|| bad("write COLUMN >= X, COLUMN <= X or COLUMN == X".into()))?;
+            if !names.iter().any(|n| n == column) {
+                return Err(bad(format!(
+                    "unknown column '{column}' (one of {})",
+                    names.join(", ")
+                )));
+            }
+            let bound: f64 = bound
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| bad(format!("'{bound}' is not a finite number")))?;
+            Ok(Constraint {
+                column: column.to_string(),
+                comparison,
+                bound,
+            })
+        })
+        .collect()
 }
 
 /// The space's name (its output folder): `name`, else the file name without `.space.toml`.
@@ -677,13 +881,18 @@ fn read_axes(
         }
     }
     // Values in the parameter's unit and the key they came from, when the file gives them.
-    let from_file = |s: &ParamSpec| -> Result<Option<(Vec<f64>, &'static str)>> {
+    let from_file = |s: &ParamSpec| -> Result<Option<GivenAxis>> {
         let mut found = keys(s).filter_map(|(k, factor)| given.get(k).map(|v| (k, factor, v)));
         match (found.next(), found.next()) {
             (Some((a, ..)), Some((b, ..))) => Err(bad(format!("axes: give {a} or {b}, not both"))),
             (Some((k, factor, v)), None) => {
-                let values = axis_values(path, k, v.get_ref())?;
-                Ok(Some((values.iter().map(|x| x * factor).collect(), k)))
+                let (values, continuous) = axis_spec(path, k, v.get_ref(), factor)?;
+                if continuous.is_some() && s.discrete {
+                    return Err(bad(format!(
+                        "axes.{k}: a whole-number parameter cannot be continuous: give a list"
+                    )));
+                }
+                Ok(Some((values, k, continuous)))
             }
             _ => Ok(None),
         }
@@ -716,14 +925,17 @@ fn read_axes(
             }
         }
         if s.needs_mass {
-            if let Some(axis) = mass_axis(path, s, from_file(s)?, base)? {
-                axes.push((s.grid_rank, axis));
+            let given = from_file(s)?;
+            let continuous = given.as_ref().and_then(|g| g.2);
+            let given = given.map(|(v, k, _)| (v, k));
+            if let Some(axis) = mass_axis(path, s, given, base)? {
+                axes.push((s.grid_rank, Axis { continuous, ..axis }));
             }
             continue;
         }
-        let (values, key) = match (from_file(s)?, (s.base)(base)) {
+        let (values, key, continuous) = match (from_file(s)?, (s.base)(base)) {
             (Some(v), _) => v,
-            (None, Some(x)) => (vec![x], s.key),
+            (None, Some(x)) => (vec![x], s.key, None),
             (None, None) => {
                 let k = s.key;
                 return Err(bad(format!(
@@ -740,6 +952,7 @@ fn read_axes(
             Axis {
                 param: s.param,
                 values,
+                continuous,
             },
         ));
     }
@@ -809,6 +1022,7 @@ fn mass_axis(
     Ok(Some(Axis {
         param: s.param,
         values,
+        continuous: None,
     }))
 }
 
