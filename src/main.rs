@@ -620,6 +620,7 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         resume: a.resume,
         compare_designs: a.compare_designs.clone(),
         stop_after_generations: None,
+        cpu,
     };
     let observer = GenerationBar(bar, a.quiet);
     let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;

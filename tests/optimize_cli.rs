@@ -77,12 +77,13 @@ fn resumed_run_equals_an_uninterrupted_one() {
         resume,
         compare_designs: None,
         stop_after_generations: stop,
+        cpu: CpuBackend::default(),
     };
-    let whole = run_optimize(&space, &opts("whole", false, None), &CpuBackend, &Quiet).unwrap();
-    let cut = run_optimize(&space, &opts("cut", false, Some(2)), &CpuBackend, &Quiet).unwrap();
+    let whole = run_optimize(&space, &opts("whole", false, None), &CpuBackend::default(), &Quiet).unwrap();
+    let cut = run_optimize(&space, &opts("cut", false, Some(2)), &CpuBackend::default(), &Quiet).unwrap();
     assert!(!cut.finished && cut.evaluations == 24);
     assert!(!t.path().join("cut/designs.csv").exists());
-    let resumed = run_optimize(&space, &opts("cut", true, None), &CpuBackend, &Quiet).unwrap();
+    let resumed = run_optimize(&space, &opts("cut", true, None), &CpuBackend::default(), &Quiet).unwrap();
     assert!(resumed.finished && whole.finished);
     for f in OUTPUTS {
         assert_eq!(
@@ -92,12 +93,12 @@ fn resumed_run_equals_an_uninterrupted_one() {
         );
     }
     // A resume with other settings is refused, naming the state file.
-    let _ = run_optimize(&space, &opts("cut2", false, Some(1)), &CpuBackend, &Quiet).unwrap();
+    let _ = run_optimize(&space, &opts("cut2", false, Some(1)), &CpuBackend::default(), &Quiet).unwrap();
     let other = OptimizeOptions {
         seed: 8,
         ..opts("cut2", true, None)
     };
-    let e = run_optimize(&space, &other, &CpuBackend, &Quiet).unwrap_err();
+    let e = run_optimize(&space, &other, &CpuBackend::default(), &Quiet).unwrap_err();
     assert!(e.to_string().contains(".optimize-state.json"), "{e}");
 }
 

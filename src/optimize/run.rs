@@ -55,6 +55,8 @@ pub struct OptimizeOptions {
     pub compare_designs: Option<PathBuf>,
     /// Stop after this many generations, leaving the state to resume from (tests of resume).
     pub stop_after_generations: Option<usize>,
+    /// The CPU path's settings (its SIMD kernel): the fallback when the backend fails.
+    pub cpu: crate::batch::backend::CpuBackend,
 }
 
 /// Progress reports (the library never prints).
@@ -131,7 +133,7 @@ impl<'a> Search<'a> {
                 "axes: nothing to optimise: give an axis { min, max } or a list of values",
             ));
         }
-        let header: Vec<String> = (designs_header(space.has_mass()).split(','))
+        let header: Vec<String> = (designs_header(space.param_set()).split(','))
             .map(str::to_string)
             .collect();
         let col = |c: &str| {
@@ -271,7 +273,7 @@ pub fn run_optimize(
         let params = (xs.iter().enumerate())
             .map(|(i, x)| search.design(rows.len() + i, x))
             .collect();
-        let done = evaluate_designs(space, params, backend, false);
+        let done = evaluate_designs(space, params, backend, &opts.cpu, false);
         if let Some(msg) = done.fallback {
             obs.notice(&msg);
             fallback = Some(msg);
@@ -301,7 +303,7 @@ pub fn run_optimize(
         obs.generation(rows.len(), opts.evaluations, hv);
     }
     let hv = search.hypervolume(&evals);
-    let front = write_outputs(&search, &opts.out, &rows, &evals, &history, backend)?;
+    let front = write_outputs(&search, &opts.out, &rows, &evals, &history, (backend, &opts.cpu))?;
     let summary = OptimizeSummary {
         evaluations: rows.len(),
         generations: generation,
@@ -351,7 +353,7 @@ fn write_outputs(
     rows: &[String],
     evals: &[Evaluation],
     history: &[String],
-    backend: &dyn Backend,
+    (backend, cpu): (&dyn Backend, &crate::batch::backend::CpuBackend),
 ) -> Result<Vec<usize>> {
     let space = search.space;
     // The sweep's ranking resolution, then feasibility first.
@@ -369,7 +371,7 @@ fn write_outputs(
         })
         .collect();
     let (rank, crowd) = constrained_ranks(&ranked);
-    let header = format!("{},generation", designs_header(space.has_mass()));
+    let header = format!("{},generation", designs_header(space.param_set()));
     let mut all = AtomicFile::create(&dir.join("designs.csv"))?;
     let mut front = AtomicFile::create(&dir.join("pareto.csv"))?;
     all.line(&header)?;
@@ -393,7 +395,7 @@ fn write_outputs(
         h.line(line)?;
     }
     h.commit()?;
-    write_front_points(search, dir, rows, &ids, backend)?;
+    write_front_points(search, dir, rows, &ids, (backend, cpu))?;
     Ok(ids)
 }
 
@@ -403,16 +405,16 @@ fn write_front_points(
     dir: &Path,
     rows: &[String],
     ids: &[usize],
-    backend: &dyn Backend,
+    (backend, cpu): (&dyn Backend, &crate::batch::backend::CpuBackend),
 ) -> Result<()> {
     let space = search.space;
     let params: Vec<DesignParams> = ids
         .iter()
         .map(|&i| params_of_row(search, &rows[i]))
         .collect();
-    let done = evaluate_designs(space, params, backend, true);
+    let done = evaluate_designs(space, params, backend, cpu, true);
     let mut f = AtomicFile::create(&dir.join("points.csv"))?;
-    f.line(&points_header(space.has_mass()))?;
+    f.line(&points_header(space.param_set()))?;
     for block in &done.points {
         f.bytes(block.as_bytes())?;
     }
@@ -424,7 +426,7 @@ fn params_of_row(search: &Search, row: &str) -> DesignParams {
     let f: Vec<&str> = row.split(',').collect();
     let id: usize = f[0].parse().expect("a design id");
     let mut values = ParamValues::empty();
-    let header = designs_header(search.space.has_mass());
+    let header = designs_header(search.space.param_set());
     let cols: Vec<&str> = header.split(',').collect();
     for a in &search.space.axes {
         let k = cols

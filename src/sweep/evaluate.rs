@@ -22,6 +22,7 @@ pub fn evaluate_designs(
     space: &Space,
     params: Vec<DesignParams>,
     backend: &dyn Backend,
+    cpu: &backend::CpuBackend,
     with_points: bool,
 ) -> Evaluated {
     let (mut jobs, pivots): (Vec<Job>, Vec<PivotGeometry>) = params
@@ -63,7 +64,7 @@ pub fn evaluate_designs(
         twins,
         jobs,
     };
-    let (results, fallback) = solve_chunk(backend, &ch, &Silent);
+    let (results, fallback) = solve_chunk(backend, cpu, &ch, &Silent);
     let fixed: Vec<Metrics> = (results[n..].par_iter())
         .map(|pts| metrics(pts, space.envelope_fraction))
         .collect();
