@@ -92,3 +92,32 @@ fn energy_balances_with_stop_contacts() {
     assert!(free.stats.samples_on_stop > 0, "the stops must be touched");
     assert!(free.energy.stop_loss() > 0.0, "{:?}", free.energy);
 }
+
+#[test]
+fn energy_balances_with_mass_and_friction() {
+    // The counterweighted blade with a plain bushing's friction, let go off its trim on the transient
+    // profile: the pivot work (aerodynamic, CTM, counterweight) = damping, stop and friction losses +
+    // kinetic energy change, within 1 %.
+    let dir = tempfile::tempdir().unwrap();
+    let design = massed_design(
+        dir.path(),
+        "friction_coefficient = 0.005\nbearing_radius_m = 0.004\n",
+    );
+    let text = transient("")
+        .replace(&design_path().display().to_string(), &design.display().to_string())
+        .replace(MASS, "[inertia]\nextra_disk_kgm2 = 2.5e-4\n\n[damping]\nblade_Nms_per_rad = 1e-4\ndisk_Nms_per_rad = 5e-5\n");
+    let sim = load(dir.path(), "massed.sim.toml", &text);
+    assert!(sim.model.blade.mass.is_some());
+    let free = simulate(&sim.model, sim.model.free(), &sim.settings).unwrap();
+    check_disk(&sim, &free);
+    let e = &free.energy;
+    assert!(e.friction_loss > 0.0, "{e:?}");
+    let scale = e.pivot_work.abs()
+        + e.aero_damping_loss
+        + e.blade_damping_loss
+        + e.stop_work.abs()
+        + e.friction_loss;
+    assert!(e.blade_residual().abs() < 0.01 * scale, "{e:?}");
+    // Friction is a real term of the balance here, not round-off.
+    assert!(e.friction_loss > 0.01 * scale, "{e:?}");
+}

@@ -2,14 +2,15 @@
 //! loads behind them out. No integration, no I/O.
 
 use super::aero::pitch_damping;
+use super::friction::karnopp;
 use super::motor::Motor;
 use super::schedule::Schedule;
 use crate::batch::Hold;
 use crate::design::Fluid;
 use crate::physics::{Airfoil, Blade, Condition, Loads, PointStatus, PsiCache, SectionRecord};
 
-/// Length of the state vector: three dynamic states and seven energy integrals.
-pub const STATE_LEN: usize = 10;
+/// Length of the state vector: three dynamic states and eight energy integrals.
+pub const STATE_LEN: usize = 11;
 /// The state vector.
 pub type State = [f64; STATE_LEN];
 
@@ -33,6 +34,8 @@ pub const LOSS_BLADE: usize = 7;
 pub const LOSS_AERO: usize = 8;
 /// Index of ∫M_stop·θ' dt, the stops' work on one blade [J].
 pub const WORK_STOP: usize = 9;
+/// Index of −∫M_friction·θ' dt, one blade's pivot friction loss [J].
+pub const LOSS_FRICTION: usize = 10;
 /// How many leading components are dynamic states (the rest are integrals that ride along).
 pub const DYNAMIC_STATES: usize = 3;
 
@@ -134,6 +137,9 @@ pub struct DynamicModel {
     pub aero_pitch_damping: bool,
     /// The stops.
     pub stops: StopContact,
+    /// Stick window of the pivot friction [rad/s] ([`super::friction`]); the friction limit itself
+    /// comes with the blade's mass model.
+    pub stick_window: f64,
 }
 
 impl DynamicModel {
@@ -177,6 +183,8 @@ pub struct Evaluation {
     pub aero_damping: f64,
     /// Stop contact moment on one blade [N·m].
     pub stop_moment: f64,
+    /// Pivot friction moment on one blade [N·m] (0 without friction or in fixed mode).
+    pub friction_moment: f64,
     /// Which stop is touched.
     pub contact: Contact,
     /// dy/dt.
@@ -235,6 +243,7 @@ impl DynamicModel {
             ("disk damping", self.disk_damping),
             ("stop stiffness", self.stops.stiffness),
             ("stop damping", self.stops.damping),
+            ("stick window", self.stick_window),
         ];
         for (name, x) in non_negative {
             if !(x.is_finite() && x >= 0.0) {
@@ -259,11 +268,13 @@ impl DynamicModel {
 
     /// The derivatives at state `y` with flight speed `v` [m/s] and `throttle`, held as `hold`.
     ///
-    /// - I_blade·θ'' = M_pivot(θ, Ω, V) − (b_b + c_θ)·θ' + M_stop(θ, θ')
+    /// - I_blade·θ'' = M_pivot(θ, Ω, V) − (b_b + c_θ)·θ' + M_stop(θ, θ') + M_friction
     /// - I_disk·Ω' = throttle·τ_motor(Ω) − Q(θ, Ω, V) − b_d·Ω
     ///
-    /// M_pivot is one blade's moment and Q the torque of all blades, both from the full blade-element
-    /// solve at this state. In fixed mode θ is held and θ' = 0.
+    /// M_pivot is one blade's moment (aerodynamic, plus the CTM and counterweight moments of its mass
+    /// model) and Q the torque of all blades, both from the full blade-element solve at this state;
+    /// M_friction the stick-slip friction of the pivot ([`super::friction`]). In fixed mode θ is held
+    /// and θ' = 0.
     pub fn evaluate(
         &self,
         hold: Hold,
@@ -287,17 +298,20 @@ impl DynamicModel {
         let motor_torque = throttle * self.motor.torque(omega);
         let q = loads.torque;
         let domega = (motor_torque - q - self.disk_damping * omega) / self.disk_inertia;
-        let (aero_damping, stop_moment, contact, accel) = if free {
+        let (aero_damping, stop_moment, friction, contact, accel) = if free {
             let ca = if want_records {
                 pitch_damping(&self.blade, &ws.records, self.fluid.rho)
             } else {
                 0.0
             };
             let (ms, contact) = self.stops.moment(theta, rate);
-            let acc = (loads.moment - (self.blade_damping + ca) * rate + ms) / self.pitch_inertia();
-            (ca, ms, contact, acc)
+            let applied = loads.moment - (self.blade_damping + ca) * rate + ms;
+            let fr = karnopp(applied, rate, loads.inertial.friction, self.stick_window);
+            // Without friction the sum is left alone (bit for bit the frictionless model).
+            let net = if fr == 0.0 { applied } else { applied + fr };
+            (ca, ms, fr, contact, net / self.pitch_inertia())
         } else {
-            (0.0, 0.0, Contact::None, 0.0)
+            (0.0, 0.0, 0.0, Contact::None, 0.0)
         };
         let mut d = [0.0; STATE_LEN];
         d[THETA] = rate;
@@ -310,6 +324,7 @@ impl DynamicModel {
         d[LOSS_BLADE] = self.blade_damping * rate * rate;
         d[LOSS_AERO] = aero_damping * rate * rate;
         d[WORK_STOP] = stop_moment * rate;
+        d[LOSS_FRICTION] = -friction * rate;
         Evaluation {
             v,
             throttle,
@@ -318,6 +333,7 @@ impl DynamicModel {
             motor_torque,
             aero_damping,
             stop_moment,
+            friction_moment: friction,
             contact,
             derivative: d,
         }

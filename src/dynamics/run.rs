@@ -112,8 +112,14 @@ pub struct Sample {
     pub motor_torque: f64,
     /// Throttle.
     pub throttle: f64,
-    /// Pivot moment of one blade [N·m].
+    /// Pivot moment of one blade [N·m]: aerodynamic + CTM + counterweight.
     pub pivot_moment: f64,
+    /// Centrifugal twisting moment of one blade [N·m] (0 without a mass model).
+    pub ctm: f64,
+    /// Counterweight moment of one blade [N·m] (0 without a counterweight).
+    pub counterweight_moment: f64,
+    /// Pivot friction moment on one blade [N·m] (0 without friction).
+    pub friction_moment: f64,
     /// Stop contact moment of one blade [N·m].
     pub stop_moment: f64,
     /// Aerodynamic pitch damping of one blade [N·m·s/rad].
@@ -161,6 +167,13 @@ pub struct Energy {
     pub blade_kinetic_change: f64,
     /// B·(energy in the stop springs at the end − at the start).
     pub stop_potential_change: f64,
+    /// −B·∫M_friction·θ' dt: the pivot friction's loss (written only when the pivot has friction).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub friction_loss: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Energy {
@@ -169,14 +182,16 @@ impl Energy {
     pub fn disk_residual(&self) -> f64 {
         self.motor_work - (self.shaft_work + self.disk_damping_loss + self.disk_kinetic_change)
     }
-    /// Pivot work − (pitch damping losses + stop losses + blade kinetic energy change + stop spring
-    /// energy change) [J], where the stops' loss is −(stop work) − (stop spring energy change); zero up
-    /// to the integration error.
+    /// Pivot work − (pitch damping losses + stop losses + friction loss + blade kinetic energy
+    /// change + stop spring energy change) [J], where the stops' loss is −(stop work) − (stop spring
+    /// energy change); zero up to the integration error. The pivot work includes the CTM's and the
+    /// counterweight's.
     pub fn blade_residual(&self) -> f64 {
         self.pivot_work
             - (self.blade_damping_loss
                 + self.aero_damping_loss
                 + self.stop_loss()
+                + self.friction_loss
                 + self.blade_kinetic_change
                 + self.stop_potential_change)
     }
@@ -274,6 +289,9 @@ fn sample_of(t: f64, y: &State, e: &Evaluation) -> Sample {
         motor_torque: e.motor_torque,
         throttle: e.throttle,
         pivot_moment: e.loads.moment,
+        ctm: e.loads.inertial.ctm,
+        counterweight_moment: e.loads.inertial.counterweight,
+        friction_moment: e.friction_moment,
         stop_moment: e.stop_moment,
         aero_damping: e.aero_damping,
         status: e.status(),
@@ -402,6 +420,7 @@ pub fn simulate(
             * (y[THETA_RATE].powi(2) - y0[THETA_RATE].powi(2)),
         stop_potential_change: b
             * (model.stops.potential(y[THETA]) - model.stops.potential(y0[THETA])),
+        friction_loss: b * y[LOSS_FRICTION],
     };
     stats.accepted_steps = dp.stats.accepted;
     stats.rejected_steps = dp.stats.rejected;

@@ -211,6 +211,20 @@ impl BladeMass {
                 .counterweight
                 .map_or(0.0, |cw| cw.mass_kg * cw.arm_m * cw.arm_m)
     }
+
+    /// Moment of inertia of one blade about the shaft, ∫m′r² dr + m_cw·r_cw² [kg·m²] (the chordwise
+    /// extent, of order c² ≪ r², left out), for the disk inertia of a time-domain run (§7).
+    pub fn inertia_about_shaft(&self, panels: &[Panel]) -> f64 {
+        let blade: f64 = panels
+            .iter()
+            .zip(&self.panels)
+            .map(|(p, pm)| pm.mass_per_span * p.r * p.r * p.dr)
+            .sum();
+        blade
+            + self
+                .counterweight
+                .map_or(0.0, |cw| cw.mass_kg * cw.radius_m * cw.radius_m)
+    }
 }
 
 #[cfg(test)]

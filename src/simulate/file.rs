@@ -2,10 +2,13 @@
 //! setting checked, errors naming the file, line and key.
 
 use super::{InertiaSource, Provenance, Simulation};
-use crate::design::{line_of_offset, load_design, toml_error};
+use crate::design::mass::SectionMassSpec;
+use crate::design::{line_of_offset, load_design, toml_error, Design};
+use crate::dynamics::friction::DEFAULT_STICK_WINDOW_RAD_S;
 use crate::dynamics::mass::planform_inertia;
 use crate::dynamics::{aero, DynamicModel, Motor, RunSettings, Schedule, StopContact};
 use crate::error::{Error, Result};
+use crate::physics::{Airfoil, Blade};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -125,10 +128,10 @@ pub const STALL_FRACTION: f64 = 0.02;
 
 const FPS: f64 = 0.3048;
 
-fn get(
-    o: Option<&InertiaSection>,
-    pick: fn(&InertiaSection) -> &Option<S<f64>>,
-) -> Option<&S<f64>> {
+/// Picks one optional key of `[inertia]`.
+type Pick = fn(&InertiaSection) -> &Option<S<f64>>;
+
+fn get(o: Option<&InertiaSection>, pick: Pick) -> Option<&S<f64>> {
     o.and_then(|i| pick(i).as_ref())
 }
 
@@ -203,44 +206,106 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
     let text = crate::design::files::read_text(path)?;
     let f: SimFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     let cx = Ctx { path, text: &text };
-
-    let design_path: PathBuf = path
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join(f.design.get_ref());
-    let mut design =
-        load_design(&design_path).map_err(|e| cx.err(&f.design, format!("design: {e}")))?;
+    let (design_path, mut design) = read_design(&cx, &f.design)?;
+    // The blade's material, for the planform estimate when `--no-mass` drops the table.
+    let table_material = design.mass.as_ref().map(|m| m.section.clone());
     if !keep_mass {
         design.mass = None;
     }
-    if !design.has_pitching_data() {
+    let prepared = design.prepare();
+    let motor = read_motor(&cx, &f.motor)?;
+    let (velocity, throttle) = read_schedules(&cx, &f.profile, f.throttle.as_ref())?;
+    let inertia = read_inertia(
+        &cx,
+        f.inertia.as_ref(),
+        &prepared.blade,
+        &design,
+        table_material,
+    )?;
+    let damping = read_damping(&cx, f.damping.as_ref())?;
+    let (stops, frequency, ratio) = read_stops(
+        &cx,
+        f.stops.as_ref(),
+        design.stops_deg,
+        inertia.blade + inertia.apparent,
+    )?;
+    let fixed_dbeta = match &f.fixed {
+        Some(fx) => cx.finite(&fx.dbeta_deg, "fixed.dbeta_deg")?.to_radians(),
+        None => 0.0,
+    };
+    let settings = read_settings(&cx, &f.initial, &f.solver, &f.profile.t_s, &velocity)?;
+    let model = DynamicModel {
+        blade: prepared.blade,
+        fluid: design.fluid,
+        motor,
+        throttle,
+        velocity,
+        blade_inertia: inertia.blade,
+        apparent_inertia: inertia.apparent,
+        disk_inertia: inertia.disk,
+        blade_damping: damping.blade,
+        disk_damping: damping.disk,
+        aero_pitch_damping: damping.aero_pitch,
+        stops,
+        stick_window: DEFAULT_STICK_WINDOW_RAD_S,
+    };
+    model.validate().map_err(|m| Error::file(path, m))?;
+    settings.validate().map_err(|m| Error::file(path, m))?;
+    let name = f
+        .name
+        .or(f.description)
+        .unwrap_or_else(|| super::default_stem(path));
+    Ok(Simulation {
+        source: path.to_path_buf(),
+        name,
+        design_path,
+        pivot: prepared.pivot.expect("pitching data checked"),
+        cm0: design.cm0.unwrap_or(0.0),
+        model,
+        settings,
+        fixed_dbeta,
+        provenance: Provenance {
+            stop_frequency_hz: frequency,
+            stop_damping_ratio: ratio,
+            ..inertia.provenance
+        },
+    })
+}
+
+/// The design the file names (relative to it), which must have pitching data.
+fn read_design(cx: &Ctx, design: &S<String>) -> Result<(PathBuf, Design)> {
+    let design_path: PathBuf = cx
+        .path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(design.get_ref());
+    let d = load_design(&design_path).map_err(|e| cx.err(design, format!("design: {e}")))?;
+    if !d.has_pitching_data() {
         return Err(cx.err(
-            &f.design,
+            design,
             format!(
                 "design {}: no pitching data ([pitch] cm0 and static_margin or pivot_x_over_c): a free blade cannot be simulated",
                 design_path.display()
             ),
         ));
     }
-    let prepared = design.prepare();
+    Ok((design_path, d))
+}
 
-    // Motor.
-    let m = &f.motor;
+fn read_motor(cx: &Ctx, m: &MotorSection) -> Result<Motor> {
     let max_torque = cx.positive(&m.max_torque_nm, "motor.max_torque_Nm", " N·m")?;
     let no_load = rpm_to_rad(cx.positive(&m.no_load_rpm, "motor.no_load_rpm", " rpm")?);
-    let motor = match m.model.get_ref().as_str() {
-        "electric" => {
-            if let Some(p) = &m.peak_torque_rpm {
-                return Err(cx.err(
-                    p,
-                    "motor.peak_torque_rpm: only the ic model has a peak-torque speed",
-                ));
-            }
-            Motor::Electric {
+    match m.model.get_ref().as_str() {
+        "electric" => match &m.peak_torque_rpm {
+            Some(p) => Err(cx.err(
+                p,
+                "motor.peak_torque_rpm: only the ic model has a peak-torque speed",
+            )),
+            None => Ok(Motor::Electric {
                 max_torque,
                 no_load_speed: no_load,
-            }
-        }
+            }),
+        },
         "ic" => {
             let p = m.peak_torque_rpm.as_ref().ok_or_else(|| {
                 cx.err(&m.model, "motor.model = \"ic\" needs motor.peak_torque_rpm")
@@ -249,22 +314,25 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             if peak >= no_load {
                 return Err(cx.err(p, "motor.peak_torque_rpm must be below motor.no_load_rpm"));
             }
-            Motor::Ic {
+            Ok(Motor::Ic {
                 max_torque,
                 no_load_speed: no_load,
                 peak_speed: peak,
-            }
+            })
         }
-        other => {
-            return Err(cx.err(
-                &m.model,
-                format!("motor.model = \"{other}\": expected \"electric\" or \"ic\""),
-            ))
-        }
-    };
+        other => Err(cx.err(
+            &m.model,
+            format!("motor.model = \"{other}\": expected \"electric\" or \"ic\""),
+        )),
+    }
+}
 
-    // Schedules.
-    let p = &f.profile;
+/// The flight-speed profile and the throttle schedule.
+fn read_schedules(
+    cx: &Ctx,
+    p: &ProfileSection,
+    throttle: Option<&TableSection>,
+) -> Result<(Schedule, Schedule)> {
     let velocity = match (&p.v_mps, &p.v_fps) {
         (Some(v), None) => cx.table(&p.t_s, v, "profile", "v_mps", 1.0)?,
         (None, Some(v)) => cx.table(&p.t_s, v, "profile", "v_fps", FPS)?,
@@ -275,17 +343,13 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         return Err(cx.err(&p.t_s, "[profile] t_s must start at 0"));
     }
     if velocity.range().0 < 0.0 {
-        let sp = p
-            .v_mps
-            .as_ref()
-            .or(p.v_fps.as_ref())
-            .expect("one is present");
+        let sp = p.v_mps.as_ref().or(p.v_fps.as_ref()).unwrap_or(&p.t_s);
         return Err(cx.err(
             sp,
             "[profile]: flight speeds must be >= 0 (forward flight and static only)",
         ));
     }
-    let throttle = match &f.throttle {
+    let throttle = match throttle {
         None => Schedule::constant(1.0),
         Some(t) => {
             let s = cx.table(&t.t_s, &t.value, "throttle", "value", 1.0)?;
@@ -299,14 +363,138 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             s
         }
     };
+    Ok((velocity, throttle))
+}
 
-    // Inertias.
-    let inertia = f.inertia.as_ref();
-    let density = match get(inertia, |i| &i.density) {
+/// The inertias of a run and where they came from.
+struct Inertias {
+    blade: f64,
+    apparent: f64,
+    disk: f64,
+    provenance: Provenance,
+}
+
+/// `[inertia]`: from the design's `[mass]` table when the blade has one (then the file gives only
+/// the hub's `extra_disk_kgm2`: a blade density or inertia here too is refused, one source of
+/// truth), else given or estimated from the planform. `table_material` is the design's `[mass]`
+/// section model even when `--no-mass` dropped the table: its solid density and thickness ratio
+/// feed the planform estimate then.
+fn read_inertia(
+    cx: &Ctx,
+    section: Option<&InertiaSection>,
+    blade: &Blade<Airfoil>,
+    design: &Design,
+    table_material: Option<SectionMassSpec>,
+) -> Result<Inertias> {
+    let extra_disk = match get(section, |i| &i.extra_disk) {
+        Some(x) => cx.non_negative(x, "inertia.extra_disk_kgm2", " kg·m²")?,
+        None => 0.0,
+    };
+    let apparent = if section.and_then(|i| i.apparent_inertia).unwrap_or(true) {
+        aero::apparent_inertia(blade, design.fluid.rho)
+    } else {
+        0.0
+    };
+    let (blade_inertia, disk, provenance) = match table_material {
+        Some(material) => {
+            refuse_blade_keys(cx, section)?;
+            match &blade.mass {
+                Some(mass) => {
+                    let b = blade.blades as f64;
+                    let (density, thickness) = solid_material(&material);
+                    let p = Provenance {
+                        blade_inertia: InertiaSource::MassTable,
+                        disk_inertia: InertiaSource::MassTable,
+                        material_density: density,
+                        thickness_ratio: thickness,
+                        blade_mass: Some(mass.blade_mass(&blade.panels)),
+                        extra_disk_inertia: extra_disk,
+                        ..Provenance::default()
+                    };
+                    let disk = b * mass.inertia_about_shaft(&blade.panels) + extra_disk;
+                    (mass.inertia_about_pivot(&blade.panels), disk, p)
+                }
+                None => planform_of_table(cx, blade, &material, extra_disk)?,
+            }
+        }
+        None => given_or_planform(cx, section, blade, extra_disk)?,
+    };
+    Ok(Inertias {
+        blade: blade_inertia,
+        apparent,
+        disk,
+        provenance,
+    })
+}
+
+fn solid_material(m: &SectionMassSpec) -> (Option<f64>, Option<f64>) {
+    match *m {
+        SectionMassSpec::Solid {
+            density_kgm3,
+            thickness_ratio,
+        } => (Some(density_kgm3), Some(thickness_ratio)),
+        SectionMassSpec::Table(_) => (None, None),
+    }
+}
+
+/// With a `[mass]` table in the design, the sim file's blade keys are a second source: refused.
+fn refuse_blade_keys(cx: &Ctx, section: Option<&InertiaSection>) -> Result<()> {
+    let keys: [(&str, Pick); 4] = [
+        ("blade_about_pivot_kgm2", |i| &i.blade_about_pivot),
+        ("disk_kgm2", |i| &i.disk),
+        ("material_density_kgm3", |i| &i.density),
+        ("thickness_ratio", |i| &i.thickness_ratio),
+    ];
+    for (key, pick) in keys {
+        if let Some(sp) = get(section, pick) {
+            return Err(cx.err(
+                sp,
+                format!("inertia.{key}: the design's [mass] table sets the blade's mass and inertia (one source); leave it out here (the hub and rotor go in extra_disk_kgm2)"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `--no-mass` on a design with a `[mass]` table: the seed's planform estimate at the table's
+/// solid density and thickness ratio.
+fn planform_of_table(
+    cx: &Ctx,
+    blade: &Blade<Airfoil>,
+    material: &SectionMassSpec,
+    extra_disk: f64,
+) -> Result<(f64, f64, Provenance)> {
+    let (Some(density), Some(thickness)) = solid_material(material) else {
+        return Err(Error::file(
+            cx.path,
+            "--no-mass: the design's [mass] table is a table file; the planform estimate of the inertias needs its solid model (density_kgm3, thickness_ratio)",
+        ));
+    };
+    let e = planform_inertia(blade, density, thickness);
+    let p = Provenance {
+        blade_inertia: InertiaSource::Planform,
+        disk_inertia: InertiaSource::Planform,
+        material_density: Some(density),
+        thickness_ratio: Some(thickness),
+        blade_mass: Some(e.blade_mass),
+        extra_disk_inertia: extra_disk,
+        ..Provenance::default()
+    };
+    Ok((e.about_pivot, e.about_shaft + extra_disk, p))
+}
+
+/// A massless design: each inertia given, or estimated from the planform at the file's density.
+fn given_or_planform(
+    cx: &Ctx,
+    section: Option<&InertiaSection>,
+    blade: &Blade<Airfoil>,
+    extra_disk: f64,
+) -> Result<(f64, f64, Provenance)> {
+    let density = match get(section, |i| &i.density) {
         Some(d) => Some(cx.positive(d, "inertia.material_density_kgm3", " kg/m³")?),
         None => None,
     };
-    let thickness = match get(inertia, |i| &i.thickness_ratio) {
+    let thickness = match get(section, |i| &i.thickness_ratio) {
         Some(t) => {
             let x = cx.positive(t, "inertia.thickness_ratio", "")?;
             if x > 0.5 {
@@ -316,16 +504,16 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         }
         None => DEFAULT_THICKNESS_RATIO,
     };
-    let estimate = density.map(|d| planform_inertia(&prepared.blade, d, thickness));
+    let estimate = density.map(|d| planform_inertia(blade, d, thickness));
     let need_density = |key: &str| {
         Error::file(
-            path,
+            cx.path,
             format!(
                 "[inertia]: give {key} or material_density_kgm3 (to estimate it from the planform)"
             ),
         )
     };
-    let (blade_inertia, blade_source) = match get(inertia, |i| &i.blade_about_pivot) {
+    let (blade_inertia, blade_source) = match get(section, |i| &i.blade_about_pivot) {
         Some(x) => (
             cx.positive(x, "inertia.blade_about_pivot_kgm2", " kg·m²")?,
             InertiaSource::Given,
@@ -337,13 +525,9 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             InertiaSource::Planform,
         ),
     };
-    let extra_disk = match get(inertia, |i| &i.extra_disk) {
-        Some(x) => cx.non_negative(x, "inertia.extra_disk_kgm2", " kg·m²")?,
-        None => 0.0,
-    };
-    let (disk_inertia, disk_source) = match get(inertia, |i| &i.disk) {
+    let (disk, disk_source) = match get(section, |i| &i.disk) {
         Some(x) => {
-            if let Some(e) = get(inertia, |i| &i.extra_disk) {
+            if let Some(e) = get(section, |i| &i.extra_disk) {
                 return Err(cx.err(e, "inertia: extra_disk_kgm2 adds to the planform estimate; with disk_kgm2 (the total) leave it out"));
             }
             (
@@ -359,27 +543,48 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             InertiaSource::Planform,
         ),
     };
-    let apparent = inertia.and_then(|i| i.apparent_inertia).unwrap_or(true);
-    let apparent_inertia = if apparent {
-        aero::apparent_inertia(&prepared.blade, design.fluid.rho)
-    } else {
-        0.0
+    let p = Provenance {
+        blade_inertia: blade_source,
+        disk_inertia: disk_source,
+        material_density: density,
+        thickness_ratio: estimate.map(|_| thickness),
+        blade_mass: estimate.map(|e| e.blade_mass),
+        extra_disk_inertia: extra_disk,
+        ..Provenance::default()
     };
+    Ok((blade_inertia, disk, p))
+}
 
-    // Damping.
-    let damping = f.damping.as_ref();
-    let blade_damping = match damping.and_then(|d| d.blade.as_ref()) {
+/// `[damping]`, defaults 0 and the aerodynamic pitch damping on.
+struct Damping {
+    blade: f64,
+    disk: f64,
+    aero_pitch: bool,
+}
+
+fn read_damping(cx: &Ctx, damping: Option<&DampingSection>) -> Result<Damping> {
+    let blade = match damping.and_then(|d| d.blade.as_ref()) {
         Some(x) => cx.non_negative(x, "damping.blade_Nms_per_rad", " N·m·s/rad")?,
         None => 0.0,
     };
-    let disk_damping = match damping.and_then(|d| d.disk.as_ref()) {
+    let disk = match damping.and_then(|d| d.disk.as_ref()) {
         Some(x) => cx.non_negative(x, "damping.disk_Nms_per_rad", " N·m·s/rad")?,
         None => 0.0,
     };
-    let aero_pitch_damping = damping.and_then(|d| d.aero_pitch).unwrap_or(true);
+    Ok(Damping {
+        blade,
+        disk,
+        aero_pitch: damping.and_then(|d| d.aero_pitch).unwrap_or(true),
+    })
+}
 
-    // Stops.
-    let stops = f.stops.as_ref();
+/// `[stops]` as a contact on pitch inertia `inertia` [kg·m²], with its frequency and damping ratio.
+fn read_stops(
+    cx: &Ctx,
+    stops: Option<&StopsSection>,
+    design_stops_deg: (f64, f64),
+    inertia: f64,
+) -> Result<(StopContact, f64, f64)> {
     let (lo_deg, hi_deg) = match stops.and_then(|s| s.stops_deg.as_ref()) {
         Some(sp) => {
             let [a, b] = *sp.get_ref();
@@ -391,7 +596,7 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             }
             (a, b)
         }
-        None => design.stops_deg,
+        None => design_stops_deg,
     };
     let frequency = match stops.and_then(|s| s.contact_frequency_hz.as_ref()) {
         Some(x) => cx.positive(x, "stops.contact_frequency_hz", " Hz")?,
@@ -401,33 +606,37 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         Some(x) => cx.non_negative(x, "stops.contact_damping_ratio", "")?,
         None => DEFAULT_STOP_DAMPING_RATIO,
     };
-    let stop = StopContact::from_frequency(
+    let contact = StopContact::from_frequency(
         lo_deg.to_radians(),
         hi_deg.to_radians(),
-        blade_inertia + apparent_inertia,
+        inertia,
         frequency,
         ratio,
     );
+    Ok((contact, frequency, ratio))
+}
 
-    // Initial state, fixed blade, solver.
-    let initial_rpm = cx.positive(&f.initial.rpm, "initial.rpm", " rpm")?;
-    let initial_dbeta = match &f.initial.dbeta_deg {
+/// `[initial]` and `[solver]`; `profile_t` is the profile's time column (for a missing end time).
+fn read_settings(
+    cx: &Ctx,
+    initial: &InitialSection,
+    s: &SolverSection,
+    profile_t: &S<Vec<f64>>,
+    velocity: &Schedule,
+) -> Result<RunSettings> {
+    let initial_rpm = cx.positive(&initial.rpm, "initial.rpm", " rpm")?;
+    let initial_dbeta = match &initial.dbeta_deg {
         Some(d) => Some(cx.finite(d, "initial.dbeta_deg")?.to_radians()),
         None => None,
     };
-    let fixed_dbeta = match &f.fixed {
-        Some(fx) => cx.finite(&fx.dbeta_deg, "fixed.dbeta_deg")?.to_radians(),
-        None => 0.0,
-    };
-    let s = &f.solver;
     let output_step = cx.positive(&s.output_step_s, "solver.output_step_s", " s")?;
-    let last_t = *velocity.times().last().expect("non-empty");
+    let last_t = velocity.times().last().copied().unwrap_or(0.0);
     let end_time = match &s.end_s {
         Some(e) => cx.positive(e, "solver.end_s", " s")?,
         None if last_t > 0.0 => last_t,
         None => {
             return Err(cx.err(
-                &p.t_s,
+                profile_t,
                 "solver.end_s is needed when the profile has a single time",
             ))
         }
@@ -462,7 +671,7 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         Some(n) => *n.get_ref(),
         None => DEFAULT_MAX_STEPS,
     };
-    let settings = RunSettings {
+    Ok(RunSettings {
         end_time,
         output_step,
         tolerance,
@@ -471,46 +680,5 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         initial_omega: rpm_to_rad(initial_rpm),
         initial_dbeta,
         stall_fraction: STALL_FRACTION,
-    };
-
-    let model = DynamicModel {
-        blade: prepared.blade,
-        fluid: design.fluid,
-        motor,
-        throttle,
-        velocity,
-        blade_inertia,
-        apparent_inertia,
-        disk_inertia,
-        blade_damping,
-        disk_damping,
-        aero_pitch_damping,
-        stops: stop,
-    };
-    model.validate().map_err(|m| Error::file(path, m))?;
-    settings.validate().map_err(|m| Error::file(path, m))?;
-    let name = f
-        .name
-        .or(f.description)
-        .unwrap_or_else(|| super::default_stem(path));
-    Ok(Simulation {
-        source: path.to_path_buf(),
-        name,
-        design_path,
-        pivot: prepared.pivot.expect("pitching data checked"),
-        cm0: design.cm0.unwrap_or(0.0),
-        model,
-        settings,
-        fixed_dbeta,
-        provenance: Provenance {
-            blade_inertia: blade_source,
-            disk_inertia: disk_source,
-            material_density: density,
-            thickness_ratio: estimate.map(|_| thickness),
-            blade_mass: estimate.map(|e| e.blade_mass),
-            extra_disk_inertia: extra_disk,
-            stop_frequency_hz: frequency,
-            stop_damping_ratio: ratio,
-        },
     })
 }

@@ -16,17 +16,20 @@ use std::path::{Path, PathBuf};
 pub use file::{load_simulation, load_simulation_with};
 
 /// Where an inertia came from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum InertiaSource {
     /// Given in the file.
+    #[default]
     Given,
     /// Estimated from the planform and a material density ([`crate::dynamics::mass`]).
     Planform,
+    /// From the design's `[mass]` table ([`crate::physics::mass::BladeMass`]).
+    MassTable,
 }
 
 /// How the model's constants were obtained, reported with the results.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Provenance {
     /// Source of the blade's pitch inertia.
     pub blade_inertia: InertiaSource,
@@ -112,9 +115,13 @@ pub fn run(sim: &Simulation) -> Result<SimulationResult> {
 /// The time-series columns.
 pub const TIMESERIES_COLUMNS: &str = "t_s,V_mps,rpm,dbeta_deg,dbeta_rate_dps,thrust_N,load_torque_Nm,motor_torque_Nm,power_W,J,status,throttle,M_pivot_Nm,M_stop_Nm,aero_pitch_damping_Nms_per_rad";
 
-/// One sample as CSV fields in [`TIMESERIES_COLUMNS`] order.
-pub fn sample_fields(s: &Sample, tip_radius: f64) -> String {
-    [
+/// The columns a blade with a `[mass]` table adds after [`TIMESERIES_COLUMNS`]: the inertial parts
+/// of `M_pivot_Nm` and the pivot friction moment, one blade.
+pub const MASS_COLUMNS: &str = "M_ctm_Nm,M_cw_Nm,M_friction_Nm";
+
+/// One sample as CSV fields in [`TIMESERIES_COLUMNS`] order, then [`MASS_COLUMNS`] when `massed`.
+pub fn sample_fields(s: &Sample, tip_radius: f64, massed: bool) -> String {
+    let mut fields = vec![
         fmt_f64(s.t),
         fmt_f64(s.v),
         fmt_f64(s.rpm()),
@@ -130,15 +137,26 @@ pub fn sample_fields(s: &Sample, tip_radius: f64) -> String {
         fmt_f64(s.pivot_moment),
         fmt_f64(s.stop_moment),
         fmt_f64(s.aero_damping),
-    ]
-    .join(",")
+    ];
+    if massed {
+        fields.extend([
+            fmt_f64(s.ctm),
+            fmt_f64(s.counterweight_moment),
+            fmt_f64(s.friction_moment),
+        ]);
+    }
+    fields.join(",")
 }
 
-fn write_timeseries(path: &Path, t: &Trajectory, tip_radius: f64) -> Result<()> {
+fn write_timeseries(path: &Path, t: &Trajectory, tip_radius: f64, massed: bool) -> Result<()> {
     let mut f = AtomicFile::create(path)?;
-    f.line(TIMESERIES_COLUMNS)?;
+    if massed {
+        f.line(&format!("{TIMESERIES_COLUMNS},{MASS_COLUMNS}"))?;
+    } else {
+        f.line(TIMESERIES_COLUMNS)?;
+    }
     for s in &t.samples {
-        f.line(&sample_fields(s, tip_radius))?;
+        f.line(&sample_fields(s, tip_radius, massed))?;
     }
     f.commit()
 }
@@ -189,6 +207,36 @@ struct ModelSummary {
     stop_stiffness_nm_per_rad: f64,
     stop_damping_nms_per_rad: f64,
     provenance: Provenance,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mass: Option<MassSummary>,
+}
+
+/// The `[mass]` table's counterweight and friction, when the blade has one.
+#[derive(Serialize)]
+struct MassSummary {
+    counterweight_kg: Option<f64>,
+    counterweight_arm_m: Option<f64>,
+    counterweight_angle_deg: Option<f64>,
+    counterweight_radius_m: Option<f64>,
+    friction_coefficient: Option<f64>,
+    bearing_radius_m: Option<f64>,
+    friction_torque_at_initial_rpm_nm: f64,
+    stick_window_rad_s: f64,
+}
+
+fn mass_summary(sim: &Simulation) -> Option<MassSummary> {
+    let m = sim.model.blade.mass.as_ref()?;
+    let cw = m.counterweight;
+    Some(MassSummary {
+        counterweight_kg: cw.map(|c| c.mass_kg),
+        counterweight_arm_m: cw.map(|c| c.arm_m),
+        counterweight_angle_deg: cw.map(|c| c.angle_rad.to_degrees()),
+        counterweight_radius_m: cw.map(|c| c.radius_m),
+        friction_coefficient: m.friction.map(|f| f.coefficient),
+        bearing_radius_m: m.friction.map(|f| f.bearing_radius_m),
+        friction_torque_at_initial_rpm_nm: m.friction_torque(sim.settings.initial_omega),
+        stick_window_rad_s: sim.model.stick_window,
+    })
 }
 
 #[derive(Serialize)]
@@ -304,6 +352,7 @@ fn summary_json(sim: &Simulation, r: &SimulationResult) -> String {
             stop_stiffness_nm_per_rad: m.stops.stiffness,
             stop_damping_nms_per_rad: m.stops.damping,
             provenance: sim.provenance,
+            mass: mass_summary(sim),
         },
         runs: vec![run_summary(&r.free), run_summary(&r.fixed)],
     };
@@ -315,8 +364,9 @@ fn summary_json(sim: &Simulation, r: &SimulationResult) -> String {
 /// Writes the two time series, `summary.json` and `simulate.svg` into `dir` (each atomically).
 pub fn write_results(dir: &Path, sim: &Simulation, r: &SimulationResult) -> Result<()> {
     let tip = sim.model.blade.tip_radius;
-    write_timeseries(&dir.join("timeseries_free.csv"), &r.free, tip)?;
-    write_timeseries(&dir.join("timeseries_fixed.csv"), &r.fixed, tip)?;
+    let massed = sim.model.blade.mass.is_some();
+    write_timeseries(&dir.join("timeseries_free.csv"), &r.free, tip, massed)?;
+    write_timeseries(&dir.join("timeseries_fixed.csv"), &r.fixed, tip, massed)?;
     write_atomic(&dir.join("summary.json"), &summary_json(sim, r))?;
     write_atomic(&dir.join("simulate.svg"), &plot::svg(sim, r))
 }
@@ -424,6 +474,13 @@ pub fn summary(sim: &Simulation, r: &SimulationResult) -> String {
             e.disk_kinetic_change,
             e.disk_residual()
         );
+        if e.friction_loss != 0.0 {
+            out += &format!(
+                "    pivot friction dissipated {:.3e} J (blade energy residual {:.2e} J)\n",
+                e.friction_loss,
+                e.blade_residual()
+            );
+        }
     }
     out
 }

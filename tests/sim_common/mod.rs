@@ -53,3 +53,29 @@ pub fn at(t: &Trajectory, time: f64) -> &Sample {
         .min_by(|a, b| (a.t - time).abs().total_cmp(&(b.t - time).abs()))
         .unwrap()
 }
+
+/// The shipped counterweighted 18-inch design (`[mass]` table), written into `dir` with `extra`
+/// appended to its `[mass]` table (e.g. friction keys) and its geometry file made absolute.
+pub fn massed_design(dir: &Path, extra: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let text = std::fs::read_to_string(root.join("heinzen-18in-80c-counterweight.toml")).unwrap();
+    let geom = root.join("geom/grcp_10x8_geom.txt");
+    let text = text.replace(
+        "file = \"geom/grcp_10x8_geom.txt\"",
+        &format!("file = {:?}", geom.display().to_string()),
+    );
+    assert!(
+        text.contains(&geom.display().to_string()),
+        "the geometry line was found"
+    );
+    write(dir, "massed.toml", &format!("{}\n{extra}", text.trim_end()))
+}
+
+/// A simulation file on `design` at a constant flight speed `v_mps`, electric motor, from
+/// `rpm`, for `end_s`; `extra` is appended (TOML sections).
+pub fn massed_steady(design: &Path, v_mps: f64, rpm: f64, end_s: f64, extra: &str) -> String {
+    format!(
+        "design = {:?}\n{ELECTRIC}\n[profile]\nt_s = [0]\nv_mps = [{v_mps}]\n\n[inertia]\nextra_disk_kgm2 = 2.5e-4\n\n[damping]\nblade_Nms_per_rad = 1e-4\ndisk_Nms_per_rad = 5e-5\n\n[initial]\nrpm = {rpm}\n{extra}\n[solver]\noutput_step_s = 0.002\nend_s = {end_s}\n",
+        design.display().to_string()
+    )
+}
