@@ -6,19 +6,26 @@ mod sim_common;
 
 use freepitch::dynamics::{Sample, Trajectory};
 use freepitch::physics::{solve_fixed, solve_trim, PointStatus, PsiCache, TrimSettings};
-use freepitch::simulate::{load_simulation, run, Simulation};
+use freepitch::simulate::{load_simulation_with, run, Simulation};
 use sim_common::*;
 use std::f64::consts::PI;
 use std::path::Path;
 
-fn shipped(name: &str) -> (Trajectory, Trajectory) {
+/// A shipped file run as the seed's massless model (`--no-mass`; `keep_mass` false) or with its
+/// design's `[mass]` table.
+fn shipped_with(name: &str, keep_mass: bool) -> (Trajectory, Trajectory) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("designs")
         .join(name);
-    let sim = load_simulation(&p).unwrap();
+    let sim = load_simulation_with(&p, keep_mass).unwrap();
     let r = run(&sim).unwrap();
     assert!(r.free.ended_early.is_none() && r.fixed.ended_early.is_none());
     (r.free, r.fixed)
+}
+
+/// The seed's massless model of a shipped file (what it ran before the `[mass]` table).
+fn shipped(name: &str) -> (Trajectory, Trajectory) {
+    shipped_with(name, false)
 }
 
 fn near(x: f64, want: f64, tol: f64) -> bool {
@@ -188,4 +195,49 @@ fn seed_load_claim_is_beyond_the_static_trim() {
     assert!(near(held, q40, 0.1 * q40), "{held} vs {q40}");
     let per_degree = fixed(t200.to_degrees()) - fixed(t200.to_degrees() - 1.0);
     assert!(per_degree > 0.5 && per_degree < 0.6, "{per_degree}");
+}
+
+/// The criterion of docs/simulate.md ("The seed's dynamic claim with blade mass"): over every output
+/// from 2 s (40 ft/s, spun up) to the end, leaving out the 0.5 s after the step to 200 ft/s, the
+/// largest |x/x(2 s) − 1| of the load torque and of the rpm.
+fn held(t: &Trajectory) -> (f64, f64) {
+    let window: Vec<&Sample> = t
+        .samples
+        .iter()
+        .filter(|s| s.t >= 1.998 && !(s.t >= 8.0 && s.t <= 8.5))
+        .collect();
+    let (q0, w0) = (window[0].load_torque, window[0].omega);
+    let worst = |f: &dyn Fn(&Sample) -> f64, x0: f64| {
+        window
+            .iter()
+            .map(|s| (f(s) / x0 - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    (worst(&|s| s.load_torque, q0), worst(&|s| s.omega, w0))
+}
+
+/// The shipped files with their design's `[mass]` table (the counterweight the search found): the
+/// free blade holds its load within ±15 % and its rpm within ±5 %, the fixed blade still windmills.
+/// Pinned at the values docs/simulate.md quotes (electric 8.7 % / 0.8 %, IC 9.6 % / 0.5 %).
+#[test]
+fn counterweighted_blade_holds_the_load() {
+    for (name, load, rpm) in [
+        ("heinzen-dynamic-electric.sim.toml", 0.087, 0.008),
+        ("heinzen-dynamic-ic.sim.toml", 0.096, 0.005),
+    ] {
+        let (free, fixed) = shipped_with(name, true);
+        let (q, w) = held(&free);
+        assert!(q < 0.15 && w < 0.05, "{name}: load {q}, rpm {w}");
+        assert!(
+            near(q, load, 0.002) && near(w, rpm, 0.001),
+            "{name}: load {q}, rpm {w}"
+        );
+        assert!(free.samples.iter().all(|s| s.status == PointStatus::Ok));
+        assert!(
+            last(&fixed).load_torque < 0.0,
+            "{name}: the fixed blade windmills"
+        );
+        let (qf, _) = held(&fixed);
+        assert!(qf > 1.0, "{name}: the fixed blade's load changes by {qf}");
+    }
 }
