@@ -465,14 +465,21 @@ fn polar_twin(dir: &Path, design: &str, cm0: f64) -> PathBuf {
 fn simulate_and_mission_take_tables() {
     let dir = std::env::temp_dir().join(format!("freepitch-polar-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // simulate: the shipped electric run on the 18-inch blade with Clark Y tables.
+    // simulate: the shipped electric run on the (massless) 18-inch blade with Clark Y tables, its
+    // inertias from the planform as before the shipped file took them from a [mass] table.
     let design = polar_twin(&dir, "heinzen-18in-80c.toml", 0.14);
-    let sim = std::fs::read_to_string(root().join("designs/heinzen-dynamic-electric.sim.toml"))
-        .unwrap()
+    let shipped =
+        std::fs::read_to_string(root().join("designs/heinzen-dynamic-electric.sim.toml")).unwrap();
+    let sim = shipped
         .replace(
-            "design = \"heinzen-18in-80c.toml\"",
+            "design = \"heinzen-18in-80c-counterweight.toml\"",
             &format!("design = {:?}", design.display().to_string()),
+        )
+        .replace(
+            "[inertia]\n",
+            "[inertia]\nmaterial_density_kgm3 = 1200\nthickness_ratio = 0.10\n",
         );
+    assert!(sim != shipped && sim.contains("material_density_kgm3"));
     std::fs::write(dir.join("run.sim.toml"), sim).unwrap();
     ok_in(
         &dir,
