@@ -567,3 +567,45 @@ fn flattened_blade_sections_have_no_root() {
         }
     }
 }
+
+/// A reused cache keeps each rootless section's ψ scan (its δβ-free part) between evaluations at one
+/// condition: the loads must be the bits a fresh cache gives, along a trim-like sequence of δβ on the
+/// flattened blade above (at least 3 rootless sections) and with the speed changing between calls
+/// (the kept scan is then stale and must be recomputed). Strictly cold caches, so the scan is all a
+/// reused cache carries.
+#[test]
+fn kept_scans_give_the_bits_of_fresh_scans() {
+    let d = graupner_with(&solid(), false);
+    let blade = d.prepare().blade;
+    let v_tip = rotor_speeds(RPM, blade.tip_radius).1;
+    let mut reused = PsiCache::strictly_cold();
+    let mut rootless = 0;
+    for (k, dbeta_deg) in [-26.0, -25.0, -26.5, -25.7, -25.71, -24.0]
+        .iter()
+        .enumerate()
+    {
+        for j in [0.1, 0.1, 0.12] {
+            let cond = condition(&blade, &d.fluid, RPM, j * v_tip);
+            let dbeta = f64::to_radians(*dbeta_deg);
+            let fresh = blade.loads(
+                &cond,
+                dbeta,
+                Some(&mut PsiCache::strictly_cold()),
+                true,
+                None,
+            );
+            let kept = blade.loads(&cond, dbeta, Some(&mut reused), true, None);
+            assert_eq!(
+                format!("{fresh:?}"),
+                format!("{kept:?}"),
+                "call {k}, J scale {j}"
+            );
+            rootless += fresh.unconverged_sections;
+        }
+    }
+    // The existing test shows at least 3 rootless sections at -26°, J scale 0.1 (called twice).
+    assert!(
+        rootless >= 6,
+        "the rootless scan was not exercised: {rootless}"
+    );
+}

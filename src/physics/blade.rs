@@ -8,7 +8,7 @@ use super::mass::{ctm_per_span, BladeMass, InertialMoments};
 use super::real::Mask;
 use super::section::{
     bracket_section, newton_lanes, newton_section, qprop_psi_start, section_state, solve_section,
-    Condition, Panel, PsiStart, SectionSolution,
+    Condition, Panel, PsiStart, ScanMemo, SectionSolution,
 };
 
 /// A blade on its integration panels, with the section model of each panel.
@@ -99,6 +99,8 @@ pub struct SectionRecord {
 pub struct PsiCache {
     /// Each panel's last solve.
     roots: Vec<CachedRoot>,
+    /// Each panel's last ψ scan (the δβ-free part, for the next scan at the same condition).
+    scans: Vec<ScanMemo>,
     /// How evaluations start.
     mode: CacheMode,
 }
@@ -251,6 +253,7 @@ impl PsiCache {
     pub fn cold() -> Self {
         PsiCache {
             roots: Vec::new(),
+            scans: Vec::new(),
             mode: CacheMode::Cold,
         }
     }
@@ -259,6 +262,7 @@ impl PsiCache {
     pub fn strictly_cold() -> Self {
         PsiCache {
             roots: Vec::new(),
+            scans: Vec::new(),
             mode: CacheMode::StrictlyCold,
         }
     }
@@ -350,7 +354,8 @@ impl<A: SectionModel> Blade<A> {
                 for l in (0..used).filter(|&l| cold.get(l)) {
                     let i = i0 + l;
                     let s = out[l].unwrap_or_else(|| {
-                        bracket_section::<N, A>(dbeta, &self.panels[i], c, &self.airfoils[i])
+                        let (p, af) = (&self.panels[i], &self.airfoils[i]);
+                        bracket_section::<N, A>(dbeta, p, c, af, &mut cache.scans[i])
                     });
                     cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
                     found[l] = Some(s);
@@ -385,7 +390,10 @@ impl<A: SectionModel> Blade<A> {
                 return s;
             }
         }
-        let s = solve_section::<N, A>(dbeta, p, c, af, PsiStart::Qprop);
+        // solve_section from QPROP's ψ₀, its scan kept in the cache.
+        let q = qprop_psi_start(dbeta, p, c, af);
+        let s = newton_section::<N, A>(dbeta, p, c, af, q)
+            .unwrap_or_else(|| bracket_section::<N, A>(dbeta, p, c, af, &mut cache.scans[i]));
         cache.roots[i] = cold_entry(&s, dbeta, c.v_axial);
         s
     }
@@ -419,6 +427,10 @@ impl<A: SectionModel> Blade<A> {
         if !warm {
             cache.roots.clear();
             cache.roots.resize(n, CachedRoot::Cold);
+        }
+        if cache.scans.len() != n {
+            cache.scans.clear();
+            cache.scans.resize_with(n, ScanMemo::default);
         }
         if let Some(s) = sections.as_deref_mut() {
             s.clear();

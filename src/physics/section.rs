@@ -155,15 +155,23 @@ impl<T: Real> Residual<T> {
     }
 }
 
-/// The residual of the section solve at ψ and blade rotation δβ (PHYSICS.md §1–2).
+/// The part of the residual that does not depend on δβ: velocities, tip loss and circulation at ψ
+/// (δβ enters only through α = β + δβ − φ), so a ψ scan at one condition can keep it across δβ.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics<T: Real> {
+    wa: T,
+    wt: T,
+    w: T,
+    phi: T,
+    gamma: T,
+    mach: T,
+    re: T,
+    reversed: T::Mask,
+}
+
+/// [`Kinematics`] of one section at ψ (PHYSICS.md §1–2).
 #[inline(always)]
-pub fn section_residual<T: Real, A: SectionLift<T>>(
-    psi: T,
-    dbeta: T,
-    p: &Panel<T::Base>,
-    c: &Condition,
-    af: &A,
-) -> Residual<T> {
+pub fn section_kinematics<T: Real>(psi: T, p: &Panel<T::Base>, c: &Condition) -> Kinematics<T> {
     let k = |x: f64| <T::Base as Real>::cst(x);
     let ua = c.v_axial;
     let ut = p.r.scale(c.omega);
@@ -194,7 +202,6 @@ pub fn section_residual<T: Real, A: SectionLift<T>>(
 
     let w = (wa * wa + wt * wt).sqrt();
     let phi = wa.atan2(wt);
-    let alpha = T::base(p.beta) + dbeta - phi;
     let mach = w.scale(1.0 / c.speed_of_sound);
     let mach_v = mach.value();
     let mach = T::select(
@@ -203,19 +210,52 @@ pub fn section_residual<T: Real, A: SectionLift<T>>(
         mach,
     );
     let re = w.scale_by(p.chord.scale(c.rho) / k(c.mu));
-    let (cl, stalled) = af.lift(alpha, re, mach);
-    Residual {
-        residual: gamma - (cl * w).scale_by(p.chord.scale(0.5)),
+    Kinematics {
         wa,
         wt,
         w,
-        alpha,
+        phi,
+        gamma,
         mach,
         re,
-        cl,
-        stalled,
         reversed,
     }
+}
+
+/// The residual from a section's [`Kinematics`] at blade rotation δβ (PHYSICS.md §2).
+#[inline(always)]
+pub fn residual_from_kinematics<T: Real, A: SectionLift<T>>(
+    kin: &Kinematics<T>,
+    dbeta: T,
+    p: &Panel<T::Base>,
+    af: &A,
+) -> Residual<T> {
+    let alpha = T::base(p.beta) + dbeta - kin.phi;
+    let (cl, stalled) = af.lift(alpha, kin.re, kin.mach);
+    Residual {
+        residual: kin.gamma - (cl * kin.w).scale_by(p.chord.scale(0.5)),
+        wa: kin.wa,
+        wt: kin.wt,
+        w: kin.w,
+        alpha,
+        mach: kin.mach,
+        re: kin.re,
+        cl,
+        stalled,
+        reversed: kin.reversed,
+    }
+}
+
+/// The residual of the section solve at ψ and blade rotation δβ (PHYSICS.md §1–2).
+#[inline(always)]
+pub fn section_residual<T: Real, A: SectionLift<T>>(
+    psi: T,
+    dbeta: T,
+    p: &Panel<T::Base>,
+    c: &Condition,
+    af: &A,
+) -> Residual<T> {
+    residual_from_kinematics(&section_kinematics(psi, p, c), dbeta, p, af)
 }
 
 /// Drag, loads and pivot moment from a residual state (PHYSICS.md §2–4).
@@ -442,19 +482,21 @@ pub fn solve_section<const N: usize, A: SectionModel>(
     if let Some(s) = newton_section::<N, A>(dbeta, p, c, af, q) {
         return s;
     }
-    bracket_section::<N, A>(dbeta, p, c, af)
+    bracket_section::<N, A>(dbeta, p, c, af, &mut ScanMemo::default())
 }
 
 /// The end of [`solve_section`] when Newton from QPROP's ψ₀ has failed: the scan-and-bisect over
-/// the circle (or the closest approach, not converged).
+/// the circle (or the closest approach, not converged). `memo` keeps the scan's δβ-free part for
+/// the next call on the same section and condition (a trim's evaluations of a rootless section).
 pub fn bracket_section<const N: usize, A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
+    memo: &mut ScanMemo,
 ) -> SectionSolution {
     let q = qprop_psi_start(dbeta, p, c, af);
-    let (psi, converged) = bracket_psi(dbeta, p, c, af, q);
+    let (psi, converged) = bracket_psi(dbeta, p, c, af, q, memo.samples(p, c));
     outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
 }
 
@@ -650,26 +692,80 @@ fn residual_f64<A: SectionModel>(psi: f64, dbeta: f64, p: &Panel, c: &Condition,
     section_residual(psi, dbeta, p, c, af).residual
 }
 
-/// Fallback: scan ψ over (ψ_U − π, ψ_U + π), pick the sign change nearest `psi0` and bisect it; with
-/// no sign change, refine the smallest |residual| (golden section) and report not converged.
+/// The scan's grid: its first ψ and its spacing [rad], over (ψ_U − π, ψ_U + π).
+fn scan_grid(p: &Panel, c: &Condition) -> (f64, f64) {
+    let psi_u = c.v_axial.atan2(c.omega * p.r);
+    let lo = psi_u - PI + 1e-6;
+    let span = 2.0 * PI - 2e-6;
+    (lo, span / PSI_SCAN_SAMPLES as f64)
+}
+
+/// The scan's ψ number `i` (the first exactly `lo`).
+fn scan_psi(lo: f64, h: f64, i: usize) -> f64 {
+    match i {
+        0 => lo,
+        _ => lo + h * i as f64,
+    }
+}
+
+/// The [`Kinematics`] at the scan's ψ samples of one section at one condition: they do not depend
+/// on δβ, so a trim's repeated scans of a rootless section compute them once. Keyed by the bits of
+/// everything they are built from (the panel's radius and chord, the whole condition), so a cache
+/// reused on another blade or speed recomputes them; the residuals are then the same bits as a
+/// fresh scan's (the same operations on the same values).
+#[derive(Clone, Debug, Default)]
+pub struct ScanMemo {
+    key: Option<[u64; 9]>,
+    samples: Vec<Kinematics<f64>>,
+}
+
+impl ScanMemo {
+    /// The scan's samples for panel `p` at `c`, computed unless kept from the last call.
+    fn samples(&mut self, p: &Panel, c: &Condition) -> &[Kinematics<f64>] {
+        let key = [
+            p.r,
+            p.chord,
+            c.v_axial,
+            c.omega,
+            c.rho,
+            c.mu,
+            c.speed_of_sound,
+            c.blades,
+            c.tip_radius,
+        ]
+        .map(f64::to_bits);
+        if self.key != Some(key) {
+            let (lo, h) = scan_grid(p, c);
+            self.samples.clear();
+            self.samples.extend(
+                (0..=PSI_SCAN_SAMPLES).map(|i| section_kinematics(scan_psi(lo, h, i), p, c)),
+            );
+            self.key = Some(key);
+        }
+        &self.samples
+    }
+}
+
+/// Fallback: scan ψ over (ψ_U − π, ψ_U + π) (`samples` from [`ScanMemo`]), pick the sign change
+/// nearest `psi0` and bisect it; with no sign change, refine the smallest |residual| (golden
+/// section) and report not converged.
 fn bracket_psi<A: SectionModel>(
     dbeta: f64,
     p: &Panel,
     c: &Condition,
     af: &A,
     psi0: f64,
+    samples: &[Kinematics<f64>],
 ) -> (f64, bool) {
-    let psi_u = c.v_axial.atan2(c.omega * p.r);
-    let lo = psi_u - PI + 1e-6;
-    let span = 2.0 * PI - 2e-6;
-    let h = span / PSI_SCAN_SAMPLES as f64;
+    let (lo, h) = scan_grid(p, c);
+    let f = |i: usize| residual_from_kinematics(&samples[i], dbeta, p, af).residual;
     let mut best: Option<(f64, f64, f64)> = None;
     let mut closest = (lo, f64::INFINITY);
     let mut a = lo;
-    let mut fa = residual_f64(a, dbeta, p, c, af);
+    let mut fa = f(0);
     for i in 1..=PSI_SCAN_SAMPLES {
-        let b = lo + h * i as f64;
-        let fb = residual_f64(b, dbeta, p, c, af);
+        let b = scan_psi(lo, h, i);
+        let fb = f(i);
         if fb.is_finite() && fb.abs() < closest.1 {
             closest = (b, fb.abs());
         }
