@@ -324,8 +324,8 @@ struct AnalyzeArgs {
     #[arg(long, allow_hyphen_values = true)]
     pivot: Option<f64>,
     /// Straight chord fraction (sweep): which chord fraction lies on the reference radial line.
-    #[arg(long, allow_hyphen_values = true)]
-    straight_line: Option<f64>,
+    #[arg(long, alias = "straight-line", allow_hyphen_values = true)]
+    straight_chord_fraction: Option<f64>,
     /// Stops of δβ [deg] as MIN:MAX (write --stops=-30:40).
     #[arg(long, allow_hyphen_values = true)]
     stops: Option<String>,
@@ -495,7 +495,7 @@ fn apply_overrides(d: &mut Design, a: &AnalyzeArgs) -> Result<(), Error> {
         static_margin: a.static_margin,
         pivot_x_over_c: a.pivot,
         j_ref: a.j_ref,
-        straight_chord_fraction: a.straight_line,
+        straight_chord_fraction: a.straight_chord_fraction,
         stops_deg,
         panels: a.panels,
         rpm: a.rpm,

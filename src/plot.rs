@@ -480,7 +480,7 @@ pub fn sweep_eta_svg(dir: &std::path::Path, title: &str) -> Result<String> {
                     "design {id}: cm0 {}, SM {}, s {}, Δβ {}°, chord ×{}",
                     text(&ph, r, "cm0"),
                     text(&ph, r, "static_margin"),
-                    text(&ph, r, "straight_line"),
+                    text(&ph, r, "straight_chord_fraction"),
                     text(&ph, r, "pitch_offset_deg"),
                     text(&ph, r, "chord_scale")
                 )
@@ -505,7 +505,7 @@ pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     let params = [
         "cm0",
         "static_margin",
-        "straight_line",
+        "straight_chord_fraction",
         "pitch_offset_deg",
         "chord_scale",
         "diameter_m",

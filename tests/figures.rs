@@ -104,7 +104,12 @@ fn every_figure_type_renders() {
     );
     svg(
         &sw.join("sensitivity.svg"),
-        &["cm0", "static_margin", "straight_line", "chord_scale"],
+        &[
+            "cm0",
+            "static_margin",
+            "straight_chord_fraction",
+            "chord_scale",
+        ],
     );
     report_names_every_figure(&sw);
 

@@ -146,7 +146,12 @@ fn gpu_matches_cpu_on_the_default_section() {
 /// to the stations on the CPU before the blade is packed, so the massless tolerances hold.
 #[test]
 fn gpu_matches_cpu_on_the_shape_space() {
-    parity("designs/heinzen-graupner-10x8-shape.space.toml", false, |_| {}, None);
+    parity(
+        "designs/heinzen-graupner-10x8-shape.space.toml",
+        false,
+        |_| {},
+        None,
+    );
 }
 
 /// No point ok on both may be outside the tolerances. (The massed shard had one, design 370 at J 1.35,

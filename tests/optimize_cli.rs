@@ -79,11 +79,29 @@ fn resumed_run_equals_an_uninterrupted_one() {
         stop_after_generations: stop,
         cpu: CpuBackend::default(),
     };
-    let whole = run_optimize(&space, &opts("whole", false, None), &CpuBackend::default(), &Quiet).unwrap();
-    let cut = run_optimize(&space, &opts("cut", false, Some(2)), &CpuBackend::default(), &Quiet).unwrap();
+    let whole = run_optimize(
+        &space,
+        &opts("whole", false, None),
+        &CpuBackend::default(),
+        &Quiet,
+    )
+    .unwrap();
+    let cut = run_optimize(
+        &space,
+        &opts("cut", false, Some(2)),
+        &CpuBackend::default(),
+        &Quiet,
+    )
+    .unwrap();
     assert!(!cut.finished && cut.evaluations == 24);
     assert!(!t.path().join("cut/designs.csv").exists());
-    let resumed = run_optimize(&space, &opts("cut", true, None), &CpuBackend::default(), &Quiet).unwrap();
+    let resumed = run_optimize(
+        &space,
+        &opts("cut", true, None),
+        &CpuBackend::default(),
+        &Quiet,
+    )
+    .unwrap();
     assert!(resumed.finished && whole.finished);
     for f in OUTPUTS {
         assert_eq!(
@@ -93,7 +111,13 @@ fn resumed_run_equals_an_uninterrupted_one() {
         );
     }
     // A resume with other settings is refused, naming the state file.
-    let _ = run_optimize(&space, &opts("cut2", false, Some(1)), &CpuBackend::default(), &Quiet).unwrap();
+    let _ = run_optimize(
+        &space,
+        &opts("cut2", false, Some(1)),
+        &CpuBackend::default(),
+        &Quiet,
+    )
+    .unwrap();
     let other = OptimizeOptions {
         seed: 8,
         ..opts("cut2", true, None)

@@ -53,7 +53,7 @@ fn report_pages_are_self_contained() {
         "<th>design_id</th>",
         "<th>cm0</th>",
         "<th>static_margin</th>",
-        "<th>straight_line</th>",
+        "<th>straight_chord_fraction</th>",
         "<th>chord_scale</th>",
         "<th>envelope width ΔJ</th>",
         "<th>fixed twin ΔJ</th>",

@@ -64,7 +64,7 @@ fn outputs_have_the_documented_shape() {
         "cm0",
         "static_margin",
         "pivot_x_over_c",
-        "straight_line",
+        "straight_chord_fraction",
         "pitch_offset_deg",
         "chord_scale",
         "eta_peak",

@@ -322,7 +322,7 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         param: Param::StraightChordFraction,
         key: "straight_chord_fraction",
         alias: None,
-        column: "straight_line",
+        column: "straight_chord_fraction",
         unit: "",
         changes_geometry: false,
         grid_rank: 7,
@@ -799,12 +799,12 @@ mod tests {
         );
         assert_eq!(
             columns(false, set(false, false)),
-            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg"
+            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_chord_fraction,stop_min_deg,stop_max_deg"
         );
         // issue 15's mass columns, after the others, only with a `[mass]` table.
         assert_eq!(
             columns(false, set(true, false)),
-            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_line,stop_min_deg,stop_max_deg,density_kgm3,thickness_ratio,counterweight_kg,counterweight_arm_m,counterweight_angle_deg,friction_coefficient"
+            "diameter_m,blades,chord_scale,pitch_offset_deg,cm0,static_margin,pivot_x_over_c,j_ref,straight_chord_fraction,stop_min_deg,stop_max_deg,density_kgm3,thickness_ratio,counterweight_kg,counterweight_arm_m,counterweight_angle_deg,friction_coefficient"
         );
         // issue 18's shape columns, last, only in a space with a shape axis.
         const SHAPE: &str = "chord_cp1,chord_cp2,chord_cp3,chord_cp4,twist_cp1_deg,twist_cp2_deg,twist_cp3_deg,twist_cp4_deg";

@@ -303,7 +303,14 @@ pub fn run_optimize(
         obs.generation(rows.len(), opts.evaluations, hv);
     }
     let hv = search.hypervolume(&evals);
-    let front = write_outputs(&search, &opts.out, &rows, &evals, &history, (backend, &opts.cpu))?;
+    let front = write_outputs(
+        &search,
+        &opts.out,
+        &rows,
+        &evals,
+        &history,
+        (backend, &opts.cpu),
+    )?;
     let summary = OptimizeSummary {
         evaluations: rows.len(),
         generations: generation,
