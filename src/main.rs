@@ -416,7 +416,8 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|w| pod::integrated::read_weights(w, snaps.points()))
         .transpose()?;
-    let result = pod::decompose(&snaps, &opts)?;
+    // faer's split degree, fixed: the outputs' bits depend on it, not on the cores.
+    let result = pod::decompose_with(&snaps, &opts, pod::Parallelism::default())?;
     let predictions = queries
         .as_ref()
         .map(|q| pod::predict_queries(&result, q))

@@ -2,10 +2,15 @@
 //! 2-thread rayon pool must agree bit for bit. The matrix (3000 × 300) is large enough that faer's
 //! blocked QR/SVD and the row-chunked error passes actually split the work.
 
-use freepitch::pod::{decompose, ModeSelection, PodOptions, PodResult, Snapshots};
+use freepitch::pod::{decompose, ModeSelection, PodOptions, PodResult, Snapshots, SurrogateChoice};
 
 fn snapshots(scattered: bool) -> Snapshots {
-    let (m, n) = (3000, 300);
+    snapshots_of(3000, scattered)
+}
+
+/// m configurations of 300 points; `scattered` needs m coprime to 7919 and at most 2999.
+fn snapshots_of(m: usize, scattered: bool) -> Snapshots {
+    let n = 300;
     let params: Vec<Vec<f64>> = (0..m)
         .map(|i| {
             if scattered {
@@ -83,5 +88,29 @@ fn one_and_two_threads_agree_bit_for_bit() {
             bits(&a.predict(&q).unwrap().values),
             bits(&b.predict(&q).unwrap().values)
         );
+    }
+}
+
+/// No faer call reads its process-wide parallelism (the library passes its own to each): with that
+/// setting disabled, faer panics on any read, yet the tall (QR then SVD) and wide (SVD) paths, the grid,
+/// the global RBF fit (LU, solve, inverse) and the local fits (LU, solve, singular values) all run.
+#[test]
+fn no_faer_call_reads_the_global_parallelism() {
+    faer::disable_global_parallelism();
+    let opts = |surrogate| PodOptions {
+        modes: ModeSelection::Count(8),
+        surrogate,
+        ..PodOptions::default()
+    };
+    let cases = [
+        (3000, true, SurrogateChoice::Auto, "rbf-local"),
+        (3000, false, SurrogateChoice::Auto, "grid-cubic"),
+        (200, true, SurrogateChoice::Auto, "rbf-global"),
+    ];
+    for (m, scattered, surrogate, method) in cases {
+        let s = snapshots_of(m, scattered);
+        let pod = decompose(&s, &opts(surrogate)).unwrap();
+        assert_eq!(pod.surrogate.method(), method, "m = {m}");
+        assert_eq!(pod.modes.len(), 8);
     }
 }

@@ -6,8 +6,9 @@
 //! SVD runs on the n × n triangle R of U = QR (Q is never formed), then A = U·Φ_K costs one thin product;
 //! for m < n it runs on U itself.
 
+use super::linalg::{self, Parallelism};
 use crate::error::{Error, Result};
-use faer::{Mat, MatRef};
+use faer::{Mat, MatRef, Par};
 use rayon::prelude::*;
 
 /// The decomposition truncated to K modes.
@@ -20,18 +21,6 @@ pub(crate) struct Basis {
     pub coefficients: Vec<Vec<f64>>,
 }
 
-/// faer's degree of parallelism, pinned. Its blocked QR, SVD and products round differently for each
-/// degree but not for the number of threads that run them, so a fixed degree keeps the outputs
-/// byte-identical whatever the rayon pool size. 4: on the 2-core box degrees 2 and 4 take the same
-/// 0.9 s on the 10,000 × 1,000 SVD, against 1.15 s sequential.
-const FAER_DEGREE: usize = 4;
-
-/// Pins faer's process-wide parallelism to [`FAER_DEGREE`] (nothing else in freepitch uses faer).
-pub(crate) fn pin_parallelism() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| faer::set_global_parallelism(faer::Par::rayon(FAER_DEGREE)));
-}
-
 /// The thin SVD of U, before truncation.
 pub(crate) struct Factored<'a> {
     u: MatRef<'a, f64>,
@@ -41,30 +30,35 @@ pub(crate) struct Factored<'a> {
     v: Mat<f64>,
     /// Left singular vectors, m × min(m, n): kept on the wide path only (A = W·S there).
     w: Option<Mat<f64>>,
+    par: Par,
 }
 
 /// Thin SVD of the row-major m × n `values`.
-pub(crate) fn thin_svd(values: &[f64], m: usize, n: usize) -> Result<Factored<'_>> {
-    pin_parallelism();
+pub(crate) fn thin_svd(
+    values: &[f64],
+    m: usize,
+    n: usize,
+    parallelism: Parallelism,
+) -> Result<Factored<'_>> {
+    let par = parallelism.par();
     let u = MatRef::from_row_major_slice(values, m, n);
     let no_convergence =
         |_| Error::invalid("POD: the singular value decomposition did not converge");
-    let (svd, w) = if m >= n {
+    let (singular_values, v, w) = if m >= n {
         // R copied out so the m × n QR factor is freed before the SVD runs (peak memory).
-        let r = u.qr().thin_R().to_owned();
-        let svd = r.thin_svd().map_err(no_convergence)?;
-        (svd, None)
+        let r = linalg::qr_thin_r(u, par);
+        let (s, _, v) = linalg::thin_svd(r.as_ref(), par).map_err(no_convergence)?;
+        (s, v, None)
     } else {
-        let svd = u.thin_svd().map_err(no_convergence)?;
-        let w = svd.U().to_owned();
-        (svd, Some(w))
+        let (s, w, v) = linalg::thin_svd(u, par).map_err(no_convergence)?;
+        (s, v, Some(w))
     };
-    let r = m.min(n);
     Ok(Factored {
         u,
-        singular_values: (0..r).map(|i| svd.S()[i]).collect(),
-        v: svd.V().to_owned(),
+        singular_values,
+        v,
         w,
+        par,
     })
 }
 
@@ -81,7 +75,7 @@ impl Factored<'_> {
         let coefficients = match &self.w {
             // Tall: A = U·Φ_K, one thin product.
             None => {
-                let a = self.u * phi.as_ref();
+                let a = linalg::product(self.u, phi.as_ref(), self.par);
                 (0..m)
                     .map(|i| (0..k).map(|j| a[(i, j)]).collect())
                     .collect()
@@ -226,14 +220,18 @@ mod tests {
         let vals: Vec<f64> = (0..m * n)
             .map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0)
             .collect();
-        let tall = thin_svd(&vals, m, n).unwrap().truncate(n);
+        let tall = thin_svd(&vals, m, n, Parallelism::default())
+            .unwrap()
+            .truncate(n);
         let mut t = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
                 t[j * m + i] = vals[i * n + j];
             }
         }
-        let wide = thin_svd(&t, n, m).unwrap().truncate(n);
+        let wide = thin_svd(&t, n, m, Parallelism::default())
+            .unwrap()
+            .truncate(n);
         for (a, b) in tall.singular_values.iter().zip(&wide.singular_values) {
             assert!(
                 (a - b).abs() < 1e-12 * tall.singular_values[0],

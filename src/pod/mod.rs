@@ -37,12 +37,14 @@ mod dimension;
 mod grid;
 pub mod integrated;
 mod interp;
+mod linalg;
 mod plot;
 mod rbf;
 mod snapshots;
 mod surrogate;
 mod write;
 
+pub use linalg::Parallelism;
 pub use snapshots::{read_queries, read_snapshots, Queries, Snapshots};
 pub use surrogate::{Constant, Dimension, Surrogate, SurrogateChoice, SurrogateInfo};
 pub use write::{write_outputs, write_predictions};
@@ -159,8 +161,19 @@ pub struct Prediction {
     pub extrapolated: bool,
 }
 
-/// Decomposes `snaps` and fits the surrogate. See the module documentation.
+/// Decomposes `snaps` and fits the surrogate with the default [`Parallelism`]. See the module
+/// documentation.
 pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
+    decompose_with(snaps, opts, Parallelism::default())
+}
+
+/// [`decompose`] with faer's work split as `parallelism` says (the outputs' bits depend on it; the
+/// threads that run the parts are the caller's rayon pool).
+pub fn decompose_with(
+    snaps: &Snapshots,
+    opts: &PodOptions,
+    parallelism: Parallelism,
+) -> Result<PodResult> {
     let (m, n) = (snaps.configurations(), snaps.points().len());
     check_options(snaps, opts)?;
     let mut last = std::time::Instant::now();
@@ -180,7 +193,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
     });
     let values = centred.as_deref().unwrap_or(snaps.values());
 
-    let factored = basis::thin_svd(values, m, n)?;
+    let factored = basis::thin_svd(values, m, n, parallelism)?;
     let spectrum = Spectrum::new(&factored.singular_values, m);
     if spectrum.total == 0.0 {
         return Err(snaps.error(format!(
@@ -200,7 +213,7 @@ pub fn decompose(snaps: &Snapshots, opts: &PodOptions) -> Result<PodResult> {
         .collect();
     let reconstruction_s = lap();
 
-    let surrogate = Surrogate::fit(snaps, &basis.coefficients, opts.surrogate)?;
+    let surrogate = Surrogate::fit(snaps, &basis.coefficients, opts.surrogate, parallelism)?;
     let surrogate_s = lap();
     let loo = leave_one_out_errors(&surrogate, values, n, &basis.modes)?;
     let timings = PodTimings {

@@ -17,10 +17,10 @@
 //! small dense solve), widened while those neighbours lie on a hyperplane.
 
 use super::dimension::Dimension;
+use super::linalg::{self, Lu, Parallelism};
 use super::snapshots::Snapshots;
 use crate::error::{Error, Result};
-use faer::linalg::solvers::{DenseSolveCore, Solve};
-use faer::{Mat, MatRef};
+use faer::{Mat, MatRef, Par};
 use rayon::prelude::*;
 
 /// Largest set fitted globally: a (m+d+1)² dense LU and inverse (measured 0.4 s and 180 MB peak at
@@ -41,6 +41,7 @@ pub(crate) struct Rbf {
     /// Neighbours per local fit: NEIGHBOURS, or 4(d + 1) in many dimensions.
     neighbours: usize,
     global: Option<Global>,
+    par: Par,
 }
 
 struct Global {
@@ -63,8 +64,9 @@ impl Rbf {
         snap: &Snapshots,
         dims: &[Dimension],
         coefficients: &[Vec<f64>],
+        parallelism: Parallelism,
     ) -> Result<Rbf> {
-        super::basis::pin_parallelism();
+        let par = parallelism.par();
         let m = coefficients.len();
         let q = dims.len() + 1;
         if m < q + 1 {
@@ -86,7 +88,7 @@ impl Rbf {
             })
             .collect();
         let all: Vec<usize> = (0..m).collect();
-        if is_flat(&centres, &all) {
+        if is_flat(&centres, &all, par) {
             let names: Vec<&str> = dims.iter().map(|d| d.param.as_str()).collect();
             return Err(snap.error(format!(
                 "the configurations lie on a hyperplane of ({}): one parameter is a linear function of the others; drop it from --params",
@@ -100,11 +102,12 @@ impl Rbf {
             values: coefficients.to_vec(),
             neighbours: NEIGHBOURS.max(4 * q),
             global: None,
+            par,
         };
         if m <= GLOBAL_MAX {
             let system = rbf.system(&all);
-            let lu = system.partial_piv_lu();
-            let weights = lu.solve(rbf.rhs(&all));
+            let lu = Lu::new(system.as_ref(), par);
+            let weights = lu.solve(rbf.rhs(&all).as_ref());
             let inverse = lu.inverse();
             let inverse_diagonal = (0..m).map(|i| inverse[(i, i)]).collect();
             if (0..weights.nrows())
@@ -226,8 +229,9 @@ impl Rbf {
             }
             let mut idx: Vec<usize> = cand[..take].iter().map(|c| c.1).collect();
             idx.sort_unstable();
-            if !is_flat(&self.centres, &idx) {
-                let w = self.system(&idx).partial_piv_lu().solve(self.rhs(&idx));
+            if !is_flat(&self.centres, &idx, self.par) {
+                let w =
+                    Lu::new(self.system(&idx).as_ref(), self.par).solve(self.rhs(&idx).as_ref());
                 return Some(self.evaluate(&idx, w.as_ref(), x));
             }
             if take == cand.len() {
@@ -248,13 +252,13 @@ fn poly(x: &[f64], l: usize) -> f64 {
 }
 
 /// Whether the points `idx` lie on a hyperplane (the linear polynomial is not determined by them).
-fn is_flat(centres: &[Vec<f64>], idx: &[usize]) -> bool {
+fn is_flat(centres: &[Vec<f64>], idx: &[usize], par: Par) -> bool {
     let q = centres[0].len() + 1;
     if idx.len() < q {
         return true;
     }
     let p = Mat::from_fn(idx.len(), q, |r, l| poly(&centres[idx[r]], l));
-    match p.singular_values() {
+    match linalg::singular_values(p.as_ref(), par) {
         Ok(s) => s.last().copied().unwrap_or(0.0) <= FLAT * s[0],
         Err(_) => true,
     }

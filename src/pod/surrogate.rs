@@ -9,6 +9,7 @@
 pub use super::dimension::{Constant, Dimension};
 use super::grid::Grid;
 use super::interp::Kind;
+use super::linalg::Parallelism;
 use super::rbf::Rbf;
 use super::snapshots::Snapshots;
 use crate::error::{Error, Result};
@@ -97,6 +98,7 @@ impl Surrogate {
         snap: &Snapshots,
         coefficients: &[Vec<f64>],
         choice: SurrogateChoice,
+        parallelism: Parallelism,
     ) -> Result<Surrogate> {
         let (dims, constants) = levels(snap);
         if dims.is_empty() {
@@ -145,7 +147,7 @@ impl Surrogate {
                 (Model::Grid(grid), method, description, None)
             }
             None => {
-                let rbf = Rbf::fit(snap, &dims, coefficients)?;
+                let rbf = Rbf::fit(snap, &dims, coefficients, parallelism)?;
                 let (method, neighbours) = match rbf.neighbours() {
                     None => ("rbf-global", None),
                     Some(k) => ("rbf-local", Some(k)),
