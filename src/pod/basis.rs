@@ -47,11 +47,11 @@ pub(crate) fn thin_svd(
     let (singular_values, v, w) = if m >= n {
         // R copied out so the m × n QR factor is freed before the SVD runs (peak memory).
         let r = linalg::qr_thin_r(u, par);
-        let (s, _, v) = linalg::thin_svd(r.as_ref(), par).map_err(no_convergence)?;
-        (s, v, None)
+        let svd = linalg::thin_svd(r.as_ref(), par).map_err(no_convergence)?;
+        (svd.s, svd.v, None)
     } else {
-        let (s, w, v) = linalg::thin_svd(u, par).map_err(no_convergence)?;
-        (s, v, Some(w))
+        let svd = linalg::thin_svd(u, par).map_err(no_convergence)?;
+        (svd.s, svd.v, Some(svd.u))
     };
     Ok(Factored {
         u,

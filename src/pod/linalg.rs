@@ -58,11 +58,21 @@ impl Default for Parallelism {
     }
 }
 
-/// The thin SVD of `a`: (singular values descending, U m × min(m, n), V n × min(m, n)).
+/// a = U·S·Vᵀ, thin.
+pub(crate) struct ThinSvd {
+    /// The min(m, n) singular values, descending.
+    pub s: Vec<f64>,
+    /// m × min(m, n).
+    pub u: Mat<f64>,
+    /// n × min(m, n).
+    pub v: Mat<f64>,
+}
+
+/// The thin SVD of `a`.
 pub(crate) fn thin_svd(
     a: MatRef<'_, f64>,
     par: Par,
-) -> std::result::Result<(Vec<f64>, Mat<f64>, Mat<f64>), svd::SvdError> {
+) -> std::result::Result<ThinSvd, svd::SvdError> {
     let (m, n) = a.shape();
     let size = m.min(n);
     let (mut u, mut v, mut s) = (Mat::zeros(m, size), Mat::zeros(n, size), Diag::zeros(size));
@@ -77,7 +87,11 @@ pub(crate) fn thin_svd(
         MemStack::new(&mut MemBuffer::new(scratch)),
         Default::default(),
     )?;
-    Ok(((0..size).map(|i| s[i]).collect(), u, v))
+    Ok(ThinSvd {
+        s: (0..size).map(|i| s[i]).collect(),
+        u,
+        v,
+    })
 }
 
 /// The singular values of `a`, descending.
