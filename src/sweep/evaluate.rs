@@ -30,13 +30,14 @@ pub fn evaluate_designs(
         .map(|p| design_job(space, p, false))
         .unzip();
     // One twin per geometry: designs with equal geometry parameters share it.
-    let geometry = |p: &DesignParams| -> Vec<u64> {
+    // A shape control point has a value only in a space with shape axes.
+    let geometry = |p: &DesignParams| -> Vec<Option<u64>> {
         (params::PARAMS.iter())
             .filter(|s| s.changes_geometry)
-            .map(|s| p.values.value(s.param).to_bits())
+            .map(|s| p.values.get(s.param).map(f64::to_bits))
             .collect()
     };
-    let mut twin_of: HashMap<Vec<u64>, usize> = HashMap::new();
+    let mut twin_of: HashMap<Vec<Option<u64>>, usize> = HashMap::new();
     let mut twins: Vec<usize> = Vec::new();
     let twin_index: Vec<usize> = (params.iter())
         .enumerate()
