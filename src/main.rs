@@ -264,6 +264,10 @@ struct OptimizeArgs {
     /// Another run's designs.csv (the grid's): run.json states its feasible front's hypervolume.
     #[arg(long)]
     compare_designs: Option<PathBuf>,
+    /// Aircraft file (*.aircraft.toml): each design also flown on its mission, the mission's
+    /// metric columns added to designs.csv and usable in [ranking] (docs/optimize.md).
+    #[arg(long)]
+    aircraft: Option<PathBuf>,
     /// No progress bar or summary.
     #[arg(long, short)]
     quiet: bool,
@@ -621,6 +625,9 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         compare_designs: a.compare_designs.clone(),
         stop_after_generations: None,
         cpu,
+        aircraft: (a.aircraft.as_deref())
+            .map(freepitch::mission::load_aircraft)
+            .transpose()?,
     };
     let observer = GenerationBar(bar, a.quiet);
     let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;

@@ -78,6 +78,7 @@ fn resumed_run_equals_an_uninterrupted_one() {
         compare_designs: None,
         stop_after_generations: stop,
         cpu: CpuBackend::default(),
+        aircraft: None,
     };
     let whole = run_optimize(
         &space,

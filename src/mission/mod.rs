@@ -358,6 +358,26 @@ pub fn run_mission(aircraft: &Aircraft, candidates: &[Candidate]) -> MissionRun 
     }
 }
 
+/// The hold a candidate flies as itself: free between its stops when it has pitching data, else
+/// locked (its fixed-pitch twin).
+pub fn own_hold(c: &Candidate) -> Hold {
+    if c.design.has_pitching_data() {
+        Hold::free_between(c.design.stops_deg)
+    } else {
+        Hold::TWIN
+    }
+}
+
+/// Flies each candidate as itself ([`own_hold`]), in parallel, in order: the outcomes
+/// [`run_mission`] gives those designs, without twins or ranking (what `optimize --aircraft` scores
+/// a generation by).
+pub fn fly_each(aircraft: &Aircraft, candidates: &[Candidate]) -> Vec<DesignOutcome> {
+    candidates
+        .par_iter()
+        .map(|c| fly(aircraft, c, own_hold(c)))
+        .collect()
+}
+
 /// Ids of the `top` best designs of a sweep's `designs.csv`: by `pareto_rank` ascending, then
 /// `crowding` descending, then `design_id`; returned in id order.
 pub fn top_designs(path: &std::path::Path, top: usize) -> crate::Result<Vec<usize>> {

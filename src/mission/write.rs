@@ -1,6 +1,6 @@
 //! Writers of `mission_points.csv` and `mission_designs.csv` (columns in docs/mission.md).
 
-use super::{Aircraft, Candidate, Case, MissionRun, RANK_RESOLUTION};
+use super::{Aircraft, Candidate, Case, DesignOutcome, MissionRun, RANK_RESOLUTION};
 use crate::error::Result;
 use crate::output::{fmt_f64, write_atomic};
 use std::path::Path;
@@ -78,20 +78,13 @@ fn speed_tag(v: f64) -> String {
     fmt_f64(v).replace('.', "p")
 }
 
-/// The text of `mission_designs.csv`: one row per design and hold, ranked together.
-pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
-    let n = aircraft.n_props as f64;
-    let mut head: Vec<String> = [
-        "design_id",
-        "design",
-        "blade",
-        "mission_feasible",
-        "mission_energy_J",
-        "mission_energy_Wh",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+/// The mission's metric columns of a design (from `mission_feasible` to `static_limit`): the
+/// middle of a `mission_designs.csv` row, and what `optimize --aircraft` adds to its rows.
+pub fn metric_header(aircraft: &Aircraft) -> Vec<String> {
+    let mut head: Vec<String> = ["mission_feasible", "mission_energy_J", "mission_energy_Wh"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     for &v in &aircraft.speeds {
         head.push(format!("power_total_W_v{}", speed_tag(v)));
     }
@@ -107,12 +100,65 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
             "static_rpm",
             "static_power_total_W",
             "static_limit",
-            "pareto_rank",
-            "crowding",
         ]
         .iter()
         .map(|s| s.to_string()),
     );
+    head
+}
+
+/// The numeric [`metric_header`] columns every aircraft has: what a space's `[ranking]` may name
+/// (the per-speed and per-leg powers depend on the aircraft file).
+pub const RANKING_COLUMNS: [&str; 7] = [
+    "mission_energy_J",
+    "mission_energy_Wh",
+    "infeasible_points",
+    "max_speed_mps",
+    "static_thrust_N",
+    "static_rpm",
+    "static_power_total_W",
+];
+
+/// The [`metric_header`] fields of one outcome (an infeasible mission's energy and powers empty).
+pub fn metric_cells(aircraft: &Aircraft, d: &DesignOutcome) -> Vec<String> {
+    let n = aircraft.n_props as f64;
+    let mut row = vec![
+        d.mission_energy_j.is_some().to_string(),
+        opt(d.mission_energy_j),
+        opt(d.mission_energy_j.map(|e| e / 3600.0)),
+    ];
+    for p in &d.points {
+        row.push(if p.feasible() {
+            fmt_f64(p.trim.point.power * n)
+        } else {
+            String::new()
+        });
+    }
+    let s = &d.static_thrust;
+    row.extend([
+        d.points
+            .iter()
+            .filter(|p| !p.feasible())
+            .count()
+            .to_string(),
+        opt(d.max_speed_mps),
+        aircraft.max_speed.as_str().into(),
+        fmt_f64(s.point.thrust * n),
+        fmt_f64(s.point.rpm),
+        fmt_f64(s.point.power * n),
+        s.limit.as_str().into(),
+    ]);
+    row
+}
+
+/// The text of `mission_designs.csv`: one row per design and hold, ranked together.
+pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
+    let mut head: Vec<String> = ["design_id", "design", "blade"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    head.extend(metric_header(aircraft));
+    head.extend(["pareto_rank".to_string(), "crowding".to_string()]);
     let mut out = head.join(",");
     out.push('\n');
     for d in &run.designs {
@@ -120,33 +166,9 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
             d.design_id.to_string(),
             csv_text(&d.name),
             d.hold.as_str().into(),
-            d.mission_energy_j.is_some().to_string(),
-            opt(d.mission_energy_j),
-            opt(d.mission_energy_j.map(|e| e / 3600.0)),
         ];
-        for p in &d.points {
-            row.push(if p.feasible() {
-                fmt_f64(p.trim.point.power * n)
-            } else {
-                String::new()
-            });
-        }
-        let s = &d.static_thrust;
-        row.extend([
-            d.points
-                .iter()
-                .filter(|p| !p.feasible())
-                .count()
-                .to_string(),
-            opt(d.max_speed_mps),
-            aircraft.max_speed.as_str().into(),
-            fmt_f64(s.point.thrust * n),
-            fmt_f64(s.point.rpm),
-            fmt_f64(s.point.power * n),
-            s.limit.as_str().into(),
-            d.pareto_rank.to_string(),
-            fmt_f64(d.crowding),
-        ]);
+        row.extend(metric_cells(aircraft, d));
+        row.extend([d.pareto_rank.to_string(), fmt_f64(d.crowding)]);
         out.push_str(&row.join(","));
         out.push('\n');
     }

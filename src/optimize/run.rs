@@ -14,10 +14,13 @@
 use super::hypervolume::hypervolume;
 use super::nsga2::{constrained_ranks, Evaluation, Nsga2, Settings, State, Variable};
 use crate::batch::backend::Backend;
+use crate::design::files::read_text;
 use crate::design::params::ParamValues;
 use crate::error::{Error, Result};
+use crate::mission::write::{metric_cells, metric_header, RANKING_COLUMNS};
+use crate::mission::{fly_each, Aircraft, Candidate};
 use crate::output::{fmt_f64, write_atomic, AtomicFile};
-use crate::sweep::space::{DesignParams, Space};
+use crate::sweep::space::{sha256_hex, DesignParams, Space};
 use crate::sweep::{designs_header, evaluate_designs, points_header, quantize, DesignRecord};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -57,6 +60,9 @@ pub struct OptimizeOptions {
     pub stop_after_generations: Option<usize>,
     /// The CPU path's settings (its SIMD kernel): the fallback when the backend fails.
     pub cpu: crate::batch::backend::CpuBackend,
+    /// `--aircraft`: each design also flown on this aircraft's mission, its metric columns
+    /// (`mission::write::metric_header`) added to the rows and usable in `[ranking]`.
+    pub aircraft: Option<Aircraft>,
 }
 
 /// Progress reports (the library never prints).
@@ -95,11 +101,17 @@ struct Saved {
     engine: State,
     rows: Vec<String>,
     history: Vec<String>,
+    /// The aircraft file's SHA-256 (`--aircraft`), so a resume flies the same aircraft.
+    #[serde(default)]
+    aircraft_sha256: Option<String>,
 }
 
 /// The search: the variables of the space's axes and how to turn them into designs and scores.
 struct Search<'a> {
     space: &'a Space,
+    aircraft: Option<&'a Aircraft>,
+    /// Its file's SHA-256.
+    aircraft_sha256: Option<String>,
     /// Per variable: its axis's index in `space.axes`.
     axis_of: Vec<usize>,
     variables: Vec<Variable>,
@@ -111,7 +123,7 @@ struct Search<'a> {
 }
 
 impl<'a> Search<'a> {
-    fn new(space: &'a Space) -> Result<Self> {
+    fn new(space: &'a Space, aircraft: Option<&'a Aircraft>) -> Result<Self> {
         let (mut axis_of, mut variables) = (Vec::new(), Vec::new());
         for (k, a) in space.axes.iter().enumerate() {
             let v = match a.continuous {
@@ -133,7 +145,11 @@ impl<'a> Search<'a> {
                 "axes: nothing to optimise: give an axis { min, max } or a list of values",
             ));
         }
-        let header: Vec<String> = (designs_header(space.param_set()).split(','))
+        if aircraft.is_none() {
+            refuse_mission_columns(space)?;
+        }
+        let header: Vec<String> = rows_header(space, aircraft)
+            .split(',')
             .map(str::to_string)
             .collect();
         let col = |c: &str| {
@@ -152,8 +168,12 @@ impl<'a> Search<'a> {
         if !(1..=3).contains(&space.objectives.len()) {
             return Err(Error::file(&space.source, "ranking.objectives: optimize takes 1 to 3 objectives (the hypervolume is exact for up to 3)"));
         }
+        let aircraft_sha256 = (aircraft.map(|a| read_text(&a.source)).transpose()?)
+            .map(|t| sha256_hex(&[t.as_bytes()]));
         Ok(Search {
             space,
+            aircraft,
+            aircraft_sha256,
             axis_of,
             variables,
             objective_idx,
@@ -214,6 +234,51 @@ impl<'a> Search<'a> {
     }
 }
 
+/// A mission column in `[ranking]` needs `--aircraft`: one line naming the column.
+fn refuse_mission_columns(space: &Space) -> Result<()> {
+    let named = (space.objectives.iter().map(|o| ("objectives", &o.column)))
+        .chain(space.constraints.iter().map(|c| ("constraints", &c.column)));
+    for (what, column) in named {
+        if RANKING_COLUMNS.contains(&column.as_str()) {
+            return Err(Error::file(
+                &space.source,
+                format!("ranking.{what}: '{column}' is a mission column: give --aircraft A.aircraft.toml"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The columns of a stored row and of `designs.csv`: the sweep's, then with an aircraft the
+/// mission's metrics, then `pareto_rank,crowding` (a stored row has neither; it ends in its
+/// generation instead).
+fn rows_header(space: &Space, aircraft: Option<&Aircraft>) -> String {
+    let sweep = designs_header(space.param_set());
+    match aircraft {
+        None => sweep,
+        Some(a) => {
+            let head = sweep
+                .strip_suffix(",pareto_rank,crowding")
+                .expect("the sweep's header ends in its ranking");
+            format!("{head},{},pareto_rank,crowding", metric_header(a).join(","))
+        }
+    }
+}
+
+/// Each design's mission metric fields, flown as the `mission` command flies it.
+fn mission_cells(space: &Space, aircraft: &Aircraft, params: &[DesignParams]) -> Vec<String> {
+    let candidates: Vec<Candidate> = (params.iter())
+        .map(|p| Candidate {
+            design_id: p.design_id,
+            name: String::new(),
+            design: space.design(p),
+        })
+        .collect();
+    (fly_each(aircraft, &candidates).iter())
+        .map(|d| metric_cells(aircraft, d).join(","))
+        .collect()
+}
+
 /// Runs the optimisation into `opts.out`.
 pub fn run_optimize(
     space: &Space,
@@ -222,7 +287,8 @@ pub fn run_optimize(
     obs: &dyn Observer,
 ) -> Result<OptimizeSummary> {
     let t0 = Instant::now();
-    let search = Search::new(space)?;
+    let search = Search::new(space, opts.aircraft.as_ref())?;
+    let aircraft_sha256 = search.aircraft_sha256.clone();
     if opts.evaluations < opts.population {
         return Err(Error::invalid(format!(
             "--evaluations {}: at least one population (--population {})",
@@ -244,7 +310,7 @@ pub fn run_optimize(
     let key = (opts.evaluations, opts.population, opts.seed);
     let (mut generation, mut rows, mut history) = (0, Vec::new(), Vec::new());
     if opts.resume && state_path.exists() {
-        let saved = read_state(&state_path, space, key)?;
+        let saved = read_state(&state_path, space, key, &aircraft_sha256)?;
         engine.restore(&saved.engine);
         (generation, rows, history) = (saved.generation, saved.rows, saved.history);
     } else {
@@ -270,10 +336,16 @@ pub fn run_optimize(
         } else {
             engine.offspring(opts.population.min(opts.evaluations - rows.len()))
         };
-        let params = (xs.iter().enumerate())
+        let params: Vec<DesignParams> = (xs.iter().enumerate())
             .map(|(i, x)| search.design(rows.len() + i, x))
             .collect();
-        let done = evaluate_designs(space, params, backend, &opts.cpu, false);
+        let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &params));
+        let mut done = evaluate_designs(space, params, backend, &opts.cpu, false);
+        if let Some(cells) = mission {
+            for (row, cells) in done.rows.iter_mut().zip(cells) {
+                *row = format!("{row},{cells}");
+            }
+        }
         if let Some(msg) = done.fallback {
             obs.notice(&msg);
             fallback = Some(msg);
@@ -298,6 +370,7 @@ pub fn run_optimize(
             engine: engine.state(),
             rows: rows.clone(),
             history: history.clone(),
+            aircraft_sha256: aircraft_sha256.clone(),
         };
         write_atomic(&state_path, &serde_json::to_string(&saved).expect("json"))?;
         obs.generation(rows.len(), opts.evaluations, hv);
@@ -341,12 +414,20 @@ pub fn run_optimize(
     Ok(summary)
 }
 
-fn read_state(path: &Path, space: &Space, key: (usize, usize, u64)) -> Result<Saved> {
+fn read_state(
+    path: &Path,
+    space: &Space,
+    key: (usize, usize, u64),
+    aircraft_sha256: &Option<String>,
+) -> Result<Saved> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let saved: Saved = serde_json::from_str(&text)
         .map_err(|e| Error::file(path, format!("--resume: unreadable state ({e})")))?;
-    if saved.inputs_sha256 != space.inputs_sha256 || saved.settings != key {
-        return Err(Error::file(path, "--resume: the space files or --evaluations/--population/--seed differ from the interrupted run's; run without --resume"));
+    if saved.inputs_sha256 != space.inputs_sha256
+        || saved.settings != key
+        || saved.aircraft_sha256 != *aircraft_sha256
+    {
+        return Err(Error::file(path, "--resume: the space files, --aircraft or --evaluations/--population/--seed differ from the interrupted run's; run without --resume"));
     }
     Ok(saved)
 }
@@ -378,7 +459,7 @@ fn write_outputs(
         })
         .collect();
     let (rank, crowd) = constrained_ranks(&ranked);
-    let header = format!("{},generation", designs_header(space.param_set()));
+    let header = format!("{},generation", rows_header(space, search.aircraft));
     let mut all = AtomicFile::create(&dir.join("designs.csv"))?;
     let mut front = AtomicFile::create(&dir.join("pareto.csv"))?;
     all.line(&header)?;
@@ -433,7 +514,7 @@ fn params_of_row(search: &Search, row: &str) -> DesignParams {
     let f: Vec<&str> = row.split(',').collect();
     let id: usize = f[0].parse().expect("a design id");
     let mut values = ParamValues::empty();
-    let header = designs_header(search.space.param_set());
+    let header = rows_header(search.space, search.aircraft);
     let cols: Vec<&str> = header.split(',').collect();
     for a in &search.space.axes {
         let k = cols
@@ -519,7 +600,7 @@ fn provenance(
         })
         .collect();
     let s = Settings::default();
-    serde_json::json!({
+    let mut run = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "space_file": space.source.display().to_string(),
         "space_sha256": space.space_sha256,
@@ -550,5 +631,14 @@ fn provenance(
         "wall_s": summary.wall_s,
         "designs_per_second": summary.evaluations as f64 / summary.wall_s,
         "files": files,
-    })
+    });
+    // Only with --aircraft, so a run without it keeps its bytes.
+    if let Some(a) = search.aircraft {
+        run["aircraft"] = serde_json::json!({
+            "file": a.source.display().to_string(),
+            "name": a.name,
+            "sha256": search.aircraft_sha256,
+        });
+    }
+    run
 }

@@ -643,6 +643,8 @@ fn read_ranking(
     if mass {
         names.push(super::BAND_METRIC.to_string());
     }
+    // `optimize --aircraft` adds these (it refuses them without --aircraft, and sweep by column).
+    names.extend(crate::mission::write::RANKING_COLUMNS.map(String::from));
     let objectives = match &ranking.objectives {
         None => ["envelope_width_j", "eta_peak", "ct_static"]
             .iter()
@@ -702,6 +704,8 @@ fn read_constraints(path: &Path, ranking: &RankingFile, mass: bool) -> Result<Ve
     if mass {
         names.push(super::BAND_METRIC.to_string());
     }
+    // `optimize --aircraft` adds these (it refuses them without --aircraft, and sweep by column).
+    names.extend(crate::mission::write::RANKING_COLUMNS.map(String::from));
     let list = ranking.constraints.as_deref().unwrap_or_default();
     list.iter()
         .map(|text| {
