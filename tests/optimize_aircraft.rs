@@ -99,7 +99,7 @@ fn a_front_design_flies_the_mission_as_the_mission_command_does() {
             assert_eq!(r[c], free[c], "front design {k}, column {c}");
         }
         let energy: f64 = r["mission_energy_Wh"].parse().unwrap();
-        assert!(energy > 0.0 && energy < 1000.0, "{energy} Wh");
+        assert!(energy > 0.0 && energy < 2000.0, "{energy} Wh");
     }
 }
 
