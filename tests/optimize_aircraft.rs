@@ -128,3 +128,45 @@ fn a_mission_objective_without_aircraft_is_refused_in_one_line() {
     );
     assert!(!out.exists(), "no output without --aircraft");
 }
+
+struct Quiet;
+impl freepitch::optimize::Observer for Quiet {
+    fn generation(&self, _: usize, _: usize, _: f64) {}
+}
+
+#[test]
+fn a_resumed_aircraft_run_equals_an_uninterrupted_one_and_refuses_another_aircraft() {
+    use freepitch::batch::backend::CpuBackend;
+    use freepitch::optimize::{run_optimize, OptimizeOptions};
+    let t = tempfile::tempdir().unwrap();
+    let space = freepitch::sweep::space::load_space(&Path::new(ROOT).join(SPACE)).unwrap();
+    let aircraft = freepitch::mission::load_aircraft(&Path::new(ROOT).join(AIRCRAFT)).unwrap();
+    let opts = |out: &str, resume, stop, aircraft| OptimizeOptions {
+        out: t.path().join(out),
+        evaluations: 32,
+        population: 16,
+        seed: 2,
+        resume,
+        compare_designs: None,
+        stop_after_generations: stop,
+        cpu: CpuBackend::default(),
+        aircraft,
+    };
+    let cpu = CpuBackend::default();
+    let a = || Some(aircraft.clone());
+    run_optimize(&space, &opts("whole", false, None, a()), &cpu, &Quiet).unwrap();
+    let cut = run_optimize(&space, &opts("cut", false, Some(1), a()), &cpu, &Quiet).unwrap();
+    assert!(!cut.finished && cut.evaluations == 16);
+    // Another aircraft file (one more kilogram) is refused on resume, naming the state file.
+    let text = std::fs::read_to_string(Path::new(ROOT).join(AIRCRAFT)).unwrap();
+    let heavier = t.path().join("heavier.aircraft.toml");
+    std::fs::write(&heavier, text.replace("mass_kg = 25.0", "mass_kg = 26.0")).unwrap();
+    let other = freepitch::mission::load_aircraft(&heavier).unwrap();
+    let e = run_optimize(&space, &opts("cut", true, None, Some(other)), &cpu, &Quiet).unwrap_err();
+    assert!(e.to_string().contains(".optimize-state.json"), "{e}");
+    run_optimize(&space, &opts("cut", true, None, a()), &cpu, &Quiet).unwrap();
+    for f in ["designs.csv", "pareto.csv", "history.csv", "points.csv"] {
+        let read = |d: &str| std::fs::read_to_string(t.path().join(d).join(f)).unwrap();
+        assert_eq!(read("whole"), read("cut"), "{f}");
+    }
+}
