@@ -30,7 +30,7 @@ pub fn evaluate_designs(
         .map(|p| design_job(space, p, false))
         .unzip();
     // One twin per geometry: designs with equal geometry parameters share it.
-    // (Optional parameters a space does not use, such as the shape axes, have no value.)
+    // A shape control point has a value only in a space with shape axes.
     let geometry = |p: &DesignParams| -> Vec<Option<u64>> {
         (params::PARAMS.iter())
             .filter(|s| s.changes_geometry)
