@@ -186,6 +186,38 @@ fn read_table(path: &Path, geometry: &Geometry) -> Result<Vec<[f64; 4]>> {
     }
 }
 
+/// Where in the design file a `[mass]` value is, for errors naming its line.
+struct MassLines<'a> {
+    path: &'a Path,
+    text: &'a str,
+    /// The line of the `[mass]` table itself (for a missing key).
+    table: usize,
+}
+
+impl MassLines<'_> {
+    fn line(&self, sp: std::ops::Range<usize>) -> usize {
+        line_of_offset(self.text, sp.start)
+    }
+    fn at_table(&self, m: &str) -> Error {
+        Error::parse(self.path, self.table, format!("[mass] {m}"))
+    }
+    fn at(&self, s: &Spanned<f64>, m: &str) -> Error {
+        Error::parse(self.path, self.line(s.span()), format!("[mass] {m}"))
+    }
+    /// A missing key is reported at the key that needs it.
+    fn need(&self, s: &Option<Spanned<f64>>, by: &Option<Spanned<f64>>, what: &str) -> Result<()> {
+        match (s, by) {
+            (Some(_), _) => Ok(()),
+            (None, Some(b)) => Err(self.at(b, what)),
+            (None, None) => Err(self.at_table(what)),
+        }
+    }
+}
+
+fn val(s: &Option<Spanned<f64>>) -> Option<f64> {
+    s.as_ref().map(|s| *s.get_ref())
+}
+
 /// Validates `[mass]` of the design file at `path` (text `text`), naming the line of a bad value.
 pub(super) fn parse_mass(
     path: &Path,
@@ -193,124 +225,113 @@ pub(super) fn parse_mass(
     table: Spanned<MassFile>,
     geometry: &Geometry,
 ) -> Result<MassSpec> {
-    let line = |sp: std::ops::Range<usize>| line_of_offset(text, sp.start);
-    let at_table = line(table.span());
-    let f = table.into_inner();
-    let val = |s: &Option<Spanned<f64>>| s.as_ref().map(|s| *s.get_ref());
-    let err =
-        |s: &Spanned<f64>, m: String| Error::parse(path, line(s.span()), format!("[mass] {m}"));
-    // A missing key is reported at the key that needs it.
-    let need = |s: &Option<Spanned<f64>>, by: &Option<Spanned<f64>>, what: &str| -> Result<()> {
-        match (s, by) {
-            (Some(_), _) => Ok(()),
-            (None, Some(b)) => Err(err(b, what.to_string())),
-            (None, None) => Err(Error::parse(path, at_table, format!("[mass] {what}"))),
-        }
+    let at = MassLines {
+        path,
+        text,
+        table: line_of_offset(text, table.span().start),
     };
-    let section = match (&f.table, &f.density_kgm3, &f.thickness_ratio) {
+    let f = table.into_inner();
+    let spec = MassSpec {
+        section: read_section(&at, &f, geometry)?,
+        counterweight: read_counterweight(&at, &f)?,
+        friction: read_friction(&at, &f)?,
+    };
+    match spec.check() {
+        Ok(()) => Ok(spec),
+        Err(m) => Err(check_error(&at, &f, m)),
+    }
+}
+
+/// The section's mass: a table file, or the solid section's density and thickness.
+fn read_section(at: &MassLines, f: &MassFile, geometry: &Geometry) -> Result<SectionMassSpec> {
+    match (&f.table, &f.density_kgm3, &f.thickness_ratio) {
         (Some(t), None, None) => {
-            let tpath = path.parent().unwrap_or(Path::new(".")).join(t.get_ref());
-            SectionMassSpec::Table(read_table(&tpath, geometry)?)
+            let tpath = at.path.parent().unwrap_or(Path::new(".")).join(t.get_ref());
+            Ok(SectionMassSpec::Table(read_table(&tpath, geometry)?))
         }
-        (None, Some(d), Some(t)) => SectionMassSpec::Solid {
+        (None, Some(d), Some(t)) => Ok(SectionMassSpec::Solid {
             density_kgm3: *d.get_ref(),
             thickness_ratio: *t.get_ref(),
-        },
-        (Some(t), _, _) => {
-            return Err(Error::parse(
-                path,
-                line(t.span()),
-                "[mass] give table or density_kgm3 and thickness_ratio, not both",
-            ))
-        }
-        _ => {
-            return Err(Error::parse(
-                path,
-                at_table,
-                "[mass] needs density_kgm3 and thickness_ratio (or a table file)",
-            ))
-        }
-    };
-    let counterweight = match &f.counterweight_kg {
-        None => {
-            let stray = [
-                &f.counterweight_arm_m,
-                &f.counterweight_angle_deg,
-                &f.counterweight_radius_m,
-            ]
-            .into_iter()
-            .flatten()
-            .next();
-            if let Some(s) = stray {
-                return Err(err(
-                    s,
-                    "a counterweight setting without counterweight_kg".into(),
-                ));
-            }
-            None
-        }
-        Some(_) => {
-            let kg = &f.counterweight_kg;
-            need(
-                &f.counterweight_arm_m,
-                kg,
-                "counterweight_kg needs counterweight_arm_m",
-            )?;
-            need(
-                &f.counterweight_angle_deg,
-                kg,
-                "counterweight_kg needs counterweight_angle_deg",
-            )?;
-            if f.friction_coefficient.is_some() {
-                need(
-                    &f.counterweight_radius_m,
-                    kg,
-                    "friction with a counterweight needs counterweight_radius_m (its centrifugal load on the bearing)",
-                )?;
-            }
-            Some(Counterweight {
-                mass_kg: val(&f.counterweight_kg).unwrap_or(0.0),
-                arm_m: val(&f.counterweight_arm_m).unwrap_or(0.0),
-                angle_rad: val(&f.counterweight_angle_deg).unwrap_or(0.0).to_radians(),
-                radius_m: val(&f.counterweight_radius_m).unwrap_or(0.0),
-            })
-        }
-    };
-    let friction = match (&f.friction_coefficient, &f.bearing_radius_m) {
-        (None, None) => None,
-        (Some(_), Some(_)) => Some(PivotFriction {
+        }),
+        (Some(t), _, _) => Err(Error::parse(
+            at.path,
+            at.line(t.span()),
+            "[mass] give table or density_kgm3 and thickness_ratio, not both",
+        )),
+        _ => Err(at.at_table("needs density_kgm3 and thickness_ratio (or a table file)")),
+    }
+}
+
+/// The counterweight, if `counterweight_kg` is given (then its arm and angle must be).
+fn read_counterweight(at: &MassLines, f: &MassFile) -> Result<Option<Counterweight>> {
+    let kg = &f.counterweight_kg;
+    if kg.is_none() {
+        let stray = [
+            &f.counterweight_arm_m,
+            &f.counterweight_angle_deg,
+            &f.counterweight_radius_m,
+        ]
+        .into_iter()
+        .flatten()
+        .next();
+        return match stray {
+            Some(s) => Err(at.at(s, "a counterweight setting without counterweight_kg")),
+            None => Ok(None),
+        };
+    }
+    at.need(
+        &f.counterweight_arm_m,
+        kg,
+        "counterweight_kg needs counterweight_arm_m",
+    )?;
+    at.need(
+        &f.counterweight_angle_deg,
+        kg,
+        "counterweight_kg needs counterweight_angle_deg",
+    )?;
+    if f.friction_coefficient.is_some() {
+        at.need(
+            &f.counterweight_radius_m,
+            kg,
+            "friction with a counterweight needs counterweight_radius_m (its centrifugal load on the bearing)",
+        )?;
+    }
+    Ok(Some(Counterweight {
+        mass_kg: val(kg).unwrap_or(0.0),
+        arm_m: val(&f.counterweight_arm_m).unwrap_or(0.0),
+        angle_rad: val(&f.counterweight_angle_deg).unwrap_or(0.0).to_radians(),
+        radius_m: val(&f.counterweight_radius_m).unwrap_or(0.0),
+    }))
+}
+
+/// Pivot friction: a coefficient and a bearing radius, both or neither.
+fn read_friction(at: &MassLines, f: &MassFile) -> Result<Option<PivotFriction>> {
+    match (&f.friction_coefficient, &f.bearing_radius_m) {
+        (None, None) => Ok(None),
+        (Some(_), Some(_)) => Ok(Some(PivotFriction {
             coefficient: val(&f.friction_coefficient).unwrap_or(0.0),
             bearing_radius_m: val(&f.bearing_radius_m).unwrap_or(0.0),
-        }),
-        (Some(s), None) => {
-            return Err(err(s, "friction_coefficient needs bearing_radius_m".into()))
-        }
-        (None, Some(s)) => {
-            return Err(err(s, "bearing_radius_m needs friction_coefficient".into()))
-        }
-    };
-    let spec = MassSpec {
-        section,
-        counterweight,
-        friction,
-    };
-    // Name the line of the first bad value.
-    if let Err(m) = spec.check() {
-        let key = m.split(' ').next().unwrap_or("");
-        let spans = [
-            ("density_kgm3", &f.density_kgm3),
-            ("thickness_ratio", &f.thickness_ratio),
-            ("counterweight_kg", &f.counterweight_kg),
-            ("counterweight_arm_m", &f.counterweight_arm_m),
-            ("counterweight_angle_deg", &f.counterweight_angle_deg),
-            ("counterweight_radius_m", &f.counterweight_radius_m),
-            ("friction_coefficient", &f.friction_coefficient),
-            ("bearing_radius_m", &f.bearing_radius_m),
-        ];
-        return Err(match spans.iter().find(|(k, _)| *k == key) {
-            Some((_, Some(s))) => err(s, m),
-            _ => Error::parse(path, at_table, format!("[mass] {m}")),
-        });
+        })),
+        (Some(s), None) => Err(at.at(s, "friction_coefficient needs bearing_radius_m")),
+        (None, Some(s)) => Err(at.at(s, "bearing_radius_m needs friction_coefficient")),
     }
-    Ok(spec)
+}
+
+/// A failed `MassSpec::check` as an error at the line of the value it names (its first word).
+fn check_error(at: &MassLines, f: &MassFile, m: String) -> Error {
+    let key = m.split(' ').next().unwrap_or("");
+    let spans = [
+        ("density_kgm3", &f.density_kgm3),
+        ("thickness_ratio", &f.thickness_ratio),
+        ("counterweight_kg", &f.counterweight_kg),
+        ("counterweight_arm_m", &f.counterweight_arm_m),
+        ("counterweight_angle_deg", &f.counterweight_angle_deg),
+        ("counterweight_radius_m", &f.counterweight_radius_m),
+        ("friction_coefficient", &f.friction_coefficient),
+        ("bearing_radius_m", &f.bearing_radius_m),
+    ];
+    match spans.iter().find(|(k, _)| *k == key) {
+        Some((_, Some(s))) => at.at(s, &m),
+        _ => at.at_table(&m),
+    }
 }

@@ -308,16 +308,8 @@ pub fn initial_dbeta(model: &DynamicModel, settings: &RunSettings) -> f64 {
     solve_trim(&model.blade, &c, 0.0, &s, &mut PsiCache::new()).dbeta
 }
 
-/// Runs `model` held as `hold` from t = 0 to the end time. Refuses an invalid model or settings (the
-/// message names the setting); a run that fails numerically is returned up to where it stopped, with
-/// [`Trajectory::ended_early`] saying why.
-pub fn simulate(
-    model: &DynamicModel,
-    hold: Hold,
-    settings: &RunSettings,
-) -> crate::error::Result<Trajectory> {
-    model.validate().map_err(Error::invalid)?;
-    settings.validate().map_err(Error::invalid)?;
+/// A free run's stops must be the model's stop contact; a fixed rotation must be finite.
+fn check_hold(model: &DynamicModel, hold: Hold) -> crate::error::Result<()> {
     if let Hold::Free { stop_min, stop_max } = hold {
         if (stop_min, stop_max) != (model.stops.min, model.stops.max) {
             return Err(Error::invalid(
@@ -332,6 +324,42 @@ pub fn simulate(
             ));
         }
     }
+    Ok(())
+}
+
+/// The energy bookkeeping of a run from state `y0` to `y` (per-blade terms times the blade count).
+fn energy_of(model: &DynamicModel, y0: &State, y: &State) -> Energy {
+    let b = model.blade.blades as f64;
+    Energy {
+        motor_work: y[WORK_MOTOR],
+        shaft_work: y[WORK_SHAFT],
+        disk_damping_loss: y[LOSS_DISK],
+        disk_kinetic_change: 0.5 * model.disk_inertia * (y[OMEGA].powi(2) - y0[OMEGA].powi(2)),
+        pivot_work: b * y[WORK_PIVOT],
+        blade_damping_loss: b * y[LOSS_BLADE],
+        aero_damping_loss: b * y[LOSS_AERO],
+        stop_work: b * y[WORK_STOP],
+        blade_kinetic_change: b
+            * 0.5
+            * model.pitch_inertia()
+            * (y[THETA_RATE].powi(2) - y0[THETA_RATE].powi(2)),
+        stop_potential_change: b
+            * (model.stops.potential(y[THETA]) - model.stops.potential(y0[THETA])),
+        friction_loss: b * y[LOSS_FRICTION],
+    }
+}
+
+/// Runs `model` held as `hold` from t = 0 to the end time. Refuses an invalid model or settings (the
+/// message names the setting); a run that fails numerically is returned up to where it stopped, with
+/// [`Trajectory::ended_early`] saying why.
+pub fn simulate(
+    model: &DynamicModel,
+    hold: Hold,
+    settings: &RunSettings,
+) -> crate::error::Result<Trajectory> {
+    model.validate().map_err(Error::invalid)?;
+    settings.validate().map_err(Error::invalid)?;
+    check_hold(model, hold)?;
     let mut y = [0.0; STATE_LEN];
     y[OMEGA] = settings.initial_omega;
     y[THETA] = match hold {
@@ -404,24 +432,7 @@ pub fn simulate(
             break;
         }
     }
-    let b = model.blade.blades as f64;
-    let energy = Energy {
-        motor_work: y[WORK_MOTOR],
-        shaft_work: y[WORK_SHAFT],
-        disk_damping_loss: y[LOSS_DISK],
-        disk_kinetic_change: 0.5 * model.disk_inertia * (y[OMEGA].powi(2) - y0[OMEGA].powi(2)),
-        pivot_work: b * y[WORK_PIVOT],
-        blade_damping_loss: b * y[LOSS_BLADE],
-        aero_damping_loss: b * y[LOSS_AERO],
-        stop_work: b * y[WORK_STOP],
-        blade_kinetic_change: b
-            * 0.5
-            * model.pitch_inertia()
-            * (y[THETA_RATE].powi(2) - y0[THETA_RATE].powi(2)),
-        stop_potential_change: b
-            * (model.stops.potential(y[THETA]) - model.stops.potential(y0[THETA])),
-        friction_loss: b * y[LOSS_FRICTION],
-    };
+    let energy = energy_of(model, &y0, &y);
     stats.accepted_steps = dp.stats.accepted;
     stats.rejected_steps = dp.stats.rejected;
     stats.evaluations = dp.stats.evaluations;

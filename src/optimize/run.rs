@@ -339,19 +339,13 @@ pub fn run_optimize(
         let params: Vec<DesignParams> = (xs.iter().enumerate())
             .map(|(i, x)| search.design(rows.len() + i, x))
             .collect();
-        let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &params));
-        let mut done = evaluate_designs(space, params, backend, &opts.cpu, false);
-        if let Some(cells) = mission {
-            for (row, cells) in done.rows.iter_mut().zip(cells) {
-                *row = format!("{row},{cells}");
-            }
-        }
-        if let Some(msg) = done.fallback {
+        let (new_rows, failure) = generation_rows(space, opts, backend, params);
+        if let Some(msg) = failure {
             obs.notice(&msg);
             fallback = Some(msg);
         }
-        let new: Vec<Evaluation> = done.rows.iter().map(|r| search.score(r)).collect();
-        rows.extend(done.rows.into_iter().map(|r| format!("{r},{generation}")));
+        let new: Vec<Evaluation> = new_rows.iter().map(|r| search.score(r)).collect();
+        rows.extend(new_rows.into_iter().map(|r| format!("{r},{generation}")));
         evals.extend(new.iter().cloned());
         engine.tell(xs, new);
         let hv = search.hypervolume(&evals);
@@ -375,13 +369,71 @@ pub fn run_optimize(
         write_atomic(&state_path, &serde_json::to_string(&saved).expect("json"))?;
         obs.generation(rows.len(), opts.evaluations, hv);
     }
-    let hv = search.hypervolume(&evals);
+    let done = Finished {
+        generations: generation,
+        rows: &rows,
+        evals: &evals,
+        history: &history,
+        fallback: fallback.as_deref(),
+        compare,
+    };
+    let summary = finish(&search, opts, backend, &done, t0)?;
+    let _ = std::fs::remove_file(&state_path);
+    Ok(summary)
+}
+
+/// One generation's `designs.csv` rows (without ranking or generation), solved as one batch on
+/// `backend`, with the mission's fields when there is an aircraft; and the backend's failure, if
+/// the CPU path finished the batch.
+fn generation_rows(
+    space: &Space,
+    opts: &OptimizeOptions,
+    backend: &dyn Backend,
+    params: Vec<DesignParams>,
+) -> (Vec<String>, Option<String>) {
+    let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &params));
+    let mut done = evaluate_designs(space, params, backend, &opts.cpu, false);
+    if let Some(cells) = mission {
+        for (row, cells) in done.rows.iter_mut().zip(cells) {
+            *row = format!("{row},{cells}");
+        }
+    }
+    (done.rows, done.fallback)
+}
+
+/// What the generations left for the outputs.
+struct Finished<'a> {
+    generations: usize,
+    rows: &'a [String],
+    evals: &'a [Evaluation],
+    history: &'a [String],
+    fallback: Option<&'a str>,
+    compare: Option<(usize, f64)>,
+}
+
+/// The final outputs and run.json of a finished run.
+fn finish(
+    search: &Search,
+    opts: &OptimizeOptions,
+    backend: &dyn Backend,
+    done: &Finished,
+    t0: Instant,
+) -> Result<OptimizeSummary> {
+    let Finished {
+        generations: generation,
+        rows,
+        evals,
+        history,
+        fallback,
+        compare,
+    } = *done;
+    let hv = search.hypervolume(evals);
     let front = write_outputs(
-        &search,
+        search,
         &opts.out,
-        &rows,
-        &evals,
-        &history,
+        rows,
+        evals,
+        history,
         (backend, &opts.cpu),
     )?;
     let summary = OptimizeSummary {
@@ -397,20 +449,11 @@ pub fn run_optimize(
         &opts.out,
         &["designs.csv", "pareto.csv", "history.csv", "points.csv"].map(String::from),
     )?;
-    let run = provenance(
-        &search,
-        opts,
-        backend,
-        fallback.as_deref(),
-        &summary,
-        compare,
-        files,
-    );
+    let run = provenance(search, opts, backend, fallback, &summary, compare, files);
     write_atomic(
         &opts.out.join("run.json"),
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
-    let _ = std::fs::remove_file(&state_path);
     Ok(summary)
 }
 
