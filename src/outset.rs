@@ -58,48 +58,40 @@ impl DirLock {
     pub fn acquire(dir: &Path, flag: &str) -> Result<DirLock> {
         let path = dir.join(LOCK_FILE);
         let me = format!("{} {}\n", std::process::id(), this_host());
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    use std::io::Write;
-                    f.write_all(me.as_bytes())
-                        .and_then(|_| f.sync_all())
-                        .map_err(|e| Error::io(&path, e))?;
-                    return Ok(DirLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
-                    let mut it = owner.split_whitespace();
-                    let pid: Option<u32> = it.next().and_then(|p| p.parse().ok());
-                    let host = it.next().unwrap_or("").to_string();
-                    let here = host.is_empty() || host == this_host();
-                    match pid {
-                        Some(pid) if here && !pid_alive(pid) => {
-                            // Stale: its owner died without releasing it.
-                            let _ = std::fs::remove_file(&path);
-                        }
-                        Some(pid) => {
-                            return Err(Error::invalid(format!(
-                                "{flag} {}: another freepitch run (pid {pid}{}) is writing into this folder; wait for it, or remove {} if that run is gone",
-                                dir.display(),
-                                if here { String::new() } else { format!(" on {host}") },
-                                path.display()
-                            )))
-                        }
-                        None => {
-                            return Err(Error::invalid(format!(
-                                "{flag} {}: {} exists but names no owner; remove it if no run writes here",
-                                dir.display(),
-                                path.display()
-                            )))
-                        }
-                    }
-                }
+        // A few rounds: an owner may release, or a stale lock be removed, between two steps.
+        for _ in 0..4 {
+            match create_with_content(dir, &path, &me) {
+                Ok(()) => return Ok(DirLock { path }),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(Error::io(&path, e)),
+            }
+            let Some(owner) = read_owner(&path) else {
+                continue; // released meanwhile: try again
+            };
+            let mut it = owner.split_whitespace();
+            let pid: Option<u32> = it.next().and_then(|p| p.parse().ok());
+            let host = it.next().unwrap_or("").to_string();
+            let here = host.is_empty() || host == this_host();
+            match pid {
+                Some(pid) if here && !pid_alive(pid) => {
+                    // Stale: its owner died without releasing it.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Some(pid) => {
+                    return Err(Error::invalid(format!(
+                        "{flag} {}: another freepitch run (pid {pid}{}) is writing into this folder; wait for it, or remove {} if that run is gone",
+                        dir.display(),
+                        if here { String::new() } else { format!(" on {host}") },
+                        path.display()
+                    )))
+                }
+                None => {
+                    return Err(Error::invalid(format!(
+                        "{flag} {}: {} exists but names no owner; remove it if no run writes here",
+                        dir.display(),
+                        path.display()
+                    )))
+                }
             }
         }
         Err(Error::invalid(format!(
@@ -108,6 +100,50 @@ impl DirLock {
             path.display()
         )))
     }
+}
+
+/// Creates `path` holding `content`, failing with `AlreadyExists` if it is there. The content is
+/// written to a private file first and hard-linked into place, so another run never reads the lock
+/// empty; where the file system has no hard links, an exclusive create and write (a reader then
+/// waits out the short empty moment, see [`read_owner`]).
+fn create_with_content(dir: &Path, path: &Path, content: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let private = dir.join(format!("{LOCK_FILE}.{}.{n}", std::process::id()));
+    let write = |p: &Path, new: bool| -> std::io::Result<()> {
+        let mut opts = std::fs::OpenOptions::new();
+        opts.write(true);
+        if new {
+            opts.create_new(true);
+        } else {
+            opts.create(true).truncate(true);
+        }
+        let mut f = opts.open(p)?;
+        f.write_all(content.as_bytes())?;
+        f.sync_all()
+    };
+    write(&private, false)?;
+    let linked = std::fs::hard_link(&private, path);
+    let _ = std::fs::remove_file(&private);
+    match linked {
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => write(path, true),
+        r => r,
+    }
+}
+
+/// The owner line of a lock file, or `None` if the file is gone. An empty file is read again for up
+/// to a second: a run on a file system without hard links writes it just after creating it.
+fn read_owner(path: &Path) -> Option<String> {
+    for _ in 0..100 {
+        match std::fs::read_to_string(path) {
+            Ok(s) if !s.trim().is_empty() => return Some(s),
+            Ok(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return None,
+            Err(_) => return Some(String::new()),
+        }
+    }
+    Some(String::new())
 }
 
 impl Drop for DirLock {
@@ -251,4 +287,36 @@ pub fn check_prefix(path: &Path, len: u64, lines: u64) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Many takers at once: exactly one holds the lock at a time and every other one is told who
+    /// holds it (never "names no owner", which a lock read before its owner line is written gave).
+    #[test]
+    fn racing_takers_see_the_owner_or_take_the_lock() {
+        let t = tempfile::tempdir().unwrap();
+        for _round in 0..50 {
+            let results: Vec<Result<DirLock>> = std::thread::scope(|s| {
+                let handles: Vec<_> = (0..8)
+                    .map(|_| s.spawn(|| DirLock::acquire(t.path(), "--out")))
+                    .collect();
+                handles.into_iter().map(|h| h.join().unwrap()).collect()
+            });
+            let mut held = 0;
+            for r in &results {
+                match r {
+                    Ok(_) => held += 1,
+                    Err(e) => assert!(e.to_string().contains("another freepitch run"), "{e}"),
+                }
+            }
+            assert_eq!(held, 1, "one taker holds the lock");
+            drop(results);
+            assert!(!t.path().join(LOCK_FILE).exists());
+        }
+        let left: Vec<_> = std::fs::read_dir(t.path()).unwrap().collect();
+        assert!(left.is_empty(), "private lock files left: {left:?}");
+    }
 }

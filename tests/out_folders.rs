@@ -90,7 +90,8 @@ fn two_runs_into_one_folder_never_mix() {
     let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
     let refused = [&a, &b].iter().filter(|o| !o.status.success()).count();
     for o in [&a, &b].iter().filter(|o| !o.status.success()) {
-        assert!(String::from_utf8_lossy(&o.stderr).contains("another freepitch run"));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("another freepitch run"), "{err}");
     }
     assert!(refused <= 1);
     for f in [
