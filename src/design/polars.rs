@@ -351,122 +351,199 @@ pub fn fit_linear(polar: &Polar, re: f64) -> std::result::Result<LinearFit, Stri
     if !(re.is_finite() && re > 0.0) {
         return Err(format!("--re {re} must be positive"));
     }
-    let k = (0..polar.re.len())
-        .min_by(|&a, &b| {
-            (polar.ln_re[a] - re.ln())
-                .abs()
-                .total_cmp(&(polar.ln_re[b] - re.ln()).abs())
-        })
-        .expect("a polar has tables");
-    let (lo, hi) = polar.data_range_deg[k];
-    let step = crate::physics::polar::ALPHA_STEP_DEG;
-    // Samples on the grid's own nodes (where the table is exact), a0..a1 [deg].
-    let sample = |a0: f64, a1: f64| -> Vec<(f64, f64, f64, f64)> {
-        let (k0, k1) = ((a0 / step).ceil() as i64, (a1 / step).floor() as i64);
-        (k0..=k1)
-            .map(|k| {
-                let a = (k as f64 * step).to_radians();
-                (
-                    a,
-                    polar.coefficient(a, re, 0),
-                    polar.coefficient(a, re, 1),
-                    polar.coefficient(a, re, 2),
-                )
-            })
-            .collect()
-    };
+    let (lo, hi) = polar.data_range_deg[nearest_table(polar, re)];
     let a0 = polar.zero_lift_deg(re, lo, hi).unwrap_or(lo);
-    let lin = sample((a0 - 2.0).max(lo), (a0 + 6.0).min(hi));
+    let lin = grid_samples(polar, re, (a0 - 2.0).max(lo), (a0 + 6.0).min(hi));
     if lin.len() < 3 {
         return Err(format!(
             "the data at Re {re} span too little of alpha around zero lift ({a0:.2} deg) for a fit"
         ));
     }
-    let x: Vec<f64> = lin.iter().map(|p| p.0).collect();
-    let cl: Vec<f64> = lin.iter().map(|p| p.1).collect();
-    let (cl0, cla) = line_fit(&x, &cl);
-    let cl_rms = rms(lin.iter().map(|p| p.1 - (cl0 + cla * p.0)));
-    let cm: Vec<f64> = lin.iter().map(|p| p.3).collect();
-    let (cm0, dcm_dcl) = line_fit(&cl, &cm);
-    let cm_rms = rms(lin.iter().map(|p| p.3 - (cm0 + dcm_dcl * p.1)));
-
-    let wide = sample((a0 - 25.0).max(lo), (a0 + 30.0).min(hi));
-    let imax = (0..wide.len())
-        .max_by(|&a, &b| wide[a].1.total_cmp(&wide[b].1))
-        .unwrap();
-    let imin = (0..wide.len())
-        .min_by(|&a, &b| wide[a].1.total_cmp(&wide[b].1))
-        .unwrap();
-    let (clmax, clmin) = (wide[imax].1, wide[imin].1);
-    // Strictly between the lift extremes: the extremes themselves sit at stall, where drag jumps.
-    let (ia, ib) = (imin.min(imax), imin.max(imax));
-    if ib < ia + 3 {
-        return Err(format!(
-            "the data at Re {re} have no attached range between the lift extremes"
-        ));
-    }
-    let attached = &wide[ia + 1..ib];
-    let id0 = (0..attached.len())
-        .min_by(|&a, &b| attached[a].2.total_cmp(&attached[b].2))
-        .unwrap();
-    let (clcd0, cd0) = (attached[id0].1, attached[id0].2);
-    let parabola = |upper: bool| {
-        let (mut sxy, mut sxx) = (0.0, 0.0);
-        for p in attached.iter().filter(|p| (p.1 > clcd0) == upper) {
-            let x = (p.1 - clcd0) * (p.1 - clcd0);
-            sxy += x * (p.2 - cd0);
-            sxx += x * x;
-        }
-        if sxx > 0.0 {
-            (sxy / sxx).max(0.0)
-        } else {
-            0.0
-        }
-    };
-    let (cd2u, cd2l) = (parabola(true), parabola(false));
-    let cd_rms = rms(attached.iter().map(|p| {
-        let c2 = if p.1 > clcd0 { cd2u } else { cd2l };
-        p.2 - (cd0 + c2 * (p.1 - clcd0) * (p.1 - clcd0))
-    }));
-    let reexp_from_data = polar.re.len() > 1;
-    let reexp = if reexp_from_data {
-        let mins: Vec<f64> = polar
-            .data
-            .iter()
-            .map(|d| d.cd.iter().cloned().fold(f64::INFINITY, f64::min).ln())
-            .collect();
-        line_fit(&polar.ln_re, &mins).1
-    } else {
-        -0.5
-    };
+    let lift = LiftFit::of(&lin);
+    let wide = grid_samples(polar, re, (a0 - 25.0).max(lo), (a0 + 30.0).min(hi));
+    let extremes = LiftExtremes::of(&wide).ok_or_else(|| {
+        format!("the data at Re {re} have no attached range between the lift extremes")
+    })?;
+    let attached = &wide[extremes.attached.clone()];
+    let drag = DragFit::of(attached);
+    let (reexp, reexp_from_data) = reynolds_exponent(polar);
     let airfoil = LinearAirfoil {
-        cl0,
-        cla,
-        clmin,
-        clmax,
-        cd0,
-        cd2u,
-        cd2l,
-        clcd0,
+        cl0: lift.cl0,
+        cla: lift.cla,
+        clmin: extremes.clmin,
+        clmax: extremes.clmax,
+        cd0: drag.cd0,
+        cd2u: drag.cd2u,
+        cd2l: drag.cd2l,
+        clcd0: drag.clcd0,
         reref: re,
         reexp,
-        cm0,
-        x_ac: polar.x_ref - dcm_dcl,
+        cm0: lift.cm0,
+        x_ac: polar.x_ref - lift.dcm_dcl,
         re_variation: None,
     };
     airfoil.validate()?;
     Ok(LinearFit {
         airfoil,
-        linear_range_deg: (lin[0].0.to_degrees(), lin[lin.len() - 1].0.to_degrees()),
-        attached_range_deg: (
-            attached[0].0.to_degrees(),
-            attached[attached.len() - 1].0.to_degrees(),
+        linear_range_deg: (
+            lin[0].alpha.to_degrees(),
+            lin[lin.len() - 1].alpha.to_degrees(),
         ),
-        cl_rms,
-        cd_rms,
-        cm_rms,
+        attached_range_deg: (
+            attached[0].alpha.to_degrees(),
+            attached[attached.len() - 1].alpha.to_degrees(),
+        ),
+        cl_rms: lift.cl_rms,
+        cd_rms: drag.cd_rms,
+        cm_rms: lift.cm_rms,
         reexp_from_data,
     })
+}
+
+/// The polar's table nearest `re` in ln Re (its α range bounds the fit).
+fn nearest_table(polar: &Polar, re: f64) -> usize {
+    (0..polar.re.len())
+        .min_by(|&a, &b| {
+            (polar.ln_re[a] - re.ln())
+                .abs()
+                .total_cmp(&(polar.ln_re[b] - re.ln()).abs())
+        })
+        .expect("a polar has tables")
+}
+
+/// The polar's coefficients at one α [rad] and the fit's Re.
+#[derive(Clone, Copy, Debug)]
+struct GridSample {
+    alpha: f64,
+    cl: f64,
+    cd: f64,
+    cm: f64,
+}
+
+/// Samples on the grid's own nodes (where the table is exact) from `a0` to `a1` [deg].
+fn grid_samples(polar: &Polar, re: f64, a0: f64, a1: f64) -> Vec<GridSample> {
+    let step = crate::physics::polar::ALPHA_STEP_DEG;
+    let (k0, k1) = ((a0 / step).ceil() as i64, (a1 / step).floor() as i64);
+    (k0..=k1)
+        .map(|k| {
+            let alpha = (k as f64 * step).to_radians();
+            GridSample {
+                alpha,
+                cl: polar.coefficient(alpha, re, 0),
+                cd: polar.coefficient(alpha, re, 1),
+                cm: polar.coefficient(alpha, re, 2),
+            }
+        })
+        .collect()
+}
+
+/// The lift line cl = cl0 + cla·α and the moment line cm = cm0 + dcm_dcl·cl over the linear range.
+struct LiftFit {
+    cl0: f64,
+    cla: f64,
+    cl_rms: f64,
+    cm0: f64,
+    dcm_dcl: f64,
+    cm_rms: f64,
+}
+
+impl LiftFit {
+    fn of(lin: &[GridSample]) -> LiftFit {
+        let x: Vec<f64> = lin.iter().map(|p| p.alpha).collect();
+        let cl: Vec<f64> = lin.iter().map(|p| p.cl).collect();
+        let (cl0, cla) = line_fit(&x, &cl);
+        let cl_rms = rms(lin.iter().map(|p| p.cl - (cl0 + cla * p.alpha)));
+        let cm: Vec<f64> = lin.iter().map(|p| p.cm).collect();
+        let (cm0, dcm_dcl) = line_fit(&cl, &cm);
+        let cm_rms = rms(lin.iter().map(|p| p.cm - (cm0 + dcm_dcl * p.cl)));
+        LiftFit {
+            cl0,
+            cla,
+            cl_rms,
+            cm0,
+            dcm_dcl,
+            cm_rms,
+        }
+    }
+}
+
+/// The lift extremes of the wide range and the samples strictly between them (the extremes
+/// themselves sit at stall, where drag jumps).
+struct LiftExtremes {
+    clmin: f64,
+    clmax: f64,
+    attached: std::ops::Range<usize>,
+}
+
+impl LiftExtremes {
+    /// `None` with fewer than two samples strictly between the extremes.
+    fn of(wide: &[GridSample]) -> Option<LiftExtremes> {
+        let imax = (0..wide.len()).max_by(|&a, &b| wide[a].cl.total_cmp(&wide[b].cl))?;
+        let imin = (0..wide.len()).min_by(|&a, &b| wide[a].cl.total_cmp(&wide[b].cl))?;
+        let (ia, ib) = (imin.min(imax), imin.max(imax));
+        (ib >= ia + 3).then(|| LiftExtremes {
+            clmin: wide[imin].cl,
+            clmax: wide[imax].cl,
+            attached: ia + 1..ib,
+        })
+    }
+}
+
+/// The drag minimum (cd0 at clcd0) and the least-squares parabolas above and below it.
+struct DragFit {
+    clcd0: f64,
+    cd0: f64,
+    cd2u: f64,
+    cd2l: f64,
+    cd_rms: f64,
+}
+
+impl DragFit {
+    fn of(attached: &[GridSample]) -> DragFit {
+        let id0 = (0..attached.len())
+            .min_by(|&a, &b| attached[a].cd.total_cmp(&attached[b].cd))
+            .expect("the attached range has samples");
+        let (clcd0, cd0) = (attached[id0].cl, attached[id0].cd);
+        let parabola = |upper: bool| {
+            let (mut sxy, mut sxx) = (0.0, 0.0);
+            for p in attached.iter().filter(|p| (p.cl > clcd0) == upper) {
+                let x = (p.cl - clcd0) * (p.cl - clcd0);
+                sxy += x * (p.cd - cd0);
+                sxx += x * x;
+            }
+            if sxx > 0.0 {
+                (sxy / sxx).max(0.0)
+            } else {
+                0.0
+            }
+        };
+        let (cd2u, cd2l) = (parabola(true), parabola(false));
+        let cd_rms = rms(attached.iter().map(|p| {
+            let c2 = if p.cl > clcd0 { cd2u } else { cd2l };
+            p.cd - (cd0 + c2 * (p.cl - clcd0) * (p.cl - clcd0))
+        }));
+        DragFit {
+            clcd0,
+            cd0,
+            cd2u,
+            cd2l,
+            cd_rms,
+        }
+    }
+}
+
+/// reexp: the slope of ln(min cd) against ln Re over the tables, and whether it came from data
+/// (one table: the laminar −0.5).
+fn reynolds_exponent(polar: &Polar) -> (f64, bool) {
+    if polar.re.len() <= 1 {
+        return (-0.5, false);
+    }
+    let mins: Vec<f64> = polar
+        .data
+        .iter()
+        .map(|d| d.cd.iter().cloned().fold(f64::INFINITY, f64::min).ln())
+        .collect();
+    (line_fit(&polar.ln_re, &mins).1, true)
 }
 
 /// The fit as a TOML `[airfoil]` block ready for a design file, with its provenance as comments.
