@@ -264,7 +264,8 @@ pub struct LinearConsts<B> {
     cd2u: B,
     cd2l: B,
     clcd0: B,
-    reref: B,
+    /// 1/reref, divided once (the same bits as dividing at every evaluation).
+    inv_reref: B,
     reexp: B,
     cm0: B,
     re: Option<ReConsts<B>>,
@@ -333,7 +334,7 @@ impl LinearConsts<f64> {
             cd2u: a.cd2u,
             cd2l: a.cd2l,
             clcd0: a.clcd0,
-            reref: a.reref,
+            inv_reref: 1.0 / a.reref,
             reexp: a.reexp,
             cm0: a.cm0,
             re: a.re_variation.as_ref().map(ReConsts::of),
@@ -358,7 +359,7 @@ impl<K: Kernel> LinearConsts<F64x8<K>> {
             cd2u: lanes(|a| a.cd2u),
             cd2l: lanes(|a| a.cd2l),
             clcd0: lanes(|a| a.clcd0),
-            reref: lanes(|a| a.reref),
+            inv_reref: lanes(|a| 1.0 / a.reref),
             reexp: lanes(|a| a.reexp),
             cm0: lanes(|a| a.cm0),
             re: Self::gather_re(a),
@@ -383,6 +384,35 @@ impl<K: Kernel> LinearConsts<F64x8<K>> {
             inv_width: F64x8::from_fn(|l| scalar(l, |v| 1.0 / v.x_width, 1.0)),
             coef,
         })
+    }
+}
+
+impl LinearConsts<F64x8> {
+    /// The same constants for kernel `K` (each lane's bits copied), so that constants gathered
+    /// once serve whichever kernel the solve runs on.
+    #[inline(always)]
+    pub fn on_kernel<K: Kernel>(&self) -> LinearConsts<F64x8<K>> {
+        let k = |x: F64x8| F64x8::<K>::new(x.0);
+        LinearConsts {
+            cl0: k(self.cl0),
+            cla: k(self.cla),
+            clmin: k(self.clmin),
+            clmax: k(self.clmax),
+            cd0: k(self.cd0),
+            cd2u: k(self.cd2u),
+            cd2l: k(self.cd2l),
+            clcd0: k(self.clcd0),
+            inv_reref: k(self.inv_reref),
+            reexp: k(self.reexp),
+            cm0: k(self.cm0),
+            re: self.re.as_ref().map(|r| ReConsts {
+                x_min: k(r.x_min),
+                x_max: k(r.x_max),
+                x_mid: k(r.x_mid),
+                inv_width: k(r.inv_width),
+                coef: r.coef.map(|c| c.map(k)),
+            }),
+        }
     }
 }
 
@@ -416,7 +446,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, B::Mask) {
-        let (x, s) = v.terms(re.scale_by(B::cst(1.0) / self.reref));
+        let (x, s) = v.terms(re.scale_by(self.inv_reref));
         let cl0 = v.constant(CL0, x, s);
         let cla = v.constant(CLA, x, s);
         let (clmin, clmax) = (v.constant(CLMIN, x, s), v.constant(CLMAX, x, s));
@@ -444,7 +474,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, T) {
-        let re_ratio = re.scale_by(B::cst(1.0) / self.reref);
+        let re_ratio = re.scale_by(self.inv_reref);
         let (x, s) = v.terms(re_ratio);
         let clcd0 = v.constant(CLCD0, x, s);
         let dcl = cl - clcd0;
@@ -479,7 +509,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         }
         let cd2 = B::select(cl.gt(self.clcd0), self.cd2u, self.cd2l);
         let dcl = cl - T::base(self.clcd0);
-        let re_corr = (re.scale_by(B::cst(1.0) / self.reref)).powf(self.reexp);
+        let re_corr = (re.scale_by(self.inv_reref)).powf(self.reexp);
         let mut cd = (T::base(self.cd0) + dcl * dcl.scale_by(cd2)) * re_corr;
         let rise = mach.gt(B::cst(MACH_CRIT));
         if rise.any() {

@@ -1,8 +1,7 @@
 //! A discretised blade and its integrated loads (PHYSICS.md §3–4): thrust, torque, and the pitching
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
-use super::airfoil::LinearConsts;
-use super::airfoil::SectionModel;
+use super::airfoil::{LinearAirfoil, LinearConsts, SectionModel};
 use super::lanes::{F64x8, Kernel, Portable, SimdKernel, LANES, M8};
 use super::mass::{ctm_per_span, BladeMass, InertialMoments};
 use super::real::Mask;
@@ -105,6 +104,50 @@ pub struct PsiCache {
     mode: CacheMode,
     /// The kernel of the batched (eight-lane) solve.
     kernel: SimdKernel,
+    /// The batched solve's section constants, gathered once per blade.
+    lanes: LaneSections,
+}
+
+/// The eight-lane constants of a blade's linear sections, kept while the blade's sections stay the
+/// same: a trim evaluates one blade many times, and gathering a Reynolds variation's 28 values per
+/// lane at every evaluation took about 8 % of a default-section sweep. Keyed by a copy of the
+/// sections, so a cache used on another blade gathers again.
+#[derive(Clone, Debug, Default)]
+struct LaneSections {
+    /// The sections the groups were gathered from, panel by panel.
+    sections: Vec<LinearAirfoil>,
+    /// The constants of each group of eight panels (the last padded with its last panel).
+    groups: Vec<LinearConsts<F64x8>>,
+}
+
+impl LaneSections {
+    /// The groups of `airfoils` (linear sections only), gathered unless kept from the last call.
+    fn refresh<A: SectionModel>(&mut self, airfoils: &[A]) {
+        let same = self.sections.len() == airfoils.len()
+            && self
+                .sections
+                .iter()
+                .zip(airfoils)
+                .all(|(k, a)| a.linear() == Some(k));
+        if same {
+            return;
+        }
+        self.sections = airfoils
+            .iter()
+            .map(|a| {
+                *a.linear()
+                    .expect("the batched solve takes linear sections only")
+            })
+            .collect();
+        let (n, s) = (self.sections.len(), &self.sections);
+        self.groups = (0..n)
+            .step_by(LANES)
+            .map(|i0| {
+                let used = (n - i0).min(LANES);
+                LinearConsts::gather(std::array::from_fn(|l| &s[i0 + l.min(used - 1)]))
+            })
+            .collect();
+    }
 }
 
 /// How a [`PsiCache`] starts each evaluation's sections.
@@ -258,6 +301,7 @@ impl PsiCache {
             scans: Vec::new(),
             mode: CacheMode::Cold,
             kernel: SimdKernel::Auto,
+            lanes: LaneSections::default(),
         }
     }
     /// A cold cache that never starts from an anchor: every section solved from QPROP's ψ₀ at every
@@ -268,6 +312,7 @@ impl PsiCache {
             scans: Vec::new(),
             mode: CacheMode::StrictlyCold,
             kernel: SimdKernel::Auto,
+            lanes: LaneSections::default(),
         }
     }
     /// The same cache with its batched solve on `kernel` (default: [`SimdKernel::Auto`]).
@@ -328,15 +373,12 @@ impl<A: SectionModel> Blade<A> {
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
         let n = count;
+        cache.lanes.refresh(&self.airfoils[..n]);
         for i0 in (0..n).step_by(LANES) {
             let used = (n - i0).min(LANES);
             let idx: [usize; LANES] = std::array::from_fn(|l| i0 + l.min(used - 1));
             let panels = Panel::<F64x8<K>>::gather(std::array::from_fn(|l| &self.panels[idx[l]]));
-            let linear = LinearConsts::gather(std::array::from_fn(|l| {
-                self.airfoils[idx[l]]
-                    .linear()
-                    .expect("solve_lanes is called for linear sections only")
-            }));
+            let linear = cache.lanes.groups[i0 / LANES].on_kernel::<K>();
             let mut found: [Option<SectionSolution>; LANES] = [None; LANES];
             let mut out = [None; LANES];
             let mut anchored = M8::<K>::splat(false);

@@ -836,7 +836,15 @@ impl<K: Kernel> Real for F64x8<K> {
     #[inline(always)]
     fn powf(self, p: Self) -> Self {
         // x^p = exp(p·ln x) for x ≥ 0 (ln 0 = −∞ gives 0 or +∞); a negative base gives NaN.
-        exp(p * ln(self))
+        // With p = 0 and x positive and finite in every lane, p·ln x is ±0 and exp(±0) is exactly
+        // 1: skip both (the drag's (Re/Re_ref)^reexp of the shipped sections, reexp 0).
+        let zero = F64x8::cst(0.0);
+        let trivial = p.le(zero) & p.ge(zero) & self.gt(zero) & self.lt(F64x8::cst(f64::INFINITY));
+        if (!trivial).any() {
+            exp(p * ln(self))
+        } else {
+            F64x8::cst(1.0)
+        }
     }
     #[inline(always)]
     fn scale(self, k: f64) -> Self {
@@ -960,6 +968,34 @@ mod tests {
             );
             assert!(u <= 2, "atan2(y, {wt}): {u} ulp at y = {y}");
         }
+    }
+
+    #[test]
+    fn power_zero_is_what_exp_of_zero_times_ln_gives() {
+        // The shortcut of powf for p = 0 must give exp(0·ln x)'s bits (1.0) for every positive
+        // finite x, subnormal and huge included; elsewhere the general formula still runs.
+        let xs = (0..=4000).map(|i| 10f64.powf(-320.0 + 0.16 * i as f64));
+        for x in xs.filter(|x| x.is_finite() && *x > 0.0) {
+            let v = F64x8::<Portable>::cst(x);
+            let p = F64x8::cst(0.0);
+            assert_eq!(
+                v.powf(p).0[0].to_bits(),
+                exp(p * ln(v)).0[0].to_bits(),
+                "x = {x}"
+            );
+        }
+        let mixed = F64x8::<Portable>::new(spread([0.0, f64::INFINITY, 2.0, f64::NAN]));
+        let got = mixed.powf(F64x8::cst(0.0));
+        let want = exp(F64x8::cst(0.0) * ln(mixed));
+        for l in 0..LANES {
+            assert!(got.0[l].to_bits() == want.0[l].to_bits() || want.0[l].is_nan());
+        }
+        assert!(
+            got.0[0].is_nan() && got.0[1].is_nan(),
+            "0^0, inf^0 via 0·ln x: {got:?}"
+        );
+        let half = F64x8::<Portable>::cst(4.0).powf(F64x8::cst(0.5)).0[0];
+        assert!((half - 2.0).abs() < 1e-15, "4^0.5 = {half}");
     }
 
     /// Four values, each in two lanes (lane i holds value i mod 4).
