@@ -446,7 +446,7 @@ fn list_spec(path: &Path, key: &str, spec: Option<ListSpec>) -> Result<Option<Ve
 
 /// Reads a design from any supported file: `*.toml` (the freepitch design format), a UIUC geometry
 /// file (`r/R c/R beta` header; diameter from the file name's `DxP`, 2 blades, the default section
-/// [`sections::default_section`]) or a QPROP prop file.
+/// of its chord, [`sections::default_for`]) or a QPROP prop file.
 pub fn load_design(path: &Path) -> Result<Design> {
     let text = files::read_text(path)?;
     if path.extension().is_some_and(|e| e == "toml") {
@@ -456,7 +456,9 @@ pub fn load_design(path: &Path) -> Result<Design> {
         let d = files::uiuc_diameter_from_name(path).ok_or_else(|| {
             Error::file(path, "cannot tell the diameter of a UIUC geometry file without a 'DxP' token in its name: wrap it in a .toml design with geometry.diameter_in")
         })?;
-        files::parse_uiuc(path, &text, d, 2, sections::default_section())?
+        let mut g = files::parse_uiuc(path, &text, d, 2, sections::default_section())?;
+        sections::set_default(&mut g);
+        g
     } else {
         files::parse_qprop(path, &text)?
     };
@@ -490,6 +492,8 @@ pub struct SectionTemplate {
     pub fluid: Fluid,
     /// Integration panels.
     pub panels: usize,
+    /// The stations get the default section of each blade's chord ([`sections::default_for`]).
+    pub default_by_geometry: bool,
 }
 
 impl SectionTemplate {
@@ -500,6 +504,7 @@ impl SectionTemplate {
             polars: Vec::new(),
             fluid: Fluid::default(),
             panels: DEFAULT_PANELS,
+            default_by_geometry: true,
         }
     }
 
@@ -513,6 +518,7 @@ impl SectionTemplate {
                 "give [airfoil] (linear constants) or [polar] (tables), not both",
             ));
         }
+        let default_by_geometry = default_by_geometry(&f);
         let t = SectionTemplate {
             airfoil: section_airfoil(path, &f)?,
             polars: match &f.polar {
@@ -521,10 +527,21 @@ impl SectionTemplate {
             },
             fluid: f.fluid.unwrap_or_default(),
             panels: f.solver.and_then(|s| s.panels).unwrap_or(DEFAULT_PANELS),
+            default_by_geometry,
         };
         crate::limits::check_panels("panels", t.panels).map_err(|m| Error::file(path, m))?;
         Ok(t)
     }
+}
+
+/// Whether a design's stations get the default section (no `[airfoil]`, no `[polar]`, no `section`
+/// or `section = "default"`), which then follows the blade's chord ([`sections::set_default`]).
+fn default_by_geometry(f: &DesignFile) -> bool {
+    f.airfoil.is_none()
+        && f.polar.is_none()
+        && f.section
+            .as_deref()
+            .is_none_or(|s| s == sections::DEFAULT_SECTION)
 }
 
 /// The linear constants a design's stations get: `[airfoil]`, a shipped `section`, or the default
@@ -574,6 +591,10 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
     };
     if geometry.blades == 0 {
         return Err(Error::file(path, "geometry: blades must be at least 1"));
+    }
+    // A QPROP file's own constants stay; stations that got the default follow the chord.
+    if default_by_geometry(&f) && geometry.airfoils.iter().all(|a| *a == airfoil) {
+        sections::set_default(&mut geometry);
     }
     if let Some(spec) = &f.polar {
         if f.airfoil.is_some() {

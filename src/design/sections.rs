@@ -2,8 +2,10 @@
 //! each section (`scripts/fit_sections.py` → `assets/sections.toml`, compiled in), named in a design by
 //! `section = "NAME"`. The default of a blade given without airfoil data is one of them with five
 //! global corrections chosen on the UIUC database (`scripts/calibrate_default.py` →
-//! `assets/calibration.toml`; VALIDATION.md gives its leave-one-family-out errors).
+//! `assets/calibration.toml`) and a drag factor set by the blade's largest chord ratio
+//! (`scripts/calibrate_chord_drag.py`); VALIDATION.md gives their leave-one-family-out errors.
 
+use super::Geometry;
 use crate::physics::{LinearAirfoil, ReVariation};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -40,10 +42,28 @@ pub struct Calibration {
     /// beyond the 2-D polars').
     #[serde(default)]
     pub cl0_re_slope: f64,
+    /// Slope of ln(drag factor) in the blade's largest chord ratio c/R: wide blades measure less
+    /// drag than the guess gives them, narrow ones more (VALIDATION.md). 0: one factor for all.
+    #[serde(default)]
+    pub cd_chord_slope: f64,
+    /// The largest c/R at which the drag factor is `cd_scale` (what the named `default` is).
+    #[serde(default = "chord_ratio_ref")]
+    pub chord_ratio_ref: f64,
+    /// The range of largest c/R the slope was fitted on; outside it the factor is held.
+    #[serde(default = "chord_ratio_range")]
+    pub chord_ratio_range: [f64; 2],
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn chord_ratio_ref() -> f64 {
+    0.2
+}
+
+fn chord_ratio_range() -> [f64; 2] {
+    [0.0, f64::INFINITY]
 }
 
 impl Calibration {
@@ -52,16 +72,25 @@ impl Calibration {
         toml::from_str(CALIBRATION_TOML).expect("assets/calibration.toml is generated and checked")
     }
 
-    /// The calibrated section (scripts/calibrate_default.py's `corrected` does the same).
-    pub fn apply(&self, base: &Entry) -> Entry {
+    /// The drag factor of a blade whose largest chord ratio is `c_over_r_max`.
+    pub fn drag_factor(&self, c_over_r_max: f64) -> f64 {
+        let [lo, hi] = self.chord_ratio_range;
+        let c = c_over_r_max.clamp(lo, hi);
+        self.cd_scale * (self.cd_chord_slope * (c - self.chord_ratio_ref)).exp()
+    }
+
+    /// The calibrated section for a blade whose largest chord ratio is `c_over_r_max`
+    /// (scripts/calibrate_default.py's `corrected` does the same).
+    pub fn apply(&self, base: &Entry, c_over_r_max: f64) -> Entry {
         let da = self.alpha_shift_deg.to_radians();
+        let k = self.drag_factor(c_over_r_max);
         let mut e = base.clone();
         for i in 0..3 {
             e.cl0[i] = base.cl0[i] + da * base.cla[i];
             e.clcd0[i] = base.clcd0[i] + da * base.cla[i];
-            e.cd0[i] = base.cd0[i] * self.cd_scale;
-            e.cd2u[i] = base.cd2u[i] * self.cd_scale * self.cd2_factor;
-            e.cd2l[i] = base.cd2l[i] * self.cd_scale * self.cd2_factor;
+            e.cd0[i] = base.cd0[i] * k;
+            e.cd2u[i] = base.cd2u[i] * k * self.cd2_factor;
+            e.cd2l[i] = base.cd2l[i] * k * self.cd2_factor;
         }
         // cl0 and clcd0 together: the drag bucket moves with the lift curve.
         e.cl0[1] += self.cl0_re_slope;
@@ -128,16 +157,32 @@ impl Entry {
     }
 }
 
+fn raw() -> &'static BTreeMap<String, Entry> {
+    static RAW: OnceLock<BTreeMap<String, Entry>> = OnceLock::new();
+    RAW.get_or_init(|| {
+        toml::from_str(SECTIONS_TOML).expect("assets/sections.toml is generated and checked")
+    })
+}
+
+/// The shipped calibration and the section it corrects.
+fn calibrated() -> &'static (Calibration, Entry) {
+    static CAL: OnceLock<(Calibration, Entry)> = OnceLock::new();
+    CAL.get_or_init(|| {
+        let cal = Calibration::shipped();
+        let base = raw()
+            .get(&cal.section)
+            .expect("the calibration names a shipped section")
+            .clone();
+        (cal, base)
+    })
+}
+
 fn table() -> &'static BTreeMap<String, LinearAirfoil> {
     static TABLE: OnceLock<BTreeMap<String, LinearAirfoil>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let raw: BTreeMap<String, Entry> =
-            toml::from_str(SECTIONS_TOML).expect("assets/sections.toml is generated and checked");
-        let cal = Calibration::shipped();
-        let base = raw
-            .get(&cal.section)
-            .expect("the calibration names a shipped section");
-        let default = cal.apply(base).airfoil();
+        let raw = raw();
+        let (cal, base) = calibrated();
+        let default = cal.apply(base, cal.chord_ratio_ref).airfoil();
         let mut t: BTreeMap<String, LinearAirfoil> =
             raw.iter().map(|(k, e)| (k.clone(), e.airfoil())).collect();
         t.insert(DEFAULT_SECTION.to_string(), default);
@@ -160,9 +205,27 @@ pub fn section(name: &str) -> Result<LinearAirfoil, String> {
     })
 }
 
-/// What a blade without airfoil data gets: the calibrated section, [`DEFAULT_SECTION`].
+/// The calibrated section at the reference chord ratio, [`DEFAULT_SECTION`].
 pub fn default_section() -> LinearAirfoil {
     section(DEFAULT_SECTION).expect("the default section is shipped")
+}
+
+/// What a blade without airfoil data gets: the calibrated section with the drag factor of its
+/// largest chord ratio c/R.
+pub fn default_for(geometry: &Geometry) -> LinearAirfoil {
+    let (cal, base) = calibrated();
+    cal.apply(base, max_chord_ratio(geometry)).airfoil()
+}
+
+/// Gives every station of `geometry` the default section of its chord ([`default_for`]).
+pub fn set_default(geometry: &mut Geometry) {
+    let a = default_for(geometry);
+    geometry.airfoils = vec![a; geometry.r.len()];
+}
+
+/// The largest chord over the tip radius.
+pub fn max_chord_ratio(geometry: &Geometry) -> f64 {
+    geometry.chord.iter().fold(0.0_f64, |m, &c| m.max(c)) / geometry.tip_radius
 }
 
 #[cfg(test)]
@@ -207,5 +270,70 @@ mod tests {
             let cd2u = cal.cd_scale * cal.cd2_factor * b[5];
             assert!((c[5] - cd2u).abs() < 1e-12, "cd2u at {re}");
         }
+    }
+
+    fn blade(c_over_r: [f64; 3]) -> Geometry {
+        let rt = 0.1;
+        Geometry {
+            name: String::new(),
+            blades: 2,
+            tip_radius: rt,
+            r: vec![0.15 * rt, 0.5 * rt, rt],
+            chord: c_over_r.iter().map(|c| c * rt).collect(),
+            beta: vec![0.5, 0.3, 0.2],
+            airfoils: vec![default_section(); 3],
+            polars: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_default_drag_follows_the_largest_chord_ratio() {
+        let cal = Calibration::shipped();
+        // Wide blades measured less drag than narrow ones (VALIDATION.md): the fitted slope is negative.
+        assert!(cal.cd_chord_slope < 0.0, "{}", cal.cd_chord_slope);
+        let d = default_section();
+        let at = |a: &LinearAirfoil, re: f64| a.re_variation.unwrap().at(re, a.reref);
+        // At the reference chord ratio the blade gets the named default exactly.
+        let g = blade([0.1, cal.chord_ratio_ref, 0.05]);
+        assert_eq!(default_for(&g), d);
+        // c/R max 0.3: every drag constant times exp(slope · 0.1), the lift untouched.
+        let w = default_for(&blade([0.1, 0.3, 0.05]));
+        let k = (cal.cd_chord_slope * (0.3 - cal.chord_ratio_ref)).exp();
+        for re in [1.5e4, 6e4, 2e5] {
+            let (a, b) = (at(&w, re), at(&d, re));
+            assert!((a[0] - b[0]).abs() < 1e-12, "cl0 at {re}");
+            assert!((a[4] - k * b[4]).abs() < 1e-12, "cd0 at {re}");
+            assert!((a[5] - k * b[5]).abs() < 1e-12, "cd2u at {re}");
+            assert!((a[6] - k * b[6]).abs() < 1e-12, "cd2l at {re}");
+        }
+        // Beyond the fitted range the factor is held.
+        let [lo, hi] = cal.chord_ratio_range;
+        assert_eq!(
+            default_for(&blade([0.1, 0.9, 0.05])),
+            default_for(&blade([0.1, hi, 0.05]))
+        );
+        assert_eq!(
+            default_for(&blade([0.05, 0.08, 0.02])),
+            default_for(&blade([0.05, lo, 0.02]))
+        );
+    }
+
+    #[test]
+    fn a_bare_uiuc_file_gets_the_default_of_its_chord() {
+        // gwsdd_2.5x0.8: the largest c/R of the file's column is 0.3301 (at r/R 0.55).
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/validate/geom/gwsdd_2.5x0.8_geom.txt");
+        let design = crate::design::load_design(&p).unwrap();
+        let cal = Calibration::shipped();
+        let k = cal.drag_factor(0.3301) / cal.cd_scale;
+        let (a, d) = (design.geometry.airfoils[0], default_section());
+        assert!(
+            (a.cd0 - k * d.cd0).abs() < 1e-12 * d.cd0,
+            "{} {}",
+            a.cd0,
+            d.cd0
+        );
+        assert!(design.geometry.airfoils.iter().all(|x| *x == a));
+        assert_eq!((a.cl0, a.cla), (d.cl0, d.cla));
     }
 }

@@ -102,6 +102,9 @@ fn run_test(
         test.blades,
         template.airfoil,
     )?;
+    if template.default_by_geometry {
+        crate::design::sections::set_default(&mut geometry);
+    }
     geometry.polars = template.polars.clone();
     let design = Design {
         source: gpath.clone(),

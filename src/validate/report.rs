@@ -109,9 +109,20 @@ pub fn default_model_name() -> String {
          its constants functions of Reynolds number, fitted to NeuralFoil polars of `{}` \
          (`assets/sections.toml`, `scripts/fit_sections.py`), with the global corrections of \
          `assets/calibration.toml` (`scripts/calibrate_default.py`): zero-lift angle shift {} deg, drag \
-         factor {}, Reynolds factor {}, further factor on the drag curvatures {}, cl0 slope {} per \
-         ln(Re).",
-        c.section, c.alpha_shift_deg, c.cd_scale, c.re_factor, c.cd2_factor, c.cl0_re_slope
+         factor {} at a largest chord ratio c/R of {} times exp({} (c/R − {})) (c/R held to {}–{}; \
+         `scripts/calibrate_chord_drag.py`), Reynolds factor {}, further factor on the drag curvatures \
+         {}, cl0 slope {} per ln(Re).",
+        c.section,
+        c.alpha_shift_deg,
+        c.cd_scale,
+        c.chord_ratio_ref,
+        c.cd_chord_slope,
+        c.chord_ratio_ref,
+        c.chord_ratio_range[0],
+        c.chord_ratio_range[1],
+        c.re_factor,
+        c.cd2_factor,
+        c.cl0_re_slope
     )
 }
 
