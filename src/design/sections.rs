@@ -272,8 +272,9 @@ mod tests {
         }
     }
 
+    /// A blade of tip radius 1 m (so that its c/R are exact) with the given c/R at three stations.
     fn blade(c_over_r: [f64; 3]) -> Geometry {
-        let rt = 0.1;
+        let rt = 1.0;
         Geometry {
             name: String::new(),
             blades: 2,
@@ -335,5 +336,29 @@ mod tests {
         );
         assert!(design.geometry.airfoils.iter().all(|x| *x == a));
         assert_eq!((a.cl0, a.cla), (d.cl0, d.cla));
+    }
+
+    #[test]
+    fn a_design_without_airfoil_data_gets_the_default_of_its_chord() {
+        // designs/graupner-cam-10x8.toml without [airfoil]; grcp_10x8_geom.txt's largest c/R is
+        // 0.1720 (at r/R 0.60).
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let p = root.join("tests/data/spaces/grcp-default-section.toml");
+        let design = crate::design::load_design(&p).unwrap();
+        let cal = Calibration::shipped();
+        let k = cal.drag_factor(0.1720) / cal.cd_scale;
+        let (a, d) = (design.geometry.airfoils[0], default_section());
+        assert!(
+            (a.cd0 - k * d.cd0).abs() < 1e-12 * d.cd0,
+            "{} {}",
+            a.cd0,
+            d.cd0
+        );
+        // The shipped design states Drela's constants: they stay.
+        let cam = crate::design::load_design(&root.join("designs/graupner-cam-10x8.toml")).unwrap();
+        assert_eq!(
+            (cam.geometry.airfoils[0].cd0, cam.geometry.airfoils[0].cl0),
+            (0.028, 0.5)
+        );
     }
 }
