@@ -217,7 +217,10 @@ pub fn dead_band<A: SectionModel>(
     (lo, hi)
 }
 
-/// [`solve_trim`] of M(δβ) = `target` [N·m]: the returned loads' moment is M − target.
+/// [`solve_trim`] of M(δβ) = `target` [N·m]: the returned loads' moment is M − target. Each pass
+/// either ends at the current iterate ([`settled`]), or files it in the bracket and moves
+/// ([`next_move`]: inside a closed bracket or toward the sign change), then ends if the new iterate
+/// has arrived ([`arrived`]).
 fn solve_moment<A: SectionModel>(
     blade: &Blade<A>,
     c: &Condition,
@@ -238,12 +241,7 @@ fn solve_moment<A: SectionModel>(
     let mut n = 0;
     let mut l = eval(x, &mut n);
     let m_floor = 1e-13 * blade.moment_scale(c);
-    // Bracket: M(lo) > 0 > M(hi), lo < hi, with the loads at each end.
-    let mut lo: Option<f64> = None;
-    let mut hi: Option<f64> = None;
-    let mut lo_loads = Loads::default();
-    let mut hi_loads = Loads::default();
-    let mut widths: Vec<f64> = Vec::new();
+    let mut bracket = Bracket::new();
     let done = |x: f64, l: Loads, st: PointStatus, n: u32| Solved {
         dbeta: x,
         loads: l,
@@ -251,95 +249,21 @@ fn solve_moment<A: SectionModel>(
         evaluations: n,
     };
     while n < s.max_iterations {
-        let m = l.moment;
-        let dm = l.dmoment_ddbeta;
-        if !m.is_finite() {
+        if !l.moment.is_finite() {
             break;
         }
-        if m.abs() <= m_floor && dm < 0.0 {
+        if let Some((x, l)) = settled(x, &l, s, &bracket, m_floor) {
             return done(x, l, PointStatus::Ok, n);
         }
-        // A Newton step this small lands within O(step²) ≈ 1e-10 rad of the root: take it with the
-        // first-order correction of the loads instead of one more evaluation.
-        let step = -m / dm;
-        let target = x + step;
-        let inside = target >= s.stop_min
-            && target <= s.stop_max
-            && lo.is_none_or(|a| target > a)
-            && hi.is_none_or(|b| target < b);
-        if dm < 0.0 && step.abs() < s.accept_step && inside && l.unconverged_sections == 0 {
-            let i = l.inertial;
-            let corrected = Loads {
-                thrust: l.thrust + step * l.dthrust_ddbeta,
-                torque: l.torque + step * l.dtorque_ddbeta,
-                moment: l.moment + step * dm,
-                inertial: InertialMoments {
-                    ctm: i.ctm + step * i.dctm_ddbeta,
-                    counterweight: i.counterweight + step * i.dcounterweight_ddbeta,
-                    ..i
-                },
-                ..l
-            };
-            return done(target, corrected, PointStatus::Ok, n);
-        }
-        if m > 0.0 {
-            lo = Some(x);
-            lo_loads = l;
-        } else {
-            hi = Some(x);
-            hi_loads = l;
-        }
-        let next = match (lo, hi) {
-            (Some(a), Some(b)) if a < b => {
-                let newton = x - m / dm;
-                widths.push(b - a);
-                // Bisect when Newton has not halved the bracket in two steps (rtsafe's guard).
-                let slow =
-                    widths.len() > 2 && widths[widths.len() - 1] > 0.5 * widths[widths.len() - 3];
-                if dm < 0.0 && newton > a && newton < b && !slow {
-                    newton
-                } else {
-                    0.5 * (a + b)
-                }
-            }
-            _ => {
-                // Unbracketed: move the way the moment pushes.
-                let newton_step = if dm < 0.0 { -m / dm } else { f64::INFINITY };
-                if m > 0.0 {
-                    if x >= s.stop_max {
-                        return done(x, l, PointStatus::StopMax, n);
-                    }
-                    (x + newton_step.abs().min(s.max_search_step)).min(s.stop_max)
-                } else {
-                    if x <= s.stop_min {
-                        return done(x, l, PointStatus::StopMin, n);
-                    }
-                    (x - newton_step.abs().min(s.max_search_step)).max(s.stop_min)
-                }
-            }
+        bracket.record(x, l);
+        let next = match next_move(x, &l, s, &mut bracket) {
+            Move::To(next) => next,
+            Move::Rest(status) => return done(x, l, status, n),
         };
         let step = next - x;
         x = next;
         l = eval(x, &mut n);
-        // A closed bracket holds a + → − crossing: stable for the blade's motion even where a section
-        // without a root makes the local derivative unreliable.
-        let bracket_closed = matches!((lo, hi), (Some(a), Some(b)) if (b - a).abs() < s.tolerance);
-        // A small step onto a stop is not convergence: the next pass decides whether the blade rests there.
-        let inside = x > s.stop_min && x < s.stop_max;
-        if bracket_closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0 && inside) {
-            if let (Some(a), Some(b)) = (lo, hi) {
-                // The last point narrows the bracket; if that leaves it closed, the blade rests where
-                // the moment interpolated between its ends is zero (see `balance`).
-                let (a, la, b, lb) = match l.moment {
-                    m if m > 0.0 => (x, l, b, hi_loads),
-                    m if m <= 0.0 => (a, lo_loads, x, l),
-                    _ => (a, lo_loads, b, hi_loads),
-                };
-                if (b - a).abs() < s.tolerance {
-                    let (x, l) = balance(a, &la, b, &lb);
-                    return done(x, l, PointStatus::Ok, n);
-                }
-            }
+        if let Some((x, l)) = arrived(x, l, step, s, &bracket) {
             return done(x, l, PointStatus::Ok, n);
         }
     }
@@ -349,4 +273,163 @@ fn solve_moment<A: SectionModel>(
         status: PointStatus::NotConverged,
         evaluations: n,
     }
+}
+
+/// The trim's bracket of a sign change, M(lo) > 0 ≥ M(hi), with the loads at each end, and the
+/// widths of its last two Newton passes (for rtsafe's guard).
+struct Bracket {
+    lo: Option<(f64, Loads)>,
+    hi: Option<(f64, Loads)>,
+    /// Widths one and two passes ago [rad]; infinite before there are any.
+    widths: [f64; 2],
+}
+
+impl Bracket {
+    fn new() -> Self {
+        Bracket {
+            lo: None,
+            hi: None,
+            widths: [f64::INFINITY; 2],
+        }
+    }
+    /// Both ends, when both are known.
+    fn ends(&self) -> Option<(f64, f64)> {
+        match (self.lo, self.hi) {
+            (Some((a, _)), Some((b, _))) => Some((a, b)),
+            _ => None,
+        }
+    }
+    /// Whether `x` [rad] lies strictly between the ends known so far.
+    fn admits(&self, x: f64) -> bool {
+        self.lo.is_none_or(|(a, _)| x > a) && self.hi.is_none_or(|(b, _)| x < b)
+    }
+    /// `x` becomes the end its moment's sign says.
+    fn record(&mut self, x: f64, l: Loads) {
+        if l.moment > 0.0 {
+            self.lo = Some((x, l));
+        } else {
+            self.hi = Some((x, l));
+        }
+    }
+    /// Inside the bracket [a, b]: Newton from `x`, or the midpoint when Newton leaves the bracket,
+    /// points the wrong way, or has not halved the bracket in two passes (rtsafe's guard).
+    fn newton_or_bisect(&mut self, x: f64, l: &Loads, (a, b): (f64, f64)) -> f64 {
+        let dm = l.dmoment_ddbeta;
+        let newton = x - l.moment / dm;
+        let width = b - a;
+        let slow = width > 0.5 * self.widths[1];
+        self.widths = [width, self.widths[0]];
+        if dm < 0.0 && newton > a && newton < b && !slow {
+            newton
+        } else {
+            0.5 * (a + b)
+        }
+    }
+}
+
+/// Where the trim goes from an iterate.
+enum Move {
+    /// Evaluate at this δβ [rad].
+    To(f64),
+    /// The blade rests on a stop, the moment pushing into it.
+    Rest(PointStatus),
+}
+
+/// The end of the trim at iterate `x` [rad], if it is one: the moment within round-off of zero on
+/// a stable slope, or a Newton step so small that it lands within O(step²) ≈ 1e-10 rad of the root,
+/// taken with the first-order correction of the loads instead of one more evaluation.
+fn settled(
+    x: f64,
+    l: &Loads,
+    s: &TrimSettings,
+    bracket: &Bracket,
+    m_floor: f64,
+) -> Option<(f64, Loads)> {
+    let (m, dm) = (l.moment, l.dmoment_ddbeta);
+    if m.abs() <= m_floor && dm < 0.0 {
+        return Some((x, *l));
+    }
+    let step = -m / dm;
+    let target = x + step;
+    let inside = target >= s.stop_min && target <= s.stop_max && bracket.admits(target);
+    let small = dm < 0.0 && step.abs() < s.accept_step && inside;
+    (small && l.unconverged_sections == 0).then(|| (target, first_order(l, step)))
+}
+
+/// The loads `l` carried `step` [rad] along their δβ derivatives.
+fn first_order(l: &Loads, step: f64) -> Loads {
+    let i = l.inertial;
+    Loads {
+        thrust: l.thrust + step * l.dthrust_ddbeta,
+        torque: l.torque + step * l.dtorque_ddbeta,
+        moment: l.moment + step * l.dmoment_ddbeta,
+        inertial: InertialMoments {
+            ctm: i.ctm + step * i.dctm_ddbeta,
+            counterweight: i.counterweight + step * i.dcounterweight_ddbeta,
+            ..i
+        },
+        ..*l
+    }
+}
+
+/// The next iterate from `x` (already filed in `bracket`): inside a bracket, Newton or bisection;
+/// before one, a bounded step the way the moment pushes, or a rest on the stop it pushes into.
+fn next_move(x: f64, l: &Loads, s: &TrimSettings, bracket: &mut Bracket) -> Move {
+    match bracket.ends() {
+        Some(ends) if ends.0 < ends.1 => Move::To(bracket.newton_or_bisect(x, l, ends)),
+        _ => search_step(x, l, s),
+    }
+}
+
+/// Unbracketed: move the way the moment pushes, by the Newton step where it points that way, at
+/// most `max_search_step`, and never past a stop; at the stop it pushes into, rest there.
+fn search_step(x: f64, l: &Loads, s: &TrimSettings) -> Move {
+    let (m, dm) = (l.moment, l.dmoment_ddbeta);
+    let newton_step = if dm < 0.0 { -m / dm } else { f64::INFINITY };
+    let reach = newton_step.abs().min(s.max_search_step);
+    if m > 0.0 {
+        if x >= s.stop_max {
+            return Move::Rest(PointStatus::StopMax);
+        }
+        Move::To((x + reach).min(s.stop_max))
+    } else {
+        if x <= s.stop_min {
+            return Move::Rest(PointStatus::StopMin);
+        }
+        Move::To((x - reach).max(s.stop_min))
+    }
+}
+
+/// The end of the trim at the new iterate `x` [rad] (loads `l`, reached by `step`), if it is one:
+/// the bracket closed, or a step below the tolerance onto a stable slope strictly inside the stops
+/// (a small step onto a stop is not convergence: the next pass decides whether the blade rests
+/// there). A closed bracket holds a + → − crossing: stable for the blade's motion even where a
+/// section without a root makes the local derivative unreliable. Where the new iterate leaves the
+/// bracket closed, the blade rests where the moment interpolated between its ends is zero
+/// ([`balance`]).
+fn arrived(
+    x: f64,
+    l: Loads,
+    step: f64,
+    s: &TrimSettings,
+    bracket: &Bracket,
+) -> Option<(f64, Loads)> {
+    let closed = bracket
+        .ends()
+        .is_some_and(|(a, b)| (b - a).abs() < s.tolerance);
+    let inside = x > s.stop_min && x < s.stop_max;
+    if !(closed || (step.abs() < s.tolerance && l.dmoment_ddbeta < 0.0 && inside)) {
+        return None;
+    }
+    if let (Some(lo), Some(hi)) = (bracket.lo, bracket.hi) {
+        let ((a, la), (b, lb)) = match l.moment {
+            m if m > 0.0 => ((x, l), hi),
+            m if m <= 0.0 => (lo, (x, l)),
+            _ => (lo, hi),
+        };
+        if (b - a).abs() < s.tolerance {
+            return Some(balance(a, &la, b, &lb));
+        }
+    }
+    Some((x, l))
 }
