@@ -68,15 +68,10 @@ impl DirLock {
             let Some(owner) = read_owner(&path) else {
                 continue; // released meanwhile: try again
             };
-            let mut it = owner.split_whitespace();
-            let pid: Option<u32> = it.next().and_then(|p| p.parse().ok());
-            let host = it.next().unwrap_or("").to_string();
+            let (pid, host) = parse_owner(&owner);
             let here = host.is_empty() || host == this_host();
             match pid {
-                Some(pid) if here && !pid_alive(pid) => {
-                    // Stale: its owner died without releasing it.
-                    let _ = std::fs::remove_file(&path);
-                }
+                Some(pid) if here && !pid_alive(pid) => remove_stale(dir, &path),
                 Some(pid) => {
                     return Err(Error::invalid(format!(
                         "{flag} {}: another freepitch run (pid {pid}{}) is writing into this folder; wait for it, or remove {} if that run is gone",
@@ -99,6 +94,51 @@ impl DirLock {
             dir.display(),
             path.display()
         )))
+    }
+}
+
+/// The pid and host of a lock's owner line (`None` and "" where missing).
+fn parse_owner(owner: &str) -> (Option<u32>, String) {
+    let mut it = owner.split_whitespace();
+    let pid = it.next().and_then(|p| p.parse().ok());
+    (pid, it.next().unwrap_or("").to_string())
+}
+
+/// Removes the lock at `path` if it is (still) stale: its owner died on this host without releasing
+/// it. Two runs that both found it stale would otherwise both go on: the later one removing the
+/// lock the earlier one had just created in its place. So the check and the removal are made under
+/// an exclusive `flock` of the folder (released by the kernel if this run dies), and the later run
+/// finds the earlier one's live lock. Without `flock` (some network file systems) it goes ahead.
+fn remove_stale(dir: &Path, path: &Path) {
+    let _takeover = FolderFlock::take(dir);
+    let Some(owner) = read_owner(path) else {
+        return; // removed meanwhile
+    };
+    let (pid, host) = parse_owner(&owner);
+    let here = host.is_empty() || host == this_host();
+    if here && pid.is_some_and(|p| !pid_alive(p)) {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+/// An exclusive `flock` of a folder, held while this lives.
+struct FolderFlock {
+    _dir: std::fs::File,
+}
+
+impl FolderFlock {
+    /// Waits for the folder's flock; `None` where it cannot be opened or locked.
+    fn take(dir: &Path) -> Option<FolderFlock> {
+        let f = std::fs::File::open(dir).ok()?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::io::AsRawFd;
+            // SAFETY: flock on a descriptor this function owns; closing it releases the lock.
+            if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) } != 0 {
+                return None;
+            }
+        }
+        Some(FolderFlock { _dir: f })
     }
 }
 
@@ -318,5 +358,34 @@ mod tests {
         }
         let left: Vec<_> = std::fs::read_dir(t.path()).unwrap().collect();
         assert!(left.is_empty(), "private lock files left: {left:?}");
+    }
+
+    /// Many takers of a stale lock at once (a dead owner on this host): exactly one takes it over.
+    /// Before the takeover was serialised, a taker that had read the stale owner removed the lock
+    /// another taker had just created in its place, and both went on writing.
+    #[test]
+    fn racing_takers_of_a_stale_lock_take_it_once() {
+        let t = tempfile::tempdir().unwrap();
+        let lock = t.path().join(LOCK_FILE);
+        let dead = {
+            let mut c = std::process::Command::new("true").spawn().unwrap();
+            let pid = c.id();
+            c.wait().unwrap();
+            pid
+        };
+        for _round in 0..50 {
+            std::fs::write(&lock, format!("{dead} {}\n", this_host())).unwrap();
+            let results: Vec<Result<DirLock>> = std::thread::scope(|s| {
+                let handles: Vec<_> = (0..8)
+                    .map(|_| s.spawn(|| DirLock::acquire(t.path(), "--out")))
+                    .collect();
+                handles.into_iter().map(|h| h.join().unwrap()).collect()
+            });
+            let held = results.iter().filter(|r| r.is_ok()).count();
+            for r in results.iter().filter_map(|r| r.as_ref().err()) {
+                assert!(r.to_string().contains("another freepitch run"), "{r}");
+            }
+            assert_eq!(held, 1, "one taker holds the lock");
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! writes), and merge / resume refuse files that do not match their recorded lengths and lines.
 
 mod cli_common;
-use cli_common::{run, BIN, ROOT};
+use cli_common::{kill_after_first_record, run, BIN, ROOT};
 use std::path::Path;
 use std::process::Command;
 
@@ -114,28 +114,12 @@ fn a_new_run_killed_early_leaves_none_of_the_old_runs_files() {
     let out = t.path().join("o");
     assert!(sweep(SHIPPED, &out, &[]).status.success());
     let old_designs = std::fs::read(out.join("designs.csv")).unwrap();
-    let mut child = Command::new(BIN)
-        .args([
-            "sweep",
-            &space("resume"),
-            "--backend",
-            "cpu",
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .spawn()
-        .unwrap();
-    let progress = out.join(".sweep-progress.json");
-    let t0 = std::time::Instant::now();
-    while !progress.exists() && t0.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let (resume, dir) = (space("resume"), out.to_str().unwrap().to_string());
+    let args = ["sweep", &resume, "--backend", "cpu", "-q", "--out", &dir];
+    kill_after_first_record(&args, &out.join(".sweep-progress.json"));
     assert!(
         !out.join("run.json").exists(),
-        "the run finished before it was killed"
+        "the killed run wrote run.json"
     );
     for f in [
         "points.csv",
@@ -183,28 +167,13 @@ fn merge_and_resume_refuse_files_that_were_cut() {
 
     // --resume over a partial cut in half after its progress was recorded.
     let cut = d.join("cut");
-    let mut child = Command::new(BIN)
-        .args([
-            "sweep",
-            &space("resume"),
-            "--backend",
-            "cpu",
-            "-q",
-            "--out",
-            cut.to_str().unwrap(),
-        ])
-        .spawn()
-        .unwrap();
+    let (resume, dir) = (space("resume"), cut.to_str().unwrap().to_string());
+    let args = ["sweep", &resume, "--backend", "cpu", "-q", "--out", &dir];
     let progress = cut.join(".sweep-progress.json");
-    let t0 = std::time::Instant::now();
-    while !progress.exists() && t0.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    kill_after_first_record(&args, &progress);
     assert!(
         !cut.join("run.json").exists(),
-        "the run finished before it was killed"
+        "the killed run wrote run.json"
     );
     let rec: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&progress).unwrap()).unwrap();

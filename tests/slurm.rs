@@ -41,12 +41,13 @@ fn readme_job_script() -> String {
     body[..body.find("```").unwrap()].to_string()
 }
 
-fn sbatch(dir: &Path, space: &str, array: Option<&str>) -> String {
+/// Submits `dir/job.sh` for `space`; `export` adds `NAME=VALUE,…` to the tasks' environment.
+fn sbatch(dir: &Path, space: &str, array: Option<&str>, export: &str) -> String {
     let mut args = vec![
         "--parsable".to_string(),
         format!("--chdir={}", dir.display()),
         format!("--output={}/slurm-%A_%a.out", dir.display()),
-        format!("--export=ALL,SPACE={space},FREEPITCH={BIN}"),
+        format!("--export=ALL,SPACE={space},FREEPITCH={BIN}{export}"),
     ];
     if let Some(a) = array {
         args.push(format!("--array={a}"));
@@ -163,16 +164,21 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
     let dir = t.path();
     std::fs::write(dir.join("job.sh"), &script).unwrap();
     let shipped = format!("{ROOT}/designs/heinzen-graupner-10x8.space.toml");
-    let job = sbatch(dir, &shipped, None);
+    let job = sbatch(dir, &shipped, None, "");
     wait_for(&job, dir, 4, Duration::from_secs(300));
     merge_and_compare(dir, &shipped, 4);
 
-    // 2. A longer array of 2; task 0 is requeued (killed) once it has recorded a chunk.
+    // 2. A longer array of 2; task 0 is requeued (killed) once it has recorded a chunk. Both tasks
+    // wait after each progress record while `pause` exists (the sweep's FREEPITCH_PAUSE_FILE hook),
+    // so task 0 cannot finish before the requeue reaches it, however loaded the machine.
     let t2 = tempfile::tempdir_in(std::env::temp_dir()).unwrap();
     let dir = t2.path();
     std::fs::write(dir.join("job.sh"), &script).unwrap();
+    let pause = dir.join("pause");
+    std::fs::write(&pause, "").unwrap();
     let space = format!("{ROOT}/tests/data/spaces/slurm-requeue.space.toml");
-    let job = sbatch(dir, &space, Some("0-1"));
+    let hook = format!(",FREEPITCH_PAUSE_FILE={}", pause.display());
+    let job = sbatch(dir, &space, Some("0-1"), &hook);
     let progress = dir.join("shards/0/.sweep-progress.json");
     let t0 = Instant::now();
     while !progress.exists() {
@@ -181,10 +187,11 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
             "task 0 never recorded a chunk; logs:\n{}",
             log_of(dir)
         );
-        std::thread::sleep(Duration::from_millis(5));
+        std::thread::sleep(Duration::from_millis(20));
     }
+    let task = format!("{job}_0");
     let o = Command::new("scontrol")
-        .args(["requeue", &format!("{job}_0")])
+        .args(["requeue", &task])
         .output()
         .unwrap();
     assert!(
@@ -192,25 +199,30 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
         "scontrol requeue: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(
-        !dir.join("shards/0/run.json").exists(),
-        "task 0 finished before it could be requeued"
-    );
-    // Slurm holds a requeued job back two minutes (BeginTime); let it start again at once.
-    let task = format!("{job}_0");
+    // Slurm holds a requeued job back two minutes (BeginTime): PENDING means the paused task was
+    // killed. Then the tasks may go on, and the requeued one start again at once.
     let t0 = Instant::now();
     loop {
         let o = Command::new("squeue")
             .args(["-h", "-j", &task, "-o", "%T"])
             .output()
             .unwrap();
-        if String::from_utf8_lossy(&o.stdout).contains("PENDING")
-            || t0.elapsed() > Duration::from_secs(30)
-        {
+        let state = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        if state.contains("PENDING") {
             break;
         }
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "task 0 not pending after its requeue: squeue '{state}'; logs:\n{}",
+            log_of(dir)
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
+    assert!(
+        !dir.join("shards/0/run.json").exists(),
+        "task 0 finished before it was requeued"
+    );
+    std::fs::remove_file(&pause).unwrap();
     let o = Command::new("scontrol")
         .args(["update", &format!("JobId={task}"), "StartTime=now"])
         .output()

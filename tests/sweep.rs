@@ -3,10 +3,9 @@
 //! bad spaces are refused naming the key.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod cli_common;
-use cli_common::{ok, run, BIN, ROOT};
+use cli_common::{kill_after_first_record, ok, run, ROOT};
 const OUTPUTS: [&str; 4] = [
     "points.csv",
     "fixed_points.csv",
@@ -213,29 +212,14 @@ fn interrupted_sweep_resumes_to_the_same_bytes() {
     let full = t.path().join("full");
     sweep(&space("resume"), &full, &[]);
     let cut = t.path().join("cut");
-    let mut child = Command::new(BIN)
-        .args([
-            "sweep",
-            &space("resume"),
-            "--backend",
-            "cpu",
-            "-q",
-            "--out",
-            cut.to_str().unwrap(),
-        ])
-        .spawn()
-        .unwrap();
-    // Kill it (SIGKILL: no chance to clean up) once it has recorded some completed chunks.
-    let progress = cut.join(".sweep-progress.json");
-    let t0 = std::time::Instant::now();
-    while !progress.exists() && t0.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    if cut.join("run.json").exists() {
-        panic!("the sweep finished before it could be interrupted: make tests/data/spaces/resume.space.toml bigger");
-    }
+    // Killed (SIGKILL: no chance to clean up) where it has recorded some completed chunks.
+    let (resume, out) = (space("resume"), cut.to_str().unwrap().to_string());
+    let args = ["sweep", &resume, "--backend", "cpu", "-q", "--out", &out];
+    kill_after_first_record(&args, &cut.join(".sweep-progress.json"));
+    assert!(
+        !cut.join("run.json").exists(),
+        "the killed sweep wrote run.json"
+    );
     for f in OUTPUTS {
         assert!(
             !cut.join(f).exists(),

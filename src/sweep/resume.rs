@@ -1,5 +1,10 @@
 //! Resume and progress: the files grown chunk by chunk under `.NAME.partial`, and the progress
 //! record `--resume` trusts, written only after the data it counts is synced.
+//!
+//! Test hook: with `FREEPITCH_PAUSE_FILE=PATH` in the environment, the run waits after each progress
+//! record while PATH exists. A test that kills a run "after its first recorded chunk" then kills it
+//! at exactly that point, however fast or loaded the machine (a run that is merely watched can
+//! finish between the record and the kill).
 
 use super::*;
 
@@ -137,6 +142,7 @@ impl ChunkWriter {
                 .collect();
             let json = serde_json::to_string(p).map_err(|e| Error::invalid(e.to_string()))?;
             write_atomic(&self.progress_path, &json)?;
+            pause_while_asked();
             self.last_sync = Instant::now();
         }
         Ok(())
@@ -151,6 +157,16 @@ impl ChunkWriter {
             f.commit()?;
         }
         Ok(self.designs)
+    }
+}
+
+/// Waits while the file named by `FREEPITCH_PAUSE_FILE` exists (the test hook of the module doc).
+fn pause_while_asked() {
+    let Some(path) = std::env::var_os("FREEPITCH_PAUSE_FILE") else {
+        return;
+    };
+    while Path::new(&path).exists() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
 

@@ -37,3 +37,28 @@ pub fn ok_in(dir: &Path, args: &[&str]) {
 pub fn ok(args: &[&str]) {
     ok_in(Path::new(ROOT), args)
 }
+
+/// Runs the binary with `args` under the sweep's pause hook (`FREEPITCH_PAUSE_FILE`, see
+/// src/sweep/resume.rs) and kills it (SIGKILL: no chance to clean up) where it waits after its first
+/// progress record `progress`: the run has recorded a chunk and renamed no finished file into
+/// place, however fast or loaded the machine. The limit only stops a run that never records.
+pub fn kill_after_first_record(args: &[&str], progress: &Path) {
+    let pause = tempfile::NamedTempFile::new().expect("pause file");
+    let mut child = Command::new(BIN)
+        .args(args)
+        .env("FREEPITCH_PAUSE_FILE", pause.path())
+        .spawn()
+        .expect("binary runs");
+    let t0 = std::time::Instant::now();
+    while !progress.exists() {
+        let exited = child.try_wait().expect("child status");
+        if exited.is_some() || t0.elapsed() > std::time::Duration::from_secs(600) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?}: no {} (exited: {exited:?})", progress.display());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.kill().expect("kill");
+    child.wait().expect("wait");
+}
