@@ -1,7 +1,10 @@
 """The package gives the CLI's numbers: analyze against points.csv (every column, exactly), sweep and
 mission against the CLI's files (byte for byte) and their tables against those files."""
 
-import tomllib
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11: the same parser as a package (.ci/run installs it)
+    import tomli as tomllib
 
 import numpy as np
 import pandas as pd
