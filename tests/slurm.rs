@@ -199,8 +199,11 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
         "scontrol requeue: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // Slurm holds a requeued job back two minutes (BeginTime): PENDING means the paused task was
-    // killed. Then the tasks may go on, and the requeued one start again at once.
+    let requeued_at = std::time::SystemTime::now();
+    // The killed task's process gone (its pid is in the shard's lock, which it never released) and
+    // the task PENDING again: Slurm holds a requeued job back two minutes (BeginTime).
+    let lock = std::fs::read_to_string(dir.join("shards/0/.freepitch.lock")).unwrap();
+    let pid = lock.split_whitespace().next().unwrap().to_string();
     let t0 = Instant::now();
     loop {
         let o = Command::new("squeue")
@@ -208,14 +211,20 @@ fn the_readme_job_array_runs_on_slurm_and_merges_to_the_unsharded_bytes() {
             .output()
             .unwrap();
         let state = String::from_utf8_lossy(&o.stdout).trim().to_string();
-        if state.contains("PENDING") {
+        if state.contains("PENDING") && !Path::new(&format!("/proc/{pid}")).exists() {
             break;
         }
         assert!(
             t0.elapsed() < Duration::from_secs(300),
-            "task 0 not pending after its requeue: squeue '{state}'; logs:\n{}",
+            "task 0 (pid {pid}) not gone and pending after its requeue: squeue '{state}'; logs:\n{}",
             log_of(dir)
         );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // Slurm revokes the killed task's credential with a one-second resolution: a restart within
+    // the requeue's second is refused ("Job credential revoked") and the task fails. So the
+    // release waits until a later second has begun (a lower bound, not a guess at a duration).
+    while requeued_at.elapsed().unwrap_or_default() < Duration::from_secs(2) {
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(
