@@ -166,6 +166,50 @@ fn other_bad_settings_are_refused() {
     }
 }
 
+/// Inputs the model cannot run (found by mutating the shipped files): a supersonic profile, and a
+/// motor or pivot damping so stiff that the explicit integrator would spend its whole step budget
+/// (minutes to hours, then "ended early") are refused at load, by line and key.
+#[test]
+fn runs_the_integrator_cannot_cross_are_refused_at_load() {
+    let g = good();
+    let text = g.replace(
+        "v_mps = [20, 20, 30, 30, 35]",
+        "v_mps = [20, 20, 400, 30, 35]",
+    );
+    let e = refused(&text);
+    assert!(
+        e.contains("flight Mach number") && e.contains("subsonic"),
+        "{e}"
+    );
+    assert!(e.contains(&format!(":{}:", line_of(&text, "v_mps"))), "{e}");
+    // 1e11 N·m against ~1e-3 kg·m²: the speed settles in ~1e-11 s, ~1e10 steps for 0.2 s.
+    let text = g.replace("max_torque_Nm = 7.39", "max_torque_Nm = 1e11");
+    assert_ne!(text, g);
+    let e = refused(&text);
+    assert!(
+        e.contains("the shaft speed") && e.contains("solver.max_steps"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&format!(":{}:", line_of(&text, "max_torque_Nm"))),
+        "{e}"
+    );
+    let text = g.replace("blade_Nms_per_rad = 1e-4", "blade_Nms_per_rad = 1e9");
+    let e = refused(&text);
+    assert!(
+        e.contains("the blade pitch") && e.contains("solver.max_steps"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&format!(":{}:", line_of(&text, "blade_Nms_per_rad"))),
+        "{e}"
+    );
+    // The shipped torque with a smaller step budget still runs: the bound is the budget's.
+    let text = g.replace("[solver]\n", "[solver]\nmax_steps = 100000\n");
+    let dir = tempfile::tempdir().unwrap();
+    load(dir.path(), "ok.sim.toml", &text);
+}
+
 #[test]
 fn cli_writes_outputs_and_reruns_identically() {
     let dir = tempfile::tempdir().unwrap();

@@ -30,6 +30,23 @@ pub enum Motor {
 }
 
 impl Motor {
+    /// The steepest fall of full-throttle torque with speed, max |dτ/dΩ| over 0 ≤ Ω ≤ Ω₀
+    /// [N·m·s/rad]: with the disk inertia it sets the stiffest time scale of the speed equation.
+    pub fn max_torque_slope(&self) -> f64 {
+        match *self {
+            Motor::Electric {
+                max_torque,
+                no_load_speed,
+            } => max_torque / no_load_speed,
+            // τ_max(1 − x²), x = (Ω − Ω_p)/(Ω₀ − Ω_p): steepest at Ω₀.
+            Motor::Ic {
+                max_torque,
+                no_load_speed,
+                peak_speed,
+            } => 2.0 * max_torque / (no_load_speed - peak_speed),
+        }
+    }
+
     /// Full-throttle torque at shaft speed `omega` [rad/s] → [N·m].
     pub fn torque(&self, omega: f64) -> f64 {
         match *self {

@@ -251,6 +251,8 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
     };
     model.validate().map_err(|m| Error::file(path, m))?;
     settings.validate().map_err(|m| Error::file(path, m))?;
+    check_subsonic(&cx, &f.profile, &design, &model.velocity)?;
+    check_stiffness(&cx, &f, &model, &settings)?;
     let name = f
         .name
         .or(f.description)
@@ -270,6 +272,53 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
             ..inertia.provenance
         },
     })
+}
+
+/// Refuses profile speeds at or above Mach 1 (the blade-element model is subsonic).
+fn check_subsonic(cx: &Ctx, p: &ProfileSection, design: &Design, v: &Schedule) -> Result<()> {
+    let sp = p.v_mps.as_ref().or(p.v_fps.as_ref()).unwrap_or(&p.t_s);
+    design
+        .check_v(&[v.range().1])
+        .map_err(|m| cx.err(sp, format!("[profile]: {m}")))
+}
+
+/// Refuses a run the explicit integrator cannot cross within its step budget: Dormand–Prince 5(4)
+/// is stable for steps up to about 3.3 time constants, so a speed equation that settles in τ
+/// (disk inertia over the motor's torque slope plus the shaft damping) or a pitch equation damped
+/// in τ needs about end_time / (3.3 τ) steps. Beyond `solver.max_steps` the run would spend the
+/// whole budget (minutes to hours) and still end early; said here, before anything is written.
+fn check_stiffness(cx: &Ctx, f: &SimFile, m: &DynamicModel, s: &RunSettings) -> Result<()> {
+    const STABLE_STEP_PER_TAU: f64 = 3.3;
+    let steps = |tau: f64| s.end_time / (STABLE_STEP_PER_TAU * tau);
+    let disk_tau = m.disk_inertia / (m.motor.max_torque_slope() + m.disk_damping);
+    let pitch_tau = m.pitch_inertia() / m.blade_damping;
+    let damping = f.damping.as_ref();
+    for (tau, sp, what) in [
+        (
+            disk_tau,
+            &f.motor.max_torque_nm,
+            "the shaft speed (motor torque slope and disk damping over the disk inertia)",
+        ),
+        (
+            pitch_tau,
+            damping
+                .and_then(|d| d.blade.as_ref())
+                .unwrap_or(&f.motor.max_torque_nm),
+            "the blade pitch (damping.blade_Nms_per_rad over the pitch inertia)",
+        ),
+    ] {
+        let n = steps(tau);
+        if n > s.max_steps as f64 {
+            return Err(cx.err(
+                sp,
+                format!(
+                    "{what} settles in {tau:.2e} s: the integrator would need about {n:.1e} steps for the {} s run, more than solver.max_steps = {}; give physical values (or a larger step budget)",
+                    s.end_time, s.max_steps
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The design the file names (relative to it), which must have pitching data.
