@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{choose_backend, BackendChoice, CpuBackend};
+use freepitch::batch::backend::{BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
 use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
@@ -606,14 +606,12 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         );
         b
     });
-    let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
-    let (backend, note) = choose_backend(
+    let (backend, note) = freepitch::sweep::space_backend(
+        &space,
         backend_choice(a.backend),
         cpu,
-        &calibration,
         &freepitch::gpu::open_backend,
-    )
-    .map_err(|e| Error::invalid(format!("--backend: {e}")))?;
+    )?;
     if !a.quiet {
         eprintln!("{note}");
     }
@@ -693,17 +691,14 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     } else {
         None
     };
-    let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
-    let (backend, note) = pool
-        .install(|| {
-            choose_backend(
-                backend_choice(a.backend),
-                cpu,
-                &calibration,
-                &freepitch::gpu::open_backend,
-            )
-        })
-        .map_err(|e| Error::invalid(format!("--backend: {e}")))?;
+    let (backend, note) = pool.install(|| {
+        freepitch::sweep::space_backend(
+            &space,
+            backend_choice(a.backend),
+            cpu,
+            &freepitch::gpu::open_backend,
+        )
+    })?;
     if !a.quiet {
         eprintln!("{note}");
     }

@@ -202,53 +202,30 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         needs_mass: false,
     },
     ParamSpec {
-        param: Param::ChordScale,
-        key: "chord_scale",
-        alias: None,
-        column: "chord_scale",
-        unit: "",
         changes_geometry: true,
-        grid_rank: 2,
-        discrete: false,
-        group: None,
-        base: |_| Some(1.0),
         check: (positive, "must be > 0"),
-        apply: |d, x| d.geometry.scale_chords(x),
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::ChordScale,
+            "chord_scale",
+            "",
+            2,
+            |_| Some(1.0),
+            |d, x| d.geometry.scale_chords(x),
+        )
     },
     ParamSpec {
-        param: Param::PitchOffset,
-        key: "pitch_offset_deg",
-        alias: None,
-        column: "pitch_offset_deg",
-        unit: "deg",
         changes_geometry: true,
-        grid_rank: 3,
-        discrete: false,
-        group: None,
-        base: |_| Some(0.0),
         check: (|x| x.abs() <= 60.0, "must be within -60..60 deg"),
-        apply: |d, x| d.geometry.add_pitch(x.to_radians()),
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::PitchOffset,
+            "pitch_offset_deg",
+            "deg",
+            3,
+            |_| Some(0.0),
+            |d, x| d.geometry.add_pitch(x.to_radians()),
+        )
     },
-    ParamSpec {
-        param: Param::Cm0,
-        key: "cm0",
-        alias: None,
-        column: "cm0",
-        unit: "",
-        changes_geometry: false,
-        grid_rank: 6,
-        discrete: false,
-        group: None,
-        base: |d| d.cm0,
-        check: (any, ""),
-        apply: |d, x| d.cm0 = Some(x),
-        written: Written::Value,
-        needs_mass: false,
-    },
+    ParamSpec::continuous(Param::Cm0, "cm0", "", 6, |d| d.cm0, |d, x| d.cm0 = Some(x)),
     ParamSpec {
         param: Param::StaticMargin,
         key: "static_margin",
@@ -298,333 +275,225 @@ pub const PARAMS: [ParamSpec; PARAM_COUNT] = [
         needs_mass: false,
     },
     ParamSpec {
-        param: Param::JRef,
-        key: "j_ref",
-        alias: None,
-        column: "j_ref",
-        unit: "",
-        changes_geometry: false,
-        grid_rank: 5,
-        discrete: false,
-        group: None,
-        base: |d| Some(j_ref_of(d)),
         check: (positive, "must be > 0"),
-        apply: |d, x| match &mut d.pivot {
-            Some(
-                PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. },
-            ) => *j_ref = x,
-            None => {}
-        },
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::JRef,
+            "j_ref",
+            "",
+            5,
+            |d| Some(j_ref_of(d)),
+            |d, x| match &mut d.pivot {
+                Some(
+                    PivotSpec::StaticMargin { j_ref, .. } | PivotSpec::ChordFraction { j_ref, .. },
+                ) => *j_ref = x,
+                None => {}
+            },
+        )
     },
     ParamSpec {
-        param: Param::StraightChordFraction,
-        key: "straight_chord_fraction",
-        alias: None,
-        column: "straight_chord_fraction",
-        unit: "",
-        changes_geometry: false,
-        grid_rank: 7,
-        discrete: false,
-        group: None,
-        base: |d| Some(d.straight_chord_fraction),
         check: (
             |x| (0.0..=1.0).contains(&x),
             "must be a chord fraction in [0, 1]",
         ),
-        apply: |d, x| d.straight_chord_fraction = x,
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::StraightChordFraction,
+            "straight_chord_fraction",
+            "",
+            7,
+            |d| Some(d.straight_chord_fraction),
+            |d, x| d.straight_chord_fraction = x,
+        )
     },
     ParamSpec {
-        param: Param::StopMin,
-        key: "stop_min_deg",
-        alias: None,
-        column: "stop_min_deg",
-        unit: "deg",
-        changes_geometry: false,
-        grid_rank: 8,
-        discrete: false,
-        group: None,
-        base: |d| Some(d.stops_deg.0),
         check: (|x| x >= -90.0, "must be >= -90"),
-        apply: |d, x| d.stops_deg.0 = x,
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::StopMin,
+            "stop_min_deg",
+            "deg",
+            8,
+            |d| Some(d.stops_deg.0),
+            |d, x| d.stops_deg.0 = x,
+        )
     },
     ParamSpec {
-        param: Param::StopMax,
-        key: "stop_max_deg",
-        alias: None,
-        column: "stop_max_deg",
-        unit: "deg",
-        changes_geometry: false,
-        grid_rank: 9,
-        discrete: false,
-        group: None,
-        base: |d| Some(d.stops_deg.1),
         check: (|x| x <= 90.0, "must be <= 90"),
-        apply: |d, x| d.stops_deg.1 = x,
-        written: Written::Value,
-        needs_mass: false,
+        ..ParamSpec::continuous(
+            Param::StopMax,
+            "stop_max_deg",
+            "deg",
+            9,
+            |d| Some(d.stops_deg.1),
+            |d, x| d.stops_deg.1 = x,
+        )
     },
     ParamSpec {
-        param: Param::Density,
-        key: "density_kgm3",
-        alias: None,
-        column: "density_kgm3",
-        unit: "kg/m3",
-        changes_geometry: false,
-        grid_rank: 10,
-        discrete: false,
-        group: None,
-        base: |d| solid(d).map(|(rho, _)| rho),
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some((rho, _)) = solid_mut(d) {
-                *rho = x;
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::Density,
+            "density_kgm3",
+            "kg/m3",
+            10,
+            |d| solid(d).map(|(rho, _)| rho),
+            |d, x| {
+                if let Some((rho, _)) = solid_mut(d) {
+                    *rho = x;
+                }
+            },
+        )
     },
     ParamSpec {
-        param: Param::ThicknessRatio,
-        key: "thickness_ratio",
-        alias: None,
-        column: "thickness_ratio",
-        unit: "",
-        changes_geometry: false,
-        grid_rank: 11,
-        discrete: false,
-        group: None,
-        base: |d| solid(d).map(|(_, t)| t),
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some((_, t)) = solid_mut(d) {
-                *t = x;
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::ThicknessRatio,
+            "thickness_ratio",
+            "",
+            11,
+            |d| solid(d).map(|(_, t)| t),
+            |d, x| {
+                if let Some((_, t)) = solid_mut(d) {
+                    *t = x;
+                }
+            },
+        )
     },
     ParamSpec {
-        param: Param::CounterweightKg,
-        key: "counterweight_kg",
-        alias: None,
-        column: "counterweight_kg",
-        unit: "kg",
-        changes_geometry: false,
-        grid_rank: 12,
-        discrete: false,
-        group: None,
-        base: |d| counterweight(d).map(|c| c.mass_kg),
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some(c) = counterweight_mut(d) {
-                c.mass_kg = x;
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::CounterweightKg,
+            "counterweight_kg",
+            "kg",
+            12,
+            |d| counterweight(d).map(|c| c.mass_kg),
+            |d, x| {
+                if let Some(c) = counterweight_mut(d) {
+                    c.mass_kg = x;
+                }
+            },
+        )
     },
     ParamSpec {
-        param: Param::CounterweightArm,
-        key: "counterweight_arm_m",
-        alias: None,
-        column: "counterweight_arm_m",
-        unit: "m",
-        changes_geometry: false,
-        grid_rank: 13,
-        discrete: false,
-        group: None,
-        base: |d| counterweight(d).map(|c| c.arm_m),
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some(c) = counterweight_mut(d) {
-                c.arm_m = x;
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::CounterweightArm,
+            "counterweight_arm_m",
+            "m",
+            13,
+            |d| counterweight(d).map(|c| c.arm_m),
+            |d, x| {
+                if let Some(c) = counterweight_mut(d) {
+                    c.arm_m = x;
+                }
+            },
+        )
     },
     ParamSpec {
-        param: Param::CounterweightAngle,
-        key: "counterweight_angle_deg",
-        alias: None,
-        column: "counterweight_angle_deg",
-        unit: "deg",
-        changes_geometry: false,
-        grid_rank: 14,
-        discrete: false,
-        group: None,
-        base: |d| counterweight(d).map(|c| c.angle_rad.to_degrees()),
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some(c) = counterweight_mut(d) {
-                c.angle_rad = x.to_radians();
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::CounterweightAngle,
+            "counterweight_angle_deg",
+            "deg",
+            14,
+            |d| counterweight(d).map(|c| c.angle_rad.to_degrees()),
+            |d, x| {
+                if let Some(c) = counterweight_mut(d) {
+                    c.angle_rad = x.to_radians();
+                }
+            },
+        )
     },
     ParamSpec {
-        param: Param::FrictionCoefficient,
-        key: "friction_coefficient",
-        alias: None,
-        column: "friction_coefficient",
-        unit: "",
-        changes_geometry: false,
-        grid_rank: 15,
-        discrete: false,
-        group: None,
-        base: |d| {
-            d.mass
-                .as_ref()
-                .and_then(|m| m.friction)
-                .map(|f| f.coefficient)
-        },
-        check: (any, ""),
-        apply: |d, x| {
-            if let Some(f) = friction_mut(d) {
-                f.coefficient = x;
-            }
-        },
-        written: Written::Value,
         needs_mass: true,
+        ..ParamSpec::continuous(
+            Param::FrictionCoefficient,
+            "friction_coefficient",
+            "",
+            15,
+            |d| {
+                d.mass
+                    .as_ref()
+                    .and_then(|m| m.friction)
+                    .map(|f| f.coefficient)
+            },
+            |d, x| {
+                if let Some(f) = friction_mut(d) {
+                    f.coefficient = x;
+                }
+            },
+        )
     },
-    ParamSpec {
-        param: Param::ChordCp1,
-        key: "chord_cp1",
-        alias: None,
-        column: "chord_cp1",
-        unit: "",
-        changes_geometry: true,
-        grid_rank: 16,
-        discrete: false,
-        group: None,
-        base: |_| Some(1.0),
-        check: (shape::multiplier_ok, MULTIPLIER_RULE),
-        apply: |d, x| shape::apply_chord(&mut d.geometry, 0, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::ChordCp2,
-        key: "chord_cp2",
-        alias: None,
-        column: "chord_cp2",
-        unit: "",
-        changes_geometry: true,
-        grid_rank: 17,
-        discrete: false,
-        group: None,
-        base: |_| Some(1.0),
-        check: (shape::multiplier_ok, MULTIPLIER_RULE),
-        apply: |d, x| shape::apply_chord(&mut d.geometry, 1, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::ChordCp3,
-        key: "chord_cp3",
-        alias: None,
-        column: "chord_cp3",
-        unit: "",
-        changes_geometry: true,
-        grid_rank: 18,
-        discrete: false,
-        group: None,
-        base: |_| Some(1.0),
-        check: (shape::multiplier_ok, MULTIPLIER_RULE),
-        apply: |d, x| shape::apply_chord(&mut d.geometry, 2, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::ChordCp4,
-        key: "chord_cp4",
-        alias: None,
-        column: "chord_cp4",
-        unit: "",
-        changes_geometry: true,
-        grid_rank: 19,
-        discrete: false,
-        group: None,
-        base: |_| Some(1.0),
-        check: (shape::multiplier_ok, MULTIPLIER_RULE),
-        apply: |d, x| shape::apply_chord(&mut d.geometry, 3, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::TwistCp1,
-        key: "twist_cp1_deg",
-        alias: None,
-        column: "twist_cp1_deg",
-        unit: "deg",
-        changes_geometry: true,
-        grid_rank: 20,
-        discrete: false,
-        group: None,
-        base: |_| Some(0.0),
-        check: (shape::twist_ok, TWIST_RULE),
-        apply: |d, x| shape::apply_twist(&mut d.geometry, 0, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::TwistCp2,
-        key: "twist_cp2_deg",
-        alias: None,
-        column: "twist_cp2_deg",
-        unit: "deg",
-        changes_geometry: true,
-        grid_rank: 21,
-        discrete: false,
-        group: None,
-        base: |_| Some(0.0),
-        check: (shape::twist_ok, TWIST_RULE),
-        apply: |d, x| shape::apply_twist(&mut d.geometry, 1, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::TwistCp3,
-        key: "twist_cp3_deg",
-        alias: None,
-        column: "twist_cp3_deg",
-        unit: "deg",
-        changes_geometry: true,
-        grid_rank: 22,
-        discrete: false,
-        group: None,
-        base: |_| Some(0.0),
-        check: (shape::twist_ok, TWIST_RULE),
-        apply: |d, x| shape::apply_twist(&mut d.geometry, 2, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
-    ParamSpec {
-        param: Param::TwistCp4,
-        key: "twist_cp4_deg",
-        alias: None,
-        column: "twist_cp4_deg",
-        unit: "deg",
-        changes_geometry: true,
-        grid_rank: 23,
-        discrete: false,
-        group: None,
-        base: |_| Some(0.0),
-        check: (shape::twist_ok, TWIST_RULE),
-        apply: |d, x| shape::apply_twist(&mut d.geometry, 3, x),
-        written: Written::Value,
-        needs_mass: false,
-    },
+    ParamSpec::chord_control_point::<0>(Param::ChordCp1, "chord_cp1"),
+    ParamSpec::chord_control_point::<1>(Param::ChordCp2, "chord_cp2"),
+    ParamSpec::chord_control_point::<2>(Param::ChordCp3, "chord_cp3"),
+    ParamSpec::chord_control_point::<3>(Param::ChordCp4, "chord_cp4"),
+    ParamSpec::twist_control_point::<0>(Param::TwistCp1, "twist_cp1_deg"),
+    ParamSpec::twist_control_point::<1>(Param::TwistCp2, "twist_cp2_deg"),
+    ParamSpec::twist_control_point::<2>(Param::TwistCp3, "twist_cp3_deg"),
+    ParamSpec::twist_control_point::<3>(Param::TwistCp4, "twist_cp4_deg"),
 ];
 
 impl ParamSpec {
+    /// The common entry: a continuous parameter under one name (its space-file key and its
+    /// column), in `unit`, that leaves the geometry alone, takes any value, belongs to no group and
+    /// is written as its value; its base value read off the design by `base`, set by `apply`.
+    /// Entries that differ say so beside it (`..ParamSpec::continuous(…)`).
+    const fn continuous(
+        param: Param,
+        name: &'static str,
+        unit: &'static str,
+        grid_rank: usize,
+        base: fn(&Design) -> Option<f64>,
+        apply: fn(&mut Design, f64),
+    ) -> ParamSpec {
+        ParamSpec {
+            param,
+            key: name,
+            alias: None,
+            column: name,
+            unit,
+            changes_geometry: false,
+            grid_rank,
+            discrete: false,
+            group: None,
+            base,
+            check: (any, ""),
+            apply,
+            written: Written::Value,
+            needs_mass: false,
+        }
+    }
+
+    /// Chord control point `K` of the shape (a multiplier of the base chord there, base 1).
+    const fn chord_control_point<const K: usize>(param: Param, name: &'static str) -> ParamSpec {
+        ParamSpec {
+            changes_geometry: true,
+            check: (shape::multiplier_ok, MULTIPLIER_RULE),
+            ..ParamSpec::continuous(
+                param,
+                name,
+                "",
+                16 + K,
+                |_| Some(1.0),
+                |d, x| shape::apply_chord(&mut d.geometry, K, x),
+            )
+        }
+    }
+
+    /// Twist control point `K` of the shape (degrees added to the base pitch there, base 0).
+    const fn twist_control_point<const K: usize>(param: Param, name: &'static str) -> ParamSpec {
+        ParamSpec {
+            changes_geometry: true,
+            check: (shape::twist_ok, TWIST_RULE),
+            ..ParamSpec::continuous(
+                param,
+                name,
+                "deg",
+                20 + K,
+                |_| Some(0.0),
+                |d, x| shape::apply_twist(&mut d.geometry, K, x),
+            )
+        }
+    }
+
     /// A parameter with an axis and a column only where its space uses it (the mass and the shape
     /// parameters): the designs of such a space have its value, the others none.
     pub fn optional(&self) -> bool {

@@ -119,6 +119,24 @@ pub const RANKING_COLUMNS: [&str; 7] = [
     "static_power_total_W",
 ];
 
+/// The [`RANKING_COLUMNS`] values of one outcome, in that order: the numbers [`metric_cells`]
+/// writes in those columns, NaN where it leaves a cell empty (an infeasible mission's energy, no
+/// maximum speed). What `optimize --aircraft` ranks on.
+pub fn ranking_values(aircraft: &Aircraft, d: &DesignOutcome) -> [f64; 7] {
+    let n = aircraft.n_props as f64;
+    let energy = d.mission_energy_j.unwrap_or(f64::NAN);
+    let s = &d.static_thrust.point;
+    [
+        energy,
+        energy / 3600.0,
+        d.points.iter().filter(|p| !p.feasible()).count() as f64,
+        d.max_speed_mps.unwrap_or(f64::NAN),
+        s.thrust * n,
+        s.rpm,
+        s.power * n,
+    ]
+}
+
 /// The [`metric_header`] fields of one outcome (an infeasible mission's energy and powers empty).
 pub fn metric_cells(aircraft: &Aircraft, d: &DesignOutcome) -> Vec<String> {
     let n = aircraft.n_props as f64;

@@ -17,11 +17,14 @@ use crate::batch::backend::Backend;
 use crate::design::files::read_text;
 use crate::design::params::ParamValues;
 use crate::error::{Error, Result};
-use crate::mission::write::{metric_cells, metric_header, RANKING_COLUMNS};
+use crate::mission::write::{metric_cells, metric_header, ranking_values, RANKING_COLUMNS};
 use crate::mission::{fly_each, Aircraft, Candidate};
 use crate::output::{fmt_f64, write_atomic, AtomicFile};
 use crate::sweep::space::{sha256_hex, DesignParams, Space};
-use crate::sweep::{designs_header, evaluate_designs, points_header, quantize, DesignRecord};
+use crate::sweep::{
+    designs_header, evaluate_designs, points_header, quantize, DesignMetrics, DesignRecord,
+    MetricColumn,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,7 +118,10 @@ struct Search<'a> {
     /// Per variable: its axis's index in `space.axes`.
     axis_of: Vec<usize>,
     variables: Vec<Variable>,
-    /// Objective columns of a row (maximised?) and the constraint columns.
+    /// The objective columns and the constraint columns, as values of a design...
+    objective_cols: Vec<Column>,
+    constraint_cols: Vec<Column>,
+    /// ...and as fields of a row read back from the state file (objectives maximised?).
     objective_idx: Vec<(usize, bool)>,
     constraint_idx: Vec<usize>,
     /// Reference point, maximised sense.
@@ -162,6 +168,8 @@ impl<'a> Search<'a> {
             .map(|o| (col(&o.column), o.maximise))
             .collect();
         let constraint_idx = space.constraints.iter().map(|c| col(&c.column)).collect();
+        let objective_cols = (space.objectives.iter()).map(|o| Column::named(&o.column));
+        let constraint_cols = (space.constraints.iter()).map(|c| Column::named(&c.column));
         let reference = (space.objectives.iter().zip(&space.reference))
             .map(|(o, &r)| if o.maximise { r } else { -r })
             .collect();
@@ -176,6 +184,8 @@ impl<'a> Search<'a> {
             aircraft_sha256,
             axis_of,
             variables,
+            objective_cols: objective_cols.collect(),
+            constraint_cols: constraint_cols.collect(),
             objective_idx,
             constraint_idx,
             reference,
@@ -203,17 +213,39 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// A row's objectives (maximised) and violation; a non-finite objective is a violation.
-    fn score(&self, row: &str) -> Evaluation {
+    /// A design's objectives (maximised) and violation from its metric values (and its mission's,
+    /// with an aircraft: the [`RANKING_COLUMNS`] values).
+    fn score(&self, m: &DesignMetrics, mission: Option<&[f64; 7]>) -> Evaluation {
+        let value = |c: &Column| match *c {
+            Column::Sweep(c) => m.value(c),
+            Column::Mission(k) => mission.map_or(f64::NAN, |v| v[k]),
+        };
+        let objectives = self.objective_cols.iter().map(value).collect();
+        let constraints = self.constraint_cols.iter().map(value).collect();
+        self.evaluation(objectives, constraints)
+    }
+
+    /// [`Self::score`] of a row that exists only as text: read back from the state file of an
+    /// interrupted run (its fields shortest round-trip exact, an empty one NaN), so a resumed run
+    /// ranks on the same numbers as an uninterrupted one.
+    fn score_row(&self, row: &str) -> Evaluation {
         let f: Vec<f64> = row
             .split(',')
             .map(|s| s.parse().unwrap_or(f64::NAN))
             .collect();
-        let objectives: Vec<f64> = (self.objective_idx.iter())
-            .map(|&(i, max)| if max { f[i] } else { -f[i] })
+        let objectives = self.objective_idx.iter().map(|&(i, _)| f[i]).collect();
+        let constraints = self.constraint_idx.iter().map(|&i| f[i]).collect();
+        self.evaluation(objectives, constraints)
+    }
+
+    /// The evaluation of the objectives' and constraints' column values; a non-finite objective is
+    /// a violation.
+    fn evaluation(&self, values: Vec<f64>, constraint_values: Vec<f64>) -> Evaluation {
+        let objectives: Vec<f64> = (self.space.objectives.iter().zip(values))
+            .map(|(o, x)| if o.maximise { x } else { -x })
             .collect();
-        let mut violation: f64 = (self.space.constraints.iter().zip(&self.constraint_idx))
-            .map(|(c, &i)| c.violation(f[i]))
+        let mut violation: f64 = (self.space.constraints.iter().zip(constraint_values))
+            .map(|(c, x)| c.violation(x))
             .sum();
         if objectives.iter().any(|x| !x.is_finite()) {
             violation += 1.0;
@@ -231,6 +263,27 @@ impl<'a> Search<'a> {
             .map(|e| e.objectives.clone())
             .collect();
         hypervolume(&pts, &self.reference).expect("1 to 3 objectives, checked")
+    }
+}
+
+/// A ranking column of an `optimize` row, located once: a sweep metric, or mission column k of
+/// [`RANKING_COLUMNS`].
+#[derive(Clone, Copy, Debug)]
+enum Column {
+    Sweep(MetricColumn),
+    Mission(usize),
+}
+
+impl Column {
+    /// The column `name` of a checked space's `[ranking]` (a sweep metric or a mission column).
+    fn named(name: &str) -> Column {
+        MetricColumn::named(name).map_or_else(
+            || {
+                let k = RANKING_COLUMNS.iter().position(|c| *c == name);
+                Column::Mission(k.expect("a checked ranking column"))
+            },
+            Column::Sweep,
+        )
     }
 }
 
@@ -265,8 +318,13 @@ fn rows_header(space: &Space, aircraft: Option<&Aircraft>) -> String {
     }
 }
 
-/// Each design's mission metric fields, flown as the `mission` command flies it.
-fn mission_cells(space: &Space, aircraft: &Aircraft, params: &[DesignParams]) -> Vec<String> {
+/// Each design's mission metric fields, flown as the `mission` command flies it, and their
+/// [`RANKING_COLUMNS`] values.
+fn mission_cells(
+    space: &Space,
+    aircraft: &Aircraft,
+    params: &[DesignParams],
+) -> Vec<(String, [f64; 7])> {
     let candidates: Vec<Candidate> = (params.iter())
         .map(|p| Candidate {
             design_id: p.design_id,
@@ -275,7 +333,10 @@ fn mission_cells(space: &Space, aircraft: &Aircraft, params: &[DesignParams]) ->
         })
         .collect();
     (fly_each(aircraft, &candidates).iter())
-        .map(|d| metric_cells(aircraft, d).join(","))
+        .map(|d| {
+            let cells = metric_cells(aircraft, d).join(",");
+            (cells, ranking_values(aircraft, d))
+        })
         .collect()
 }
 
@@ -316,7 +377,7 @@ pub fn run_optimize(
     } else {
         let _ = std::fs::remove_file(&state_path);
     }
-    let mut evals: Vec<Evaluation> = rows.iter().map(|r| search.score(r)).collect();
+    let mut evals: Vec<Evaluation> = rows.iter().map(|r| search.score_row(r)).collect();
     let mut fallback = None;
     let mut ran = 0;
     while rows.len() < opts.evaluations {
@@ -339,12 +400,11 @@ pub fn run_optimize(
         let params: Vec<DesignParams> = (xs.iter().enumerate())
             .map(|(i, x)| search.design(rows.len() + i, x))
             .collect();
-        let (new_rows, failure) = generation_rows(space, opts, backend, params);
+        let (new_rows, new, failure) = generation_rows(&search, opts, backend, params);
         if let Some(msg) = failure {
             obs.notice(&msg);
             fallback = Some(msg);
         }
-        let new: Vec<Evaluation> = new_rows.iter().map(|r| search.score(r)).collect();
         rows.extend(new_rows.into_iter().map(|r| format!("{r},{generation}")));
         evals.extend(new.iter().cloned());
         engine.tell(xs, new);
@@ -383,22 +443,31 @@ pub fn run_optimize(
 }
 
 /// One generation's `designs.csv` rows (without ranking or generation), solved as one batch on
-/// `backend`, with the mission's fields when there is an aircraft; and the backend's failure, if
-/// the CPU path finished the batch.
+/// `backend`, with the mission's fields when there is an aircraft; their evaluations (from the
+/// values, not the text); and the backend's failure, if the CPU path finished the batch.
 fn generation_rows(
-    space: &Space,
+    search: &Search,
     opts: &OptimizeOptions,
     backend: &dyn Backend,
     params: Vec<DesignParams>,
-) -> (Vec<String>, Option<String>) {
+) -> (Vec<String>, Vec<Evaluation>, Option<String>) {
+    let space = search.space;
     let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &params));
     let mut done = evaluate_designs(space, params, backend, &opts.cpu, false);
+    let evals = match &mission {
+        None => (done.metrics.iter())
+            .map(|m| search.score(m, None))
+            .collect(),
+        Some(cells) => (done.metrics.iter().zip(cells))
+            .map(|(m, (_, values))| search.score(m, Some(values)))
+            .collect(),
+    };
     if let Some(cells) = mission {
-        for (row, cells) in done.rows.iter_mut().zip(cells) {
+        for (row, (cells, _)) in done.rows.iter_mut().zip(cells) {
             *row = format!("{row},{cells}");
         }
     }
-    (done.rows, done.fallback)
+    (done.rows, evals, done.fallback)
 }
 
 /// What the generations left for the outputs.

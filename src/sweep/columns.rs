@@ -144,27 +144,95 @@ pub(super) fn design_row(
     p: &DesignParams,
     pivot: &PivotGeometry,
     rpm: f64,
-    free: &Metrics,
-    fixed: &Metrics,
-    band: Option<f64>,
+    m: &DesignMetrics,
 ) -> String {
     let mut row = String::with_capacity(512);
     push_param_fields(p, pivot, &mut row);
     let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm]
         .into_iter()
-        .chain(free.values())
-        .chain(fixed.values())
-        .chain([
-            free.envelope_width_j - fixed.envelope_width_j,
-            free.eta_peak - fixed.eta_peak,
-            free.j_windmill - fixed.j_windmill,
-        ])
-        .chain(band);
+        .chain(m.fields());
     for x in numbers {
         row.push(',');
         push_f64(&mut row, x);
     }
     row
+}
+
+/// A design's metric values, as its `designs.csv` row writes them (from `eta_peak` to the last
+/// metric): what the ranking reads, so it never parses a row it formatted itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignMetrics {
+    /// The free blade's metrics.
+    pub free: Metrics,
+    /// The fixed-pitch twin's metrics (the `fixed_` columns).
+    pub fixed: Metrics,
+    /// [`BAND_METRIC`] [deg], in a space with a mass model.
+    pub band: Option<f64>,
+}
+
+impl DesignMetrics {
+    /// The gains over the twin, in [`GAIN_NAMES`] order.
+    pub fn gains(&self) -> [f64; 3] {
+        let (free, fixed) = (&self.free, &self.fixed);
+        [
+            free.envelope_width_j - fixed.envelope_width_j,
+            free.eta_peak - fixed.eta_peak,
+            free.j_windmill - fixed.j_windmill,
+        ]
+    }
+
+    /// The metric fields in [`designs_header`] order.
+    fn fields(&self) -> impl Iterator<Item = f64> {
+        (self.free.values().into_iter())
+            .chain(self.fixed.values())
+            .chain(self.gains())
+            .chain(self.band)
+    }
+
+    /// The value of metric column `c`; NaN for [`BAND_METRIC`] in a space without a mass model
+    /// (which has no such column: [`MetricColumn::named`] is checked against the header first).
+    pub fn value(&self, c: MetricColumn) -> f64 {
+        match c {
+            MetricColumn::Free(k) => self.free.values()[k],
+            MetricColumn::Fixed(k) => self.fixed.values()[k],
+            MetricColumn::Gain(k) => self.gains()[k],
+            MetricColumn::Band => self.band.unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// A metric column of `designs.csv`, located once by its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricColumn {
+    /// The free blade's metric k of [`METRIC_NAMES`].
+    Free(usize),
+    /// The twin's metric k (`fixed_` + [`METRIC_NAMES`]\[k\]).
+    Fixed(usize),
+    /// Gain k of [`GAIN_NAMES`].
+    Gain(usize),
+    /// [`BAND_METRIC`].
+    Band,
+}
+
+impl MetricColumn {
+    /// The metric column called `name`, if there is one.
+    pub fn named(name: &str) -> Option<MetricColumn> {
+        let metric = |n: &str| METRIC_NAMES.iter().position(|m| *m == n);
+        if name == BAND_METRIC {
+            return Some(MetricColumn::Band);
+        }
+        (name
+            .strip_prefix("fixed_")
+            .and_then(metric)
+            .map(MetricColumn::Fixed))
+        .or_else(|| metric(name).map(MetricColumn::Free))
+        .or_else(|| {
+            GAIN_NAMES
+                .iter()
+                .position(|g| *g == name)
+                .map(MetricColumn::Gain)
+        })
+    }
 }
 
 /// Rows of one design for `points.csv`.

@@ -5,11 +5,14 @@
 use super::run::solve_chunk;
 use super::*;
 
-/// Evaluated designs: their `designs.csv` rows (without `pareto_rank,crowding`) and, if asked,
-/// their `points.csv` rows; the fallback notice if the backend failed and the CPU path finished.
+/// Evaluated designs: their `designs.csv` rows (without `pareto_rank,crowding`), the metric values
+/// of each row and, if asked, their `points.csv` rows; the fallback notice if the backend failed
+/// and the CPU path finished.
 pub struct Evaluated {
     /// One row per design, in the order given.
     pub rows: Vec<String>,
+    /// The metric values of each row (what a ranking reads).
+    pub metrics: Vec<DesignMetrics>,
     /// One block of point rows per design (empty unless asked for).
     pub points: Vec<String>,
     /// The backend's failure, if the CPU path solved the batch.
@@ -69,23 +72,33 @@ pub fn evaluate_designs(
     let fixed: Vec<Metrics> = (results[n..].par_iter())
         .map(|pts| metrics(pts, space.envelope_fraction))
         .collect();
-    let (rows, points): (Vec<String>, Vec<String>) = (0..n)
+    let out: Vec<(String, DesignMetrics, String)> = (0..n)
         .into_par_iter()
         .map(|i| {
             let (p, pivot, pts) = (&ch.params[i], &ch.pivots[i], &results[i]);
-            let m = metrics(pts, space.envelope_fraction);
-            let band = space.has_mass().then(|| band_width_max_deg(pts));
-            let row = design_row(p, pivot, ch.rpms[i], &m, &fixed[twin_index[i]], band);
+            let m = DesignMetrics {
+                free: metrics(pts, space.envelope_fraction),
+                fixed: fixed[twin_index[i]],
+                band: space.has_mass().then(|| band_width_max_deg(pts)),
+            };
+            let row = design_row(p, pivot, ch.rpms[i], &m);
             let mut text = String::new();
             if with_points {
                 design_point_rows(p, pivot, pts, space.has_mass(), &mut text);
             }
-            (row, text)
+            (row, m, text)
         })
-        .unzip();
-    Evaluated {
-        rows,
-        points,
+        .collect();
+    let mut done = Evaluated {
+        rows: Vec::with_capacity(n),
+        metrics: Vec::with_capacity(n),
+        points: Vec::with_capacity(n),
         fallback,
+    };
+    for (row, m, text) in out {
+        done.rows.push(row);
+        done.metrics.push(m);
+        done.points.push(text);
     }
+    done
 }

@@ -18,11 +18,14 @@ pub mod space;
 
 pub use columns::{
     band_width_max_deg, design_point_rows, designs_header, fixed_points_header, geometry_columns,
-    param_columns, points_header, varying_axes, SectionValue, BAND_METRIC, DISTRIBUTIONS,
+    param_columns, points_header, varying_axes, DesignMetrics, MetricColumn, SectionValue,
+    BAND_METRIC, DISTRIBUTIONS,
 };
 pub use evaluate::{evaluate_designs, Evaluated};
-pub use plan::{design_job, solve_design};
-pub use ranking::{objective_indexes, quantize, record_from_row, write_ranked, DesignRecord};
+pub use plan::{design_job, solve_design, space_backend};
+pub use ranking::{
+    metric_objectives, objective_indexes, quantize, record_from_row, write_ranked, DesignRecord,
+};
 pub use run::run_sweep;
 // The stages see each other's crate-private items through these.
 use columns::*;

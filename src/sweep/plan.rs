@@ -3,6 +3,24 @@
 
 use super::*;
 
+/// Designs in the calibration sample that `--backend auto` times a software adapter on.
+const CALIBRATION_DESIGNS: usize = 16;
+
+/// The backend that `choice` asks for in a run over `space` (sweep, optimize), settled by
+/// [`backend::choose_backend`] on the free jobs of the space's first designs, with its one-line
+/// notice. `open_gpu` opens the GPU backend (the caller's, so the sweep does not depend on the GPU
+/// code).
+pub fn space_backend(
+    space: &Space,
+    choice: backend::BackendChoice,
+    cpu: backend::CpuBackend,
+    open_gpu: backend::OpenGpu,
+) -> Result<(Box<dyn Backend>, String)> {
+    let calibration = super::bench::jobs_sample(space, CALIBRATION_DESIGNS);
+    backend::choose_backend(choice, cpu, &calibration, open_gpu)
+        .map_err(|e| Error::invalid(format!("--backend: {e}")))
+}
+
 /// Solves one design of the space along its J grid on the CPU path `cpu` (the rows
 /// `analyze SPACE --design-id` writes).
 pub fn solve_design(

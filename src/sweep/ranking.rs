@@ -1,5 +1,10 @@
 //! Ranking: design records with their objective values, rounded to the ranking resolution, sorted
 //! into fronts (NSGA-II, [`super::pareto`]) and written as `designs.csv` and `pareto.csv`.
+//!
+//! A design just solved is ranked on its [`DesignMetrics`] ([`DesignRecord::solved`]); only rows
+//! that exist as text alone, in a file (a resumed run's earlier chunks, a merge's shards), have their
+//! objective columns read back ([`record_from_row`]). Both give the same numbers: every field is
+//! written shortest round-trip exact.
 
 use super::*;
 
@@ -12,6 +17,33 @@ pub struct DesignRecord {
     pub objectives: Vec<f64>,
 }
 
+impl DesignRecord {
+    /// The record of a design just solved: its row and the values of `objectives` (located by
+    /// [`metric_objectives`]) taken from its metrics.
+    pub fn solved(row: String, m: &DesignMetrics, objectives: &[(MetricColumn, bool)]) -> Self {
+        let objectives = (objectives.iter())
+            .map(|&(c, max)| if max { m.value(c) } else { -m.value(c) })
+            .collect();
+        DesignRecord { row, objectives }
+    }
+}
+
+/// The objectives as metric columns (maximised?): what [`DesignRecord::solved`] reads. The same
+/// refusal as [`objective_indexes`] for a column that is not a metric of `designs.csv`.
+pub fn metric_objectives(objectives: &[Objective]) -> Result<Vec<(MetricColumn, bool)>> {
+    (objectives.iter())
+        .map(|o| {
+            MetricColumn::named(&o.column)
+                .map(|c| (c, o.maximise))
+                .ok_or_else(|| not_in_designs(&o.column))
+        })
+        .collect()
+}
+
+fn not_in_designs(column: &str) -> Error {
+    Error::invalid(format!("objective column '{column}' is not in designs.csv"))
+}
+
 /// Column indexes of the objectives in a `designs.csv` header.
 pub fn objective_indexes(header: &str, objectives: &[Objective]) -> Result<Vec<(usize, bool)>> {
     let cols: Vec<&str> = header.split(',').collect();
@@ -21,17 +53,12 @@ pub fn objective_indexes(header: &str, objectives: &[Objective]) -> Result<Vec<(
             cols.iter()
                 .position(|c| *c == o.column)
                 .map(|i| (i, o.maximise))
-                .ok_or_else(|| {
-                    Error::invalid(format!(
-                        "objective column '{}' is not in designs.csv",
-                        o.column
-                    ))
-                })
+                .ok_or_else(|| not_in_designs(&o.column))
         })
         .collect()
 }
 
-/// Parses the objective values out of a design row.
+/// Parses the objective values out of a design row read from a file (line `line` of `path`).
 pub fn record_from_row(
     row: String,
     idx: &[(usize, bool)],

@@ -24,6 +24,7 @@ pub fn run_sweep(
         .max(1);
     let header = designs_header(space.param_set());
     let idx = objective_indexes(&header, &space.objectives)?;
+    let objectives = metric_objectives(&space.objectives)?;
     let opened = open_outputs(space, opts, range, chunk, &idx)?;
     let first_chunk = opened.first_chunk;
     let total_points = ((range.1 - range.0) * space.j.len()) as u64;
@@ -36,7 +37,7 @@ pub fn run_sweep(
         opts,
         range,
         chunk,
-        idx: &idx,
+        objectives: &objectives,
     };
     let done = plan.solve_and_write(opened, backend, obs)?;
     let pareto_ids = write_ranked(&opts.out, &done.records, space.rank_resolution, &header)?;
@@ -68,8 +69,8 @@ struct Plan<'a> {
     range: (usize, usize),
     /// Designs per chunk.
     chunk: usize,
-    /// Objective columns of a design row.
-    idx: &'a [(usize, bool)],
+    /// The objectives as metric columns.
+    objectives: &'a [(MetricColumn, bool)],
 }
 
 /// What the pipeline leaves: the design records to rank, `designs.rows` (still partial), the
@@ -97,7 +98,7 @@ impl Plan<'_> {
             opts,
             range: (start, end),
             chunk: _,
-            idx,
+            objectives,
         } = *self;
         let Opened {
             mut writer,
@@ -112,8 +113,7 @@ impl Plan<'_> {
         let mut fallback: Option<String> = None;
         let ctx = ChunkContext {
             space,
-            idx,
-            designs_csv: opts.out.join("designs.csv"),
+            objectives,
             distributions: opts.distributions,
         };
         let designs = std::thread::scope(|scope| -> Result<GrowingFile> {
@@ -136,13 +136,12 @@ impl Plan<'_> {
                         })
                     },
                     || {
-                        solved.take().map(|(ch, results)| {
-                            ctx.format(ch, &results, &mut fixed_cache, records.len())
-                        })
+                        solved
+                            .take()
+                            .map(|(ch, results)| ctx.format(ch, &results, &mut fixed_cache))
                     },
                 );
                 if let Some(done) = done {
-                    let done = done?;
                     let hi = done.chunk.hi;
                     fixed_evaluated += done.fixed_points;
                     records.extend(done.records);
@@ -280,10 +279,8 @@ pub(super) fn solve_chunk(
 /// What every chunk's formatting needs.
 pub(super) struct ChunkContext<'a> {
     pub(super) space: &'a Space,
-    /// Objective columns of a design row.
-    pub(super) idx: &'a [(usize, bool)],
-    /// For the line numbers of a design row that does not parse.
-    pub(super) designs_csv: PathBuf,
+    /// The objectives as metric columns.
+    pub(super) objectives: &'a [(MetricColumn, bool)],
     pub(super) distributions: bool,
 }
 
@@ -299,14 +296,13 @@ pub(super) struct FormattedChunk {
 impl ChunkContext<'_> {
     /// The rows, metrics and records of a solved chunk, per design in parallel, collected in
     /// design order (so the bytes do not depend on the thread count). The twins' metrics go into
-    /// `fixed_cache` first; `records_before` design rows precede this chunk's.
+    /// `fixed_cache` first.
     pub(super) fn format(
         &self,
         ch: ChunkJobs,
         results: &[Vec<PointResult>],
         fixed_cache: &mut HashMap<usize, Metrics>,
-        records_before: usize,
-    ) -> Result<FormattedChunk> {
+    ) -> FormattedChunk {
         let space = self.space;
         let n = ch.params.len();
         let twin_out: Vec<(Metrics, String)> = ch
@@ -333,30 +329,27 @@ impl ChunkContext<'_> {
             fixed.push(text);
         }
         let cache = &*fixed_cache;
-        let design_out: Vec<(String, Result<DesignRecord>)> = ch
+        let design_out: Vec<(String, DesignRecord)> = ch
             .params
             .par_iter()
             .zip(ch.pivots.par_iter().zip(ch.rpms.par_iter()))
             .zip(results[..n].par_iter())
-            .enumerate()
-            .map(|(i, ((p, (pivot, &rpm)), pts))| {
+            .map(|((p, (pivot, &rpm)), pts)| {
                 let mut text = String::new();
                 design_point_rows(p, pivot, pts, space.has_mass(), &mut text);
-                let m = metrics(pts, space.envelope_fraction);
-                let band = space.has_mass().then(|| band_width_max_deg(pts));
-                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id], band);
-                let line = records_before + i + 2;
-                (
-                    text,
-                    record_from_row(row, self.idx, &self.designs_csv, line),
-                )
+                let m = DesignMetrics {
+                    free: metrics(pts, space.envelope_fraction),
+                    fixed: cache[&p.geometry_id],
+                    band: space.has_mass().then(|| band_width_max_deg(pts)),
+                };
+                let row = design_row(p, pivot, rpm, &m);
+                (text, DesignRecord::solved(row, &m, self.objectives))
             })
             .collect();
         let mut designs = String::new();
         let mut points = Vec::with_capacity(n);
         let mut records = Vec::with_capacity(n);
         for (text, record) in design_out {
-            let record = record?;
             designs.push_str(&record.row);
             designs.push('\n');
             records.push(record);
@@ -370,7 +363,7 @@ impl ChunkContext<'_> {
         } else {
             (None, Vec::new())
         };
-        Ok(FormattedChunk {
+        FormattedChunk {
             text: ChunkText {
                 c: ch.c,
                 points,
@@ -382,6 +375,6 @@ impl ChunkContext<'_> {
             chunk: ch,
             records,
             fixed_points,
-        })
+        }
     }
 }
