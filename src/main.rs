@@ -519,6 +519,8 @@ fn run_analyze_space(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     if a.no_mass {
         space.drop_mass();
     }
+    // Design ids number the grid: a continuous axis needs its levels.
+    space.check_sampled()?;
     let id = a.design_id.ok_or_else(|| {
         Error::invalid(format!(
             "{}: a space file needs --design-id N (0..{})",
@@ -593,6 +595,7 @@ impl freepitch::optimize::Observer for GenerationBar {
 }
 
 fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
+    freepitch::optimize::check_counts(a.evaluations, a.population)?;
     let space = load_space(&a.space)?;
     let out = (a.out.clone())
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-optimize", space.name)));
@@ -750,6 +753,8 @@ fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     if a.no_mass {
         space.drop_mass();
     }
+    // The bench solves the grid's designs.
+    space.check_sampled()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()

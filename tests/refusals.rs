@@ -500,6 +500,26 @@ fn bad_continuous_axes_are_refused_by_key() {
         let all: Vec<&str> = all.iter().map(String::as_str).collect();
         sweep(&file, &all);
     }
+    // `analyze --design-id` and `bench` number and solve the grid's designs too: a continuous
+    // axis without levels has none.
+    let r6 = d.join("r6.space.toml");
+    let r6 = r6.to_str().unwrap();
+    let bench_out = out.join("bench.json");
+    for args in [
+        &["analyze", r6, "--design-id", "0", "--quiet", "--out", o][..],
+        &[
+            "bench",
+            r6,
+            "--cpu-only",
+            "--seconds",
+            "0.1",
+            "--out",
+            bench_out.to_str().unwrap(),
+        ],
+    ] {
+        let needles = ["r6.space.toml", "axes.chord_scale", "needs `levels = N`"];
+        refused(args, &out, &needles);
+    }
     // The parameter's own rule holds for an interval's ends.
     sweep(
         &space(
@@ -534,8 +554,8 @@ fn bad_constraints_are_refused_by_key() {
         ),
         (
             "k3",
-            "tip_mach <= 0.7",
-            &["ranking.constraints", "unknown column 'tip_mach'"],
+            "mach_tip <= 0.7",
+            &["ranking.constraints", "unknown column 'mach_tip'"],
         ),
         (
             "k4",
@@ -553,6 +573,25 @@ fn bad_constraints_are_refused_by_key() {
             &["optimize", &file, "--backend", "cpu", "--quiet", "--out", o],
             &out,
             &all,
+        );
+    }
+    // --population and --evaluations within limits::MAX_DESIGNS, the flag named.
+    let ok_space = space(d, "k6.space.toml", axes, "");
+    for (flag, n) in [("--population", "10000002"), ("--evaluations", "10000001")] {
+        refused(
+            &[
+                "optimize",
+                &ok_space,
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--out",
+                o,
+                flag,
+                n,
+            ],
+            &out,
+            &[&format!("{flag} {n}: at most 10000000 designs")],
         );
     }
     let fixed = space(d, "k5.space.toml", "", "");

@@ -717,11 +717,14 @@ impl ParamValues {
             }
         }
     }
-    /// The CSV field of parameter `spec` for a design whose pivot is `pivot`.
+    /// The CSV field of parameter `spec` for a design whose pivot is `pivot`: a pivot column the
+    /// design gives is its value as given (so a row re-runs bit for bit), the other the placed
+    /// pivot's.
     pub fn written(&self, spec: &ParamSpec, pivot: &PivotGeometry) -> f64 {
-        match spec.written {
-            Written::Value => self.value(spec.param),
-            Written::Pivot(get) => get(pivot),
+        match (spec.written, self.get(spec.param)) {
+            (Written::Value, _) => self.value(spec.param),
+            (Written::Pivot(_), Some(given)) => given,
+            (Written::Pivot(get), None) => get(pivot),
         }
     }
 }

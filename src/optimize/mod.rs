@@ -10,4 +10,6 @@ pub mod rng;
 mod run;
 
 pub use plot::write_figures;
-pub use run::{run_optimize, Observer, OptimizeOptions, OptimizeSummary, OPTIMIZE_FILES};
+pub use run::{
+    check_counts, run_optimize, Observer, OptimizeOptions, OptimizeSummary, OPTIMIZE_FILES,
+};

@@ -16,12 +16,16 @@ use super::nsga2::{constrained_ranks, Evaluation, Nsga2, Settings, State, Variab
 use crate::batch::backend::Backend;
 use crate::design::files::read_text;
 use crate::design::params::ParamValues;
+use crate::design::shape;
 use crate::error::{Error, Result};
+use crate::limits::MAX_DESIGNS;
 use crate::mission::write::{metric_cells, metric_header, RANKING_COLUMNS};
 use crate::mission::{fly_each, Aircraft, Candidate};
 use crate::output::{fmt_f64, write_atomic, AtomicFile};
 use crate::sweep::space::{sha256_hex, DesignParams, Space};
-use crate::sweep::{designs_header, evaluate_designs, points_header, quantize, DesignRecord};
+use crate::sweep::{
+    designs_header, evaluate_designs, points_header, quantize, refused_design_row, DesignRecord,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -84,6 +88,8 @@ pub struct OptimizeSummary {
     pub front: usize,
     /// Its hypervolume.
     pub hypervolume: f64,
+    /// Candidates refused by the geometry checks (a status other than `ok`), never solved.
+    pub refused: usize,
     /// `--compare-designs`: that front's hypervolume.
     pub compare_hypervolume: Option<f64>,
     /// Wall time [s].
@@ -250,19 +256,69 @@ fn refuse_mission_columns(space: &Space) -> Result<()> {
 }
 
 /// The columns of a stored row and of `designs.csv`: the sweep's, then with an aircraft the
-/// mission's metrics, then `pareto_rank,crowding` (a stored row has neither; it ends in its
-/// generation instead).
+/// mission's metrics, then [`STATUS_COLUMN`], then `pareto_rank,crowding` (a stored row has
+/// neither; it ends in its generation instead).
 fn rows_header(space: &Space, aircraft: Option<&Aircraft>) -> String {
     let sweep = designs_header(space.param_set());
-    match aircraft {
-        None => sweep,
-        Some(a) => {
-            let head = sweep
-                .strip_suffix(",pareto_rank,crowding")
-                .expect("the sweep's header ends in its ranking");
-            format!("{head},{},pareto_rank,crowding", metric_header(a).join(","))
+    let head = sweep
+        .strip_suffix(",pareto_rank,crowding")
+        .expect("the sweep's header ends in its ranking");
+    let mission = aircraft.map_or(String::new(), |a| {
+        format!(",{}", metric_header(a).join(","))
+    });
+    format!("{head}{mission},{STATUS_COLUMN},pareto_rank,crowding")
+}
+
+/// The column of `designs.csv` and `pareto.csv` that says whether a candidate was solved.
+const STATUS_COLUMN: &str = "status";
+
+/// Whether a candidate was solved: it must pass the checks a sweep applies to its designs at load
+/// (`sweep::space`: the bounds, and with shape axes `design::shape::check`), or it is a row of
+/// `nan` metrics, infeasible.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum CandidateStatus {
+    /// Solved.
+    Ok,
+    /// A setting, c/R or β at a station, the rpm, the tip Mach number or the flight Mach number
+    /// at the fastest J outside its bound ([`crate::limits`]).
+    OutsideBounds,
+    /// The chord through the stations dips to zero or below between them ([`shape::smallest_chord`]).
+    ChordNotPositive,
+}
+
+impl CandidateStatus {
+    /// As written in [`STATUS_COLUMN`].
+    fn as_str(self) -> &'static str {
+        match self {
+            CandidateStatus::Ok => "ok",
+            CandidateStatus::OutsideBounds => "outside_bounds",
+            CandidateStatus::ChordNotPositive => "chord_not_positive",
         }
     }
+}
+
+/// The load-time checks of a sweep's designs on candidate `p`.
+fn check_candidate(space: &Space, p: &DesignParams) -> CandidateStatus {
+    let d = space.design(p);
+    let rpm = space.rpm_of(p);
+    let nd = rpm / 60.0 * 2.0 * d.geometry.tip_radius;
+    let j_max = space.j.iter().copied().fold(0.0, f64::max);
+    let bounds = (d.validate().map_err(|e| e.to_string()))
+        .and_then(|()| d.check_rpm(rpm))
+        .and_then(|()| d.check_v(&[j_max * nd]));
+    if bounds.is_err() {
+        return CandidateStatus::OutsideBounds;
+    }
+    if space.has_shape() && shape::check(&d).is_err() {
+        return CandidateStatus::ChordNotPositive;
+    }
+    CandidateStatus::Ok
+}
+
+/// Stored rows (ending in status, generation) whose candidate was refused.
+fn refused_count(rows: &[String]) -> usize {
+    let status = |row: &String| row.rsplit(',').nth(1) == Some(CandidateStatus::Ok.as_str());
+    rows.iter().filter(|r| !status(r)).count()
 }
 
 /// Each design's mission metric fields, flown as the `mission` command flies it.
@@ -287,6 +343,7 @@ pub fn run_optimize(
     obs: &dyn Observer,
 ) -> Result<OptimizeSummary> {
     let t0 = Instant::now();
+    check_counts(opts.evaluations, opts.population)?;
     let search = Search::new(space, opts.aircraft.as_ref())?;
     let aircraft_sha256 = search.aircraft_sha256.clone();
     if opts.evaluations < opts.population {
@@ -326,6 +383,7 @@ pub fn run_optimize(
                 generations: generation,
                 front: 0,
                 hypervolume: search.hypervolume(&evals),
+                refused: refused_count(&rows),
                 compare_hypervolume: compare.map(|c| c.1),
                 wall_s: t0.elapsed().as_secs_f64(),
                 finished: false,
@@ -343,6 +401,10 @@ pub fn run_optimize(
         if let Some(msg) = failure {
             obs.notice(&msg);
             fallback = Some(msg);
+        }
+        let refused = new_rows.iter().filter(|r| !r.ends_with(",ok")).count();
+        if refused > 0 {
+            obs.notice(&format!("generation {generation}: {refused} of {} candidates refused by the geometry checks, not solved (designs.csv: status)", new_rows.len()));
         }
         let new: Vec<Evaluation> = new_rows.iter().map(|r| search.score(r)).collect();
         rows.extend(new_rows.into_iter().map(|r| format!("{r},{generation}")));
@@ -382,6 +444,19 @@ pub fn run_optimize(
     Ok(summary)
 }
 
+/// `--population` and `--evaluations` within [`MAX_DESIGNS`] (every row is kept in memory), the
+/// population first (the evaluations are compared with it).
+pub fn check_counts(evaluations: usize, population: usize) -> Result<()> {
+    for (flag, n) in [("--population", population), ("--evaluations", evaluations)] {
+        if n > MAX_DESIGNS {
+            return Err(Error::invalid(format!(
+                "{flag} {n}: at most {MAX_DESIGNS} designs (a run keeps every design's row in memory)"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// One generation's `designs.csv` rows (without ranking or generation), solved as one batch on
 /// `backend`, with the mission's fields when there is an aircraft; and the backend's failure, if
 /// the CPU path finished the batch.
@@ -391,14 +466,52 @@ fn generation_rows(
     backend: &dyn Backend,
     params: Vec<DesignParams>,
 ) -> (Vec<String>, Option<String>) {
-    let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &params));
-    let mut done = evaluate_designs(space, params, backend, &opts.cpu, false);
+    use rayon::prelude::*;
+    let status: Vec<CandidateStatus> = (params.par_iter())
+        .map(|p| check_candidate(space, p))
+        .collect();
+    let solved: Vec<DesignParams> = (params.iter().zip(&status))
+        .filter(|(_, &s)| s == CandidateStatus::Ok)
+        .map(|(p, _)| *p)
+        .collect();
+    let mission = (opts.aircraft.as_ref()).map(|a| mission_cells(space, a, &solved));
+    let (mut rows, fallback) = match solved.is_empty() {
+        true => (Vec::new(), None),
+        false => {
+            let done = evaluate_designs(space, solved, backend, &opts.cpu, false);
+            (done.rows, done.fallback)
+        }
+    };
     if let Some(cells) = mission {
-        for (row, cells) in done.rows.iter_mut().zip(cells) {
+        for (row, cells) in rows.iter_mut().zip(cells) {
             *row = format!("{row},{cells}");
         }
     }
-    (done.rows, done.fallback)
+    let mut solved_rows = rows.into_iter();
+    let all = (params.iter().zip(&status))
+        .map(|(p, &s)| {
+            let row = match s {
+                CandidateStatus::Ok => solved_rows.next().expect("a row per solved design"),
+                _ => refused_row(space, opts.aircraft.as_ref(), p),
+            };
+            format!("{row},{}", s.as_str())
+        })
+        .collect();
+    (all, fallback)
+}
+
+/// The row of a candidate refused before solving: its parameters, rpm and tip Mach number, `nan`
+/// metrics, and with an aircraft an infeasible mission (`false`, the rest empty).
+fn refused_row(space: &Space, aircraft: Option<&Aircraft>, p: &DesignParams) -> String {
+    let rpm = space.rpm_of(p);
+    let row = refused_design_row(p, rpm, space.tip_mach(p, rpm), space.param_set());
+    match aircraft {
+        None => row,
+        Some(a) => {
+            let empty = ",".repeat(metric_header(a).len() - 1);
+            format!("{row},false{empty}")
+        }
+    }
 }
 
 /// What the generations left for the outputs.
@@ -441,6 +554,7 @@ fn finish(
         generations: generation,
         front: front.len(),
         hypervolume: hv,
+        refused: refused_count(rows),
         compare_hypervolume: compare.as_ref().map(|c| c.1),
         wall_s: t0.elapsed().as_secs_f64(),
         finished: true,
@@ -664,6 +778,7 @@ fn provenance(
         "evaluations": summary.evaluations,
         "generations": summary.generations,
         "front_designs": summary.front,
+        "refused_designs": summary.refused,
         "hypervolume": summary.hypervolume,
         "compare": compare.map(|(n, hv)| serde_json::json!({
             "designs_csv": opts.compare_designs.as_ref().map(|p| p.display().to_string()),

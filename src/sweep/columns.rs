@@ -108,9 +108,16 @@ pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
 /// [deg] (hysteresis: a blade that does not return).
 pub const BAND_METRIC: &str = "band_width_max_deg";
 
+/// The design's tip Mach number column of `designs.csv` ([`Space::tip_mach`]): an objective or
+/// constraint (`tip_mach <= 0.7`) like the metrics.
+pub const TIP_MACH_METRIC: &str = "tip_mach";
+
 /// Header of `designs.csv`: the parameters of `set` (and [`BAND_METRIC`] with the mass ones).
 pub fn designs_header(set: ParamSet) -> String {
-    let mut h = vec![param_columns(set), "pivot_x_m,mean_chord_m,rpm".into()];
+    let mut h = vec![
+        param_columns(set),
+        format!("pivot_x_m,mean_chord_m,rpm,{TIP_MACH_METRIC}"),
+    ];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
@@ -140,17 +147,24 @@ pub fn band_width_max_deg(pts: &[PointResult]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The design's operating point as `designs.csv` states it: its rpm and [`TIP_MACH_METRIC`].
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Operating {
+    pub rpm: f64,
+    pub tip_mach: f64,
+}
+
 pub(super) fn design_row(
     p: &DesignParams,
     pivot: &PivotGeometry,
-    rpm: f64,
+    op: Operating,
     free: &Metrics,
     fixed: &Metrics,
     band: Option<f64>,
 ) -> String {
     let mut row = String::with_capacity(512);
     push_param_fields(p, pivot, &mut row);
-    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm]
+    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, op.rpm, op.tip_mach]
         .into_iter()
         .chain(free.values())
         .chain(fixed.values())
@@ -164,6 +178,30 @@ pub(super) fn design_row(
         row.push(',');
         push_f64(&mut row, x);
     }
+    row
+}
+
+/// The `designs.csv` row (without `pareto_rank,crowding`) of a design refused before solving
+/// (`optimize`'s per-candidate geometry check): its parameters, rpm and tip Mach number, and `nan`
+/// for the pivot and every metric (the ranking counts a non-finite value as a violation).
+pub fn refused_design_row(p: &DesignParams, rpm: f64, tip_mach: f64, set: ParamSet) -> String {
+    let nan = f64::NAN;
+    let pivot = PivotGeometry {
+        straight_chord_fraction: nan,
+        static_margin: nan,
+        pivot_x_over_c: nan,
+        pivot_x_m: nan,
+        mean_chord_m: nan,
+        j_ref: nan,
+    };
+    let mut row = String::with_capacity(512);
+    push_param_fields(p, &pivot, &mut row);
+    row.push_str(",nan,nan,");
+    push_f64(&mut row, rpm);
+    row.push(',');
+    push_f64(&mut row, tip_mach);
+    let metrics = 2 * METRIC_NAMES.len() + GAIN_NAMES.len() + usize::from(set.mass);
+    row.push_str(&",nan".repeat(metrics));
     row
 }
 

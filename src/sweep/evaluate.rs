@@ -75,7 +75,9 @@ pub fn evaluate_designs(
             let (p, pivot, pts) = (&ch.params[i], &ch.pivots[i], &results[i]);
             let m = metrics(pts, space.envelope_fraction);
             let band = space.has_mass().then(|| band_width_max_deg(pts));
-            let row = design_row(p, pivot, ch.rpms[i], &m, &fixed[twin_index[i]], band);
+            let (rpm, tip_mach) = (ch.rpms[i], space.tip_mach(p, ch.rpms[i]));
+            let op = Operating { rpm, tip_mach };
+            let row = design_row(p, pivot, op, &m, &fixed[twin_index[i]], band);
             let mut text = String::new();
             if with_points {
                 design_point_rows(p, pivot, pts, space.has_mass(), &mut text);

@@ -18,7 +18,8 @@ pub mod space;
 
 pub use columns::{
     band_width_max_deg, design_point_rows, designs_header, fixed_points_header, geometry_columns,
-    param_columns, points_header, varying_axes, SectionValue, BAND_METRIC, DISTRIBUTIONS,
+    param_columns, points_header, refused_design_row, varying_axes, SectionValue, BAND_METRIC,
+    DISTRIBUTIONS, TIP_MACH_METRIC,
 };
 pub use evaluate::{evaluate_designs, Evaluated};
 pub use plan::{design_job, solve_design};

@@ -344,7 +344,11 @@ impl ChunkContext<'_> {
                 design_point_rows(p, pivot, pts, space.has_mass(), &mut text);
                 let m = metrics(pts, space.envelope_fraction);
                 let band = space.has_mass().then(|| band_width_max_deg(pts));
-                let row = design_row(p, pivot, rpm, &m, &cache[&p.geometry_id], band);
+                let op = Operating {
+                    rpm,
+                    tip_mach: space.tip_mach(p, rpm),
+                };
+                let row = design_row(p, pivot, op, &m, &cache[&p.geometry_id], band);
                 let line = records_before + i + 2;
                 (
                     text,

@@ -461,6 +461,17 @@ impl Space {
         }
     }
 
+    /// The tip's helical Mach number of design `p` at `rpm` and the fastest J of the space's grid
+    /// (the largest over its operating points): √((πnD)² + (J_max·nD)²) / a, with the base design's
+    /// speed of sound a (`[fluid] speed_of_sound`, default 340 m/s). At J = 0 it is the rotational
+    /// tip Mach number that `operating.tip_mach` sets.
+    pub fn tip_mach(&self, p: &DesignParams, rpm: f64) -> f64 {
+        let diameter = p.values.value(Param::Diameter);
+        let nd = rpm / 60.0 * diameter;
+        let j_max = self.j.iter().copied().fold(0.0, f64::max);
+        (PI * nd).hypot(j_max * nd) / self.base.fluid.speed_of_sound
+    }
+
     /// The design with parameters `p` applied to the base.
     pub fn design(&self, p: &DesignParams) -> Design {
         let mut d = self.base.clone();
@@ -829,7 +840,9 @@ fn check_bounds(space: &Space) -> std::result::Result<(), String> {
         let j_max = space.j.last().copied().unwrap_or(0.0);
         d.check_v(&[j_max * nd]).map_err(at)?;
     }
-    if space.has_shape() {
+    // A grid of a continuous axis without levels has no designs to check (sweep refuses it,
+    // `optimize` checks each candidate it makes).
+    if space.has_shape() && space.check_sampled().is_ok() {
         check_shapes(space)?;
     }
     Ok(())
@@ -1072,6 +1085,7 @@ pub const DEFAULT_RANK_RESOLUTION: f64 = 1e-4;
 pub fn objective_columns() -> Vec<String> {
     let mut v: Vec<String> = METRIC_NAMES.iter().map(|s| s.to_string()).collect();
     v.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
+    v.push(super::TIP_MACH_METRIC.to_string());
     v.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
     v
 }
