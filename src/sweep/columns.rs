@@ -108,9 +108,16 @@ pub(super) fn push_geometry_fields(p: &DesignParams, out: &mut String) {
 /// [deg] (hysteresis: a blade that does not return).
 pub const BAND_METRIC: &str = "band_width_max_deg";
 
+/// The design's tip Mach number column of `designs.csv` ([`Space::tip_mach`]): an objective or
+/// constraint (`tip_mach <= 0.7`) like the metrics.
+pub const TIP_MACH_METRIC: &str = "tip_mach";
+
 /// Header of `designs.csv`: the parameters of `set` (and [`BAND_METRIC`] with the mass ones).
 pub fn designs_header(set: ParamSet) -> String {
-    let mut h = vec![param_columns(set), "pivot_x_m,mean_chord_m,rpm".into()];
+    let mut h = vec![
+        param_columns(set),
+        format!("pivot_x_m,mean_chord_m,rpm,{TIP_MACH_METRIC}"),
+    ];
     h.extend(METRIC_NAMES.iter().map(|s| s.to_string()));
     h.extend(METRIC_NAMES.iter().map(|s| format!("fixed_{s}")));
     h.extend(GAIN_NAMES.iter().map(|s| s.to_string()));
@@ -148,7 +155,7 @@ pub(super) fn design_row(
 ) -> String {
     let mut row = String::with_capacity(512);
     push_param_fields(p, pivot, &mut row);
-    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm]
+    let numbers = [pivot.pivot_x_m, pivot.mean_chord_m, rpm, m.tip_mach]
         .into_iter()
         .chain(m.fields());
     for x in numbers {
@@ -158,8 +165,9 @@ pub(super) fn design_row(
     row
 }
 
-/// A design's metric values, as its `designs.csv` row writes them (from `eta_peak` to the last
-/// metric): what the ranking reads, so it never parses a row it formatted itself.
+/// A design's metric values, as its `designs.csv` row writes them ([`TIP_MACH_METRIC`] after
+/// `rpm`, then from `eta_peak` to the last metric): what the ranking reads, so it never parses a
+/// row it formatted itself.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignMetrics {
     /// The free blade's metrics.
@@ -168,6 +176,8 @@ pub struct DesignMetrics {
     pub fixed: Metrics,
     /// [`BAND_METRIC`] [deg], in a space with a mass model.
     pub band: Option<f64>,
+    /// [`TIP_MACH_METRIC`]: the helical tip Mach number at the grid's fastest J.
+    pub tip_mach: f64,
 }
 
 impl DesignMetrics {
@@ -197,6 +207,7 @@ impl DesignMetrics {
             MetricColumn::Fixed(k) => self.fixed.values()[k],
             MetricColumn::Gain(k) => self.gains()[k],
             MetricColumn::Band => self.band.unwrap_or(f64::NAN),
+            MetricColumn::TipMach => self.tip_mach,
         }
     }
 }
@@ -212,6 +223,8 @@ pub enum MetricColumn {
     Gain(usize),
     /// [`BAND_METRIC`].
     Band,
+    /// [`TIP_MACH_METRIC`].
+    TipMach,
 }
 
 impl MetricColumn {
@@ -220,6 +233,9 @@ impl MetricColumn {
         let metric = |n: &str| METRIC_NAMES.iter().position(|m| *m == n);
         if name == BAND_METRIC {
             return Some(MetricColumn::Band);
+        }
+        if name == TIP_MACH_METRIC {
+            return Some(MetricColumn::TipMach);
         }
         (name
             .strip_prefix("fixed_")
@@ -233,6 +249,30 @@ impl MetricColumn {
                 .map(MetricColumn::Gain)
         })
     }
+}
+
+/// The `designs.csv` row (without `pareto_rank,crowding`) of a design refused before solving
+/// (`optimize`'s per-candidate geometry check): its parameters, rpm and tip Mach number, and `nan`
+/// for the pivot and every metric (the ranking counts a non-finite value as a violation).
+pub fn refused_design_row(p: &DesignParams, rpm: f64, tip_mach: f64, set: ParamSet) -> String {
+    let nan = f64::NAN;
+    let pivot = PivotGeometry {
+        straight_chord_fraction: nan,
+        static_margin: nan,
+        pivot_x_over_c: nan,
+        pivot_x_m: nan,
+        mean_chord_m: nan,
+        j_ref: nan,
+    };
+    let mut row = String::with_capacity(512);
+    push_param_fields(p, &pivot, &mut row);
+    row.push_str(",nan,nan,");
+    push_f64(&mut row, rpm);
+    row.push(',');
+    push_f64(&mut row, tip_mach);
+    let metrics = 2 * METRIC_NAMES.len() + GAIN_NAMES.len() + usize::from(set.mass);
+    row.push_str(&",nan".repeat(metrics));
+    row
 }
 
 /// Rows of one design for `points.csv`.

@@ -80,6 +80,7 @@ pub fn evaluate_designs(
                 free: metrics(pts, space.envelope_fraction),
                 fixed: fixed[twin_index[i]],
                 band: space.has_mass().then(|| band_width_max_deg(pts)),
+                tip_mach: space.tip_mach(p, ch.rpms[i]),
             };
             let row = design_row(p, pivot, ch.rpms[i], &m);
             let mut text = String::new();

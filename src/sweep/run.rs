@@ -341,6 +341,7 @@ impl ChunkContext<'_> {
                     free: metrics(pts, space.envelope_fraction),
                     fixed: cache[&p.geometry_id],
                     band: space.has_mass().then(|| band_width_max_deg(pts)),
+                    tip_mach: space.tip_mach(p, rpm),
                 };
                 let row = design_row(p, pivot, rpm, &m);
                 (text, DesignRecord::solved(row, &m, self.objectives))
