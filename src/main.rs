@@ -561,6 +561,16 @@ fn run_analyze_space(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A progress bar of `len` steps drawn with `template`, where one is wanted (not `quiet`) and can
+/// be seen (stderr is a terminal).
+fn terminal_bar(quiet: bool, len: u64, template: &str) -> Option<indicatif::ProgressBar> {
+    (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let b = indicatif::ProgressBar::new(len);
+        b.set_style(indicatif::ProgressStyle::with_template(template).expect("static template"));
+        b
+    })
+}
+
 struct Bar(Option<indicatif::ProgressBar>, bool);
 
 impl Observer for Bar {
@@ -599,16 +609,11 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     let space = load_space(&a.space)?;
     let out = (a.out.clone())
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-optimize", space.name)));
-    let bar = (!a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-        let b = indicatif::ProgressBar::new(a.evaluations as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} designs  {per_sec}  {msg}  ETA {eta}",
-            )
-            .expect("static template"),
-        );
-        b
-    });
+    let bar = terminal_bar(
+        a.quiet,
+        a.evaluations as u64,
+        "{bar:40} {pos}/{len} designs  {per_sec}  {msg}  ETA {eta}",
+    );
     let (backend, note) = freepitch::sweep::space_backend(
         &space,
         backend_choice(a.backend),
@@ -682,18 +687,11 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting worker threads")?;
-    let bar = if !a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = indicatif::ProgressBar::new(0);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} points  {per_sec}  ETA {eta}",
-            )
-            .expect("static template"),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let bar = terminal_bar(
+        a.quiet,
+        0,
+        "{bar:40} {pos}/{len} points  {per_sec}  ETA {eta}",
+    );
     let (backend, note) = pool.install(|| {
         freepitch::sweep::space_backend(
             &space,

@@ -69,7 +69,7 @@ impl DirLock {
                 continue; // released meanwhile: try again
             };
             let (pid, host) = parse_owner(&owner);
-            let here = host.is_empty() || host == this_host();
+            let here = on_this_host(&host);
             match pid {
                 Some(pid) if here && !pid_alive(pid) => remove_stale(dir, &path),
                 Some(pid) => {
@@ -104,6 +104,11 @@ fn parse_owner(owner: &str) -> (Option<u32>, String) {
     (pid, it.next().unwrap_or("").to_string())
 }
 
+/// Whether a lock's owner host is this one (a lock without a host is taken as local).
+fn on_this_host(host: &str) -> bool {
+    host.is_empty() || host == this_host()
+}
+
 /// Removes the lock at `path` if it is (still) stale: its owner died on this host without releasing
 /// it. Two runs that both found it stale would otherwise both go on: the later one removing the
 /// lock the earlier one had just created in its place. So the check and the removal are made under
@@ -115,8 +120,7 @@ fn remove_stale(dir: &Path, path: &Path) {
         return; // removed meanwhile
     };
     let (pid, host) = parse_owner(&owner);
-    let here = host.is_empty() || host == this_host();
-    if here && pid.is_some_and(|p| !pid_alive(p)) {
+    if on_this_host(&host) && pid.is_some_and(|p| !pid_alive(p)) {
         let _ = std::fs::remove_file(path);
     }
 }

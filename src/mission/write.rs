@@ -152,7 +152,8 @@ pub fn metric_cells(aircraft: &Aircraft, d: &DesignOutcome) -> Vec<String> {
             String::new()
         });
     }
-    let s = &d.static_thrust;
+    // The static numbers as the ranking reads them: one computation for both.
+    let [.., thrust, rpm, power] = ranking_values(aircraft, d);
     row.extend([
         d.points
             .iter()
@@ -161,10 +162,10 @@ pub fn metric_cells(aircraft: &Aircraft, d: &DesignOutcome) -> Vec<String> {
             .to_string(),
         opt(d.max_speed_mps),
         aircraft.max_speed.as_str().into(),
-        fmt_f64(s.point.thrust * n),
-        fmt_f64(s.point.rpm),
-        fmt_f64(s.point.power * n),
-        s.limit.as_str().into(),
+        fmt_f64(thrust),
+        fmt_f64(rpm),
+        fmt_f64(power),
+        d.static_thrust.limit.as_str().into(),
     ]);
     row
 }
