@@ -319,14 +319,12 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_bare_uiuc_file_gets_the_default_of_its_chord() {
-        // gwsdd_2.5x0.8: the largest c/R of the file's column is 0.3301 (at r/R 0.55).
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/data/validate/geom/gwsdd_2.5x0.8_geom.txt");
-        let design = crate::design::load_design(&p).unwrap();
+    /// Loads the design at `path` and checks its sections are the default section scaled for the
+    /// largest c/R `c_max` (the same section on every panel); gives that section.
+    fn assert_default_of_chord(path: &std::path::Path, c_max: f64) -> LinearAirfoil {
+        let design = crate::design::load_design(path).unwrap();
         let cal = Calibration::shipped();
-        let k = cal.drag_factor(0.3301) / cal.cd_scale;
+        let k = cal.drag_factor(c_max) / cal.cd_scale;
         let (a, d) = (design.geometry.airfoils[0], default_section());
         assert!(
             (a.cd0 - k * d.cd0).abs() < 1e-12 * d.cd0,
@@ -335,6 +333,16 @@ mod tests {
             d.cd0
         );
         assert!(design.geometry.airfoils.iter().all(|x| *x == a));
+        a
+    }
+
+    #[test]
+    fn a_bare_uiuc_file_gets_the_default_of_its_chord() {
+        // gwsdd_2.5x0.8: the largest c/R of the file's column is 0.3301 (at r/R 0.55).
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/validate/geom/gwsdd_2.5x0.8_geom.txt");
+        let a = assert_default_of_chord(&p, 0.3301);
+        let d = default_section();
         assert_eq!((a.cl0, a.cla), (d.cl0, d.cla));
     }
 
@@ -344,16 +352,7 @@ mod tests {
         // 0.1720 (at r/R 0.60).
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let p = root.join("tests/data/spaces/grcp-default-section.toml");
-        let design = crate::design::load_design(&p).unwrap();
-        let cal = Calibration::shipped();
-        let k = cal.drag_factor(0.1720) / cal.cd_scale;
-        let (a, d) = (design.geometry.airfoils[0], default_section());
-        assert!(
-            (a.cd0 - k * d.cd0).abs() < 1e-12 * d.cd0,
-            "{} {}",
-            a.cd0,
-            d.cd0
-        );
+        assert_default_of_chord(&p, 0.1720);
         // The shipped design states Drela's constants: they stay.
         let cam = crate::design::load_design(&root.join("designs/graupner-cam-10x8.toml")).unwrap();
         assert_eq!(
