@@ -172,40 +172,36 @@ fn other_bad_settings_are_refused() {
 #[test]
 fn runs_the_integrator_cannot_cross_are_refused_at_load() {
     let g = good();
-    let text = g.replace(
+    // The good file with `from` made `to` is refused naming every needle and the line of `key`.
+    let refused_at = |from: &str, to: &str, key: &str, needles: &[&str]| {
+        let text = g.replace(from, to);
+        assert_ne!(text, g, "'{from}' is in the good file");
+        let e = refused(&text);
+        assert!(needles.iter().all(|n| e.contains(n)), "{e}");
+        assert!(e.contains(&format!(":{}:", line_of(&text, key))), "{e}");
+    };
+    refused_at(
         "v_mps = [20, 20, 30, 30, 35]",
         "v_mps = [20, 20, 400, 30, 35]",
+        "v_mps",
+        &["flight Mach number", "subsonic"],
     );
-    let e = refused(&text);
-    assert!(
-        e.contains("flight Mach number") && e.contains("subsonic"),
-        "{e}"
-    );
-    assert!(e.contains(&format!(":{}:", line_of(&text, "v_mps"))), "{e}");
     // 1e11 N·m against ~1e-3 kg·m²: the speed settles in ~1e-11 s, ~1e10 steps for 0.2 s.
-    let text = g.replace("max_torque_Nm = 7.39", "max_torque_Nm = 1e11");
-    assert_ne!(text, g);
-    let e = refused(&text);
-    assert!(
-        e.contains("the shaft speed") && e.contains("solver.max_steps"),
-        "{e}"
+    refused_at(
+        "max_torque_Nm = 7.39",
+        "max_torque_Nm = 1e11",
+        "max_torque_Nm",
+        &["the shaft speed", "solver.max_steps"],
     );
-    assert!(
-        e.contains(&format!(":{}:", line_of(&text, "max_torque_Nm"))),
-        "{e}"
-    );
-    let text = g.replace("blade_Nms_per_rad = 1e-4", "blade_Nms_per_rad = 1e9");
-    let e = refused(&text);
-    assert!(
-        e.contains("the blade pitch") && e.contains("solver.max_steps"),
-        "{e}"
-    );
-    assert!(
-        e.contains(&format!(":{}:", line_of(&text, "blade_Nms_per_rad"))),
-        "{e}"
+    refused_at(
+        "blade_Nms_per_rad = 1e-4",
+        "blade_Nms_per_rad = 1e9",
+        "blade_Nms_per_rad",
+        &["the blade pitch", "solver.max_steps"],
     );
     // The shipped torque with a smaller step budget still runs: the bound is the budget's.
     let text = g.replace("[solver]\n", "[solver]\nmax_steps = 100000\n");
+    assert_ne!(text, g, "the budget is set");
     let dir = tempfile::tempdir().unwrap();
     load(dir.path(), "ok.sim.toml", &text);
 }
