@@ -37,6 +37,16 @@ fn refused(args: &[&str], out: &Path, needles: &[&str]) -> String {
     err
 }
 
+/// [`refused`] for `freepitch sweep FILE --backend cpu --quiet --out OUT`.
+fn refused_sweep(file: &str, out: &Path, needles: &[&str]) -> String {
+    let o = out.to_str().unwrap();
+    refused(
+        &["sweep", file, "--backend", "cpu", "--quiet", "--out", o],
+        out,
+        needles,
+    )
+}
+
 const PROP: &str = "Test prop\n 2 ! Nblades\n 0.5 5.8\n -0.3 1.2\n 0.028 0.05 0.05 0.5\n 70000 -0.7\n 0.0254 0.0254 1.0\n 0 0 0\n 0.75 0.66 27.5\n 1.5 0.63 15.2\n 3.0 0.19 4.2\n";
 
 fn space(dir: &Path, name: &str, extra_axes: &str, extra: &str) -> String {
@@ -54,11 +64,7 @@ fn absurd_numbers_and_sizes_are_refused_with_their_bound() {
     let out = d.join("o");
     let o = out.to_str().unwrap();
     let sweep = |file: &str, needles: &[&str]| {
-        refused(
-            &["sweep", file, "--backend", "cpu", "--quiet", "--out", o],
-            &out,
-            needles,
-        );
+        refused_sweep(file, &out, needles);
     };
     // 1e12 designs (the issue: 48 TB allocated) and an overflowing grid.
     sweep(
@@ -448,11 +454,7 @@ fn bad_continuous_axes_are_refused_by_key() {
     let out = d.join("o");
     let o = out.to_str().unwrap();
     let sweep = |file: &str, needles: &[&str]| {
-        refused(
-            &["sweep", file, "--backend", "cpu", "--quiet", "--out", o],
-            &out,
-            needles,
-        );
+        refused_sweep(file, &out, needles);
     };
     let lhs = "[sampling]\nmode = \"lhs\"\nn = 4\n";
     let cases: [(&str, &str, &str, &[&str]); 6] = [
