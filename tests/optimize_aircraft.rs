@@ -11,6 +11,8 @@ use std::path::Path;
 const SPACE: &str = "designs/serrano-dep-uav.optimize.space.toml";
 const AIRCRAFT: &str = "designs/serrano-dep-uav.aircraft.toml";
 /// The mission's metric columns (mission_designs.csv, from mission_feasible to static_limit).
+/// Written out, not `freepitch::mission::write::metric_header`: both outputs take their header from
+/// that function, so comparing by its names could not catch a column it drops or renames.
 const MISSION_COLUMNS: [&str; 16] = [
     "mission_feasible",
     "mission_energy_J",
