@@ -5,7 +5,7 @@
 //! shipped shape space runs on every path (grid, Latin hypercube, analyze, shards and merge).
 
 mod cli_common;
-use cli_common::{ok, run, ROOT};
+use cli_common::{ok, run, sweep, ROOT};
 use freepitch::design::params::{Param, ParamValues, PARAMS};
 use freepitch::design::shape::{basis, chord_factor, twist_offset_deg, STATIONS};
 use freepitch::design::{load_design, Design};
@@ -97,6 +97,11 @@ fn identity_values_give_the_base_blade_bit_for_bit() {
     }
 }
 
+/// A station the bump does not reach keeps its value to the bit.
+fn same_bits(shaped: f64, base: f64, xi: f64) {
+    assert_eq!(shaped.to_bits(), base.to_bits(), "r/R {xi}");
+}
+
 #[test]
 fn a_bump_moves_the_blade_only_within_its_support() {
     let base = graupner();
@@ -111,11 +116,7 @@ fn a_bump_moves_the_blade_only_within_its_support() {
     for (i, &xi) in x.iter().enumerate() {
         let ratio = d.geometry.chord[i] / g0.chord[i];
         if xi < 0.25 + 1e-9 || near(xi, 1.0) {
-            assert_eq!(
-                d.geometry.chord[i].to_bits(),
-                g0.chord[i].to_bits(),
-                "r/R {xi}"
-            );
+            same_bits(d.geometry.chord[i], g0.chord[i], xi);
         } else if near(xi, 0.5) {
             assert!((ratio - 1.2).abs() < 1e-12, "{ratio}");
         } else if xi < 0.75 - 1e-9 {
@@ -130,11 +131,7 @@ fn a_bump_moves_the_blade_only_within_its_support() {
     for (i, &xi) in x.iter().enumerate() {
         let dbeta = (d.geometry.beta[i] - g0.beta[i]).to_degrees();
         if xi < 0.25 + 1e-9 || near(xi, 1.0) {
-            assert_eq!(
-                d.geometry.beta[i].to_bits(),
-                g0.beta[i].to_bits(),
-                "r/R {xi}"
-            );
+            same_bits(d.geometry.beta[i], g0.beta[i], xi);
         } else if near(xi, 0.75) {
             assert!((dbeta - 2.0).abs() < 1e-9, "{dbeta}");
         } else if xi < 0.5 + 1e-9 {
@@ -288,20 +285,6 @@ fn rows(path: &Path) -> (Vec<String>, Rows) {
         })
         .collect();
     (header, rows)
-}
-
-fn sweep(space: &str, out: &Path, extra: &[&str]) {
-    let mut args = vec![
-        "sweep",
-        space,
-        "--backend",
-        "cpu",
-        "-q",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    ok(&args);
 }
 
 #[test]

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 mod cli_common;
-use cli_common::{kill_after_first_record, ok, run, ROOT};
+use cli_common::{kill_after_first_record, ok, run, sweep, ROOT};
 const OUTPUTS: [&str; 4] = [
     "points.csv",
     "fixed_points.csv",
@@ -15,20 +15,6 @@ const OUTPUTS: [&str; 4] = [
 
 fn space(name: &str) -> String {
     format!("{ROOT}/tests/data/spaces/{name}.space.toml")
-}
-
-fn sweep(space: &str, out: &Path, extra: &[&str]) {
-    let mut args = vec![
-        "sweep",
-        space,
-        "--backend",
-        "cpu",
-        "-q",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    ok(&args);
 }
 
 fn same_outputs(a: &Path, b: &Path) {

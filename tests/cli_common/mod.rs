@@ -38,6 +38,21 @@ pub fn ok(args: &[&str]) {
     ok_in(Path::new(ROOT), args)
 }
 
+/// Runs `freepitch sweep SPACE --backend cpu -q --out OUT EXTRA...` and asserts it succeeded.
+pub fn sweep(space: &str, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "sweep",
+        space,
+        "--backend",
+        "cpu",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args);
+}
+
 /// Runs the binary with `args` under the sweep's pause hook (`FREEPITCH_PAUSE_FILE`, see
 /// src/sweep/resume.rs) and kills it (SIGKILL: no chance to clean up) where it waits after its first
 /// progress record `progress`: the run has recorded a chunk and renamed no finished file into
