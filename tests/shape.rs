@@ -61,8 +61,9 @@ fn the_curve_passes_through_the_control_values_at_the_stations() {
     // Held at the first station's value over the hub.
     assert_eq!(chord_factor(&m, 0.15), chord_factor(&m, 0.25));
     assert_eq!(twist_offset_deg(&t, 0.1), twist_offset_deg(&t, 0.25));
-    // Smooth: the slope is continuous across every station (Hermite cubics, C1), to 1e-6 on a
-    // one-sided difference of step 1e-7 (truncation ~ |y''|·h ~ 1e-6).
+    // Smooth: the slope is continuous across every station (Hermite cubics, C1), to 1e-4 relative
+    // on one-sided differences of step 1e-7 (measured at most 2.2e-5, at r/R 0.25: truncation and
+    // rounding of the difference quotient; a kink in the slope would be O(1)).
     let h = 1e-7;
     for &x in &STATIONS[..3] {
         let left = (twist_offset_deg(&t, x) - twist_offset_deg(&t, x - h)) / h;
