@@ -24,8 +24,8 @@ use crate::mission::{fly_each, Aircraft, Candidate};
 use crate::output::{fmt_f64, write_atomic, AtomicFile};
 use crate::sweep::space::{sha256_hex, DesignParams, Space};
 use crate::sweep::{
-    designs_header, evaluate_designs, points_header, quantize, refused_design_row, DesignMetrics,
-    DesignRecord, MetricColumn,
+    designs_header, evaluate_designs, points_header, quantize, refused_design_row, run_header,
+    DesignMetrics, DesignRecord, MetricColumn,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -810,9 +810,6 @@ fn provenance(
     files: serde_json::Value,
 ) -> serde_json::Value {
     let space = search.space;
-    let objectives: Vec<String> = (space.objectives.iter())
-        .map(|o| format!("{}:{}", if o.maximise { "max" } else { "min" }, o.column))
-        .collect();
     let variables: Vec<serde_json::Value> = (search.axis_of.iter().zip(&search.variables))
         .map(|(&k, v)| {
             let key = space.axes[k].param.spec().key;
@@ -827,22 +824,13 @@ fn provenance(
         })
         .collect();
     let s = Settings::default();
-    let mut run = serde_json::json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "space_file": space.source.display().to_string(),
-        "space_sha256": space.space_sha256,
-        "inputs_sha256": space.inputs_sha256,
-        "backend": backend.describe(),
-        "backend_fallback": fallback,
-        "gpu": backend.provenance(),
-        "threads": rayon::current_num_threads(),
+    let rest = serde_json::json!({
         "algorithm": "NSGA-II (Deb et al. 2002), feasibility-first constraints",
         "population": opts.population,
         "seed": opts.seed,
         "crossover": {"sbx_eta": s.crossover_eta, "probability": s.crossover_probability},
         "mutation": {"polynomial_eta": s.mutation_eta, "probability_per_variable": format!("1/{}", search.variables.len())},
         "variables": variables,
-        "objectives": objectives,
         "constraints": space.constraints.iter().map(|c| c.text()).collect::<Vec<_>>(),
         "hypervolume_reference": space.reference,
         "evaluations": summary.evaluations,
@@ -860,6 +848,9 @@ fn provenance(
         "designs_per_second": summary.evaluations as f64 / summary.wall_s,
         "files": files,
     });
+    let mut run = run_header(space, backend, fallback);
+    run.extend(rest.as_object().expect("an object").clone());
+    let mut run = serde_json::Value::Object(run);
     // Only with --aircraft, so a run without it keeps its bytes.
     if let Some(a) = search.aircraft {
         run["aircraft"] = serde_json::json!({

@@ -218,24 +218,12 @@ fn provenance(
     files: serde_json::Value,
 ) -> serde_json::Value {
     let (space, opts) = (plan.space, plan.opts);
-    let objectives: Vec<String> = (space.objectives.iter())
-        .map(|o| format!("{}:{}", if o.maximise { "max" } else { "min" }, o.column))
-        .collect();
-    serde_json::json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "space_file": space.source.display().to_string(),
-        "space_sha256": space.space_sha256,
-        "inputs_sha256": space.inputs_sha256,
-        "backend": backend.describe(),
-        "backend_fallback": fallback,
+    let rest = serde_json::json!({
         "chunk_designs": plan.chunk,
-        "gpu": backend.provenance(),
-        "threads": rayon::current_num_threads(),
         "simd_kernel": opts.cpu.simd.name(),
         "designs_total": space.len(),
         "shard": opts.shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
         "design_range": [plan.range.0, plan.range.1],
-        "objectives": objectives,
         "rank_resolution": space.rank_resolution,
         "distributions": opts.distributions,
         "designs": summary.designs,
@@ -245,7 +233,36 @@ fn provenance(
         "wall_s": summary.wall_s,
         "points_per_second": summary.points as f64 / summary.wall_s,
         "files": files,
-    })
+    });
+    let mut run = run_header(space, backend, fallback);
+    run.extend(rest.as_object().expect("an object").clone());
+    serde_json::Value::Object(run)
+}
+
+/// The `run.json` fields a sweep and an optimize run share: inputs, backend and objectives
+/// (serde_json's map keeps its keys sorted, so where they are merged does not change the bytes).
+pub(crate) fn run_header(
+    space: &Space,
+    backend: &dyn Backend,
+    fallback: Option<&str>,
+) -> serde_json::Map<String, serde_json::Value> {
+    let objectives: Vec<String> = (space.objectives.iter())
+        .map(|o| format!("{}:{}", if o.maximise { "max" } else { "min" }, o.column))
+        .collect();
+    let serde_json::Value::Object(m) = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "space_file": space.source.display().to_string(),
+        "space_sha256": space.space_sha256,
+        "inputs_sha256": space.inputs_sha256,
+        "backend": backend.describe(),
+        "backend_fallback": fallback,
+        "gpu": backend.provenance(),
+        "threads": rayon::current_num_threads(),
+        "objectives": objectives,
+    }) else {
+        unreachable!("a json object")
+    };
+    m
 }
 
 /// Solves a chunk on `active`, or on the CPU path `cpu` when `active` fails (a device lost or out
