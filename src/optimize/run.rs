@@ -125,8 +125,8 @@ struct Search<'a> {
     /// The objective columns and the constraint columns, as values of a design...
     objective_cols: Vec<Column>,
     constraint_cols: Vec<Column>,
-    /// ...and as fields of a row read back from the state file (objectives maximised?).
-    objective_idx: Vec<(usize, bool)>,
+    /// ...and as fields of a row read back from the state file.
+    objective_idx: Vec<usize>,
     constraint_idx: Vec<usize>,
     /// Reference point, maximised sense.
     reference: Vec<f64>,
@@ -168,9 +168,7 @@ impl<'a> Search<'a> {
                 .position(|h| h == c)
                 .expect("a checked column")
         };
-        let objective_idx = (space.objectives.iter())
-            .map(|o| (col(&o.column), o.maximise))
-            .collect();
+        let objective_idx = (space.objectives.iter()).map(|o| col(&o.column)).collect();
         let constraint_idx = space.constraints.iter().map(|c| col(&c.column)).collect();
         let objective_cols = (space.objectives.iter()).map(|o| Column::named(&o.column));
         let constraint_cols = (space.constraints.iter()).map(|c| Column::named(&c.column));
@@ -237,7 +235,7 @@ impl<'a> Search<'a> {
             .split(',')
             .map(|s| s.parse().unwrap_or(f64::NAN))
             .collect();
-        let objectives = self.objective_idx.iter().map(|&(i, _)| f[i]).collect();
+        let objectives = self.objective_idx.iter().map(|&i| f[i]).collect();
         let constraints = self.constraint_idx.iter().map(|&i| f[i]).collect();
         self.evaluation(objectives, constraints)
     }
