@@ -750,18 +750,24 @@ fn solve_trim(d: Design, v: f32, start: f32, goal: f32) -> PointOut {
     return out;
 }
 
+// A point the trim history forgets: not converged off the stops (solve_points_with).
+fn clears_history(d: Design, r: PointOut) -> bool {
+    return r.status == STATUS_NOT_CONVERGED && r.dbeta > d.stop_min && r.dbeta < d.stop_max;
+}
+
 // The trim start of a design's point q from its points q − 1, q − 2 (solved by the previous
-// dispatches): the last δβ, extrapolated along V when both trimmed — mirrors the history of
-// solve_speeds (cleared by a point that did not converge, restarted by one on a stop).
+// dispatches): the last δβ, extrapolated along V when the last trimmed — mirrors the history of
+// solve_points_with (cleared by a point that did not converge off the stops, restarted by one on
+// a stop).
 fn trim_start(d: Design, q: u32, v: f32) -> f32 {
     if (q == 0u) { return 0.0; }
     let r1 = results[d.point_offset + q - 1u];
-    if (r1.status == STATUS_NOT_CONVERGED) { return 0.0; }
+    if (clears_history(d, r1)) { return 0.0; }
     if (r1.status != STATUS_OK || q < 2u) { return r1.dbeta; }
     let r2 = results[d.point_offset + q - 2u];
     let v1 = points[d.point_offset + q - 1u].v;
     let v0 = points[d.point_offset + q - 2u].v;
-    if (r2.status == STATUS_NOT_CONVERGED || v1 == v0) { return r1.dbeta; }
+    if (clears_history(d, r2) || v1 == v0) { return r1.dbeta; }
     let start = r1.dbeta + (r1.dbeta - r2.dbeta) * (v - v1) / (v1 - v0);
     if (!(abs(start) < 1e30)) { return 0.0; }
     return start;

@@ -223,7 +223,7 @@ pub fn solve_speeds<A: SectionModel>(
 }
 
 /// Solves `blade` at each point in order. A free blade starts from the previous points' δβ (0 for
-/// the first, or after a failed point), so the trim follows one branch.
+/// the first, or after a failed point off the stops), so the trim follows one branch.
 pub fn solve_points<A: SectionModel>(
     blade: &Blade<A>,
     fluid: &Fluid,
@@ -250,8 +250,12 @@ pub fn solve_points_with<A: SectionModel>(
     mut cache: PsiCache,
 ) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(points.len());
-    // Trim start: the previous point's δβ, extrapolated along V from the two before it when both
-    // trimmed freely (a first-order predictor saves about one blade evaluation per point).
+    // Trim start: the previous point's δβ, extrapolated along V from the two before it when the
+    // last trimmed freely (a first-order predictor saves about one blade evaluation per point). A
+    // not_converged point clears it (its moment mixes sections' closest approaches, so a start
+    // there can reach another crossing of M than the one from δβ = 0), unless it rests on a stop:
+    // the next trim starts there as after a stop_min/stop_max point, not 5°-walking down again
+    // through rootless sections (the massed space's low-J points on the −30° stop, issue 15).
     let mut history: Vec<(f64, f64)> = Vec::new();
     for &at in points {
         let v = at.v;
@@ -270,9 +274,10 @@ pub fn solve_points_with<A: SectionModel>(
                 if blade.mass.as_ref().is_some_and(|m| m.friction.is_some()) {
                     band = Some(dead_band(blade, &c, s.dbeta, &settings, &mut cache));
                 }
+                let on_stop = s.dbeta <= stop_min || s.dbeta >= stop_max;
                 match s.status {
                     PointStatus::Ok => history.push((v, s.dbeta)),
-                    PointStatus::NotConverged => history.clear(),
+                    PointStatus::NotConverged if !on_stop => history.clear(),
                     _ => history = vec![(v, s.dbeta)],
                 }
                 s
