@@ -16,7 +16,13 @@ const RPM: f64 = 5000.0;
 /// The shipped CAM 10x8 (with a pivot, so the moment and its derivative are nonzero) on `panels`
 /// panels, and its condition at each J of `js`.
 fn cam_blade(panels: usize, js: &[f64]) -> (Blade<Airfoil>, Vec<Condition>) {
-    let mut design = load_design(&Path::new(ROOT).join("designs/graupner-cam-10x8.toml")).unwrap();
+    blade_of("designs/graupner-cam-10x8.toml", panels, js)
+}
+
+/// The design at `path` (from the repository root) on `panels` panels, and its condition at each J
+/// of `js`.
+fn blade_of(path: &str, panels: usize, js: &[f64]) -> (Blade<Airfoil>, Vec<Condition>) {
+    let mut design = load_design(&Path::new(ROOT).join(path)).unwrap();
     design.panels = panels;
     let blade = design.prepare().blade;
     let (_, nd) = rotor_speeds(RPM, blade.tip_radius);
@@ -54,10 +60,41 @@ fn differences(one: &Loads, batch: &Loads, scale_t: f64) -> [f64; 6] {
 /// somewhere in the last bits: identical bits everywhere would mean the batched path never ran.
 #[test]
 fn eight_lane_solve_equals_one_section_solve() {
+    let panels = [2, 7, 8, 9, 12, 20, 25, 31];
+    let (unconverged, worst) = lanes_against_one_section("designs/graupner-cam-10x8.toml", &panels);
+    // Measured: worst 4.1e-13 (x86-64, glibc 2.36).
+    assert!(worst < 2e-12, "worst relative difference {worst:e}");
+    assert!(unconverged > 0, "the no-root fallback was not exercised");
+    assert!(
+        worst > 0.0,
+        "no evaluation differed in any bit: the batched path did not run"
+    );
+}
+
+/// The same on the default section model (Reynolds-dependent constants: the lanes' ln and exp of
+/// Re against libm's, and the drag reusing the lift's Reynolds terms in the lanes only): the CAM
+/// 10x8 geometry without airfoil data, a full group plus a lone panel (9) and the shipped 25 panels.
+#[test]
+fn eight_lane_solve_equals_one_section_solve_on_the_default_section() {
+    let path = "tests/data/spaces/grcp-default-section.toml";
+    let (_, worst) = lanes_against_one_section(path, &[9, 25]);
+    // Measured: worst 2.1e-13 (x86-64, glibc 2.36), 90 unconverged sections.
+    assert!(worst < 2e-12, "worst relative difference {worst:e}");
+    assert!(
+        worst > 0.0,
+        "no evaluation differed in any bit: the batched path did not run"
+    );
+}
+
+/// Blade loads of the design at `path` on each panel count, eight sections at a time against one
+/// at a time, at J 0.05–2 and δβ from −20° to +30°, with and without derivatives: the same counts
+/// of unconverged and reversed sections everywhere; returns the unconverged count and the worst
+/// relative difference ([`differences`]).
+fn lanes_against_one_section(path: &str, panel_counts: &[usize]) -> (u32, f64) {
     let (mut compared, mut unconverged, mut worst) = (0, 0, 0.0f64);
     let js: Vec<f64> = (1..=40).map(|k| 0.05 * k as f64).collect();
-    for panels in [2, 7, 8, 9, 12, 20, 25, 31] {
-        let (blade, conditions) = cam_blade(panels, &js);
+    for &panels in panel_counts {
+        let (blade, conditions) = blade_of(path, panels, &js);
         for (j, c) in js.iter().zip(&conditions) {
             let scale_t = thrust_scale(&blade, c);
             for dbeta_deg in [-20.0, -10.0, -3.0, 0.0, 4.0, 12.0, 30.0] {
@@ -70,14 +107,13 @@ fn eight_lane_solve_equals_one_section_solve() {
                     let mut lanes = PsiCache::strictly_cold();
                     let batch = blade.loads(c, dbeta, Some(&mut lanes), with_derivative, None);
                     let at = format!(
-                        "{panels} panels, J {j:.2}, dbeta {dbeta_deg} deg, derivative {with_derivative}"
+                        "{path}: {panels} panels, J {j:.2}, dbeta {dbeta_deg} deg, derivative {with_derivative}"
                     );
                     assert_eq!(one.unconverged_sections, batch.unconverged_sections, "{at}");
                     assert_eq!(one.reversed_sections, batch.reversed_sections, "{at}");
                     unconverged += one.unconverged_sections;
                     let d = differences(&one, &batch, scale_t);
                     let m = d.iter().cloned().fold(0.0, f64::max);
-                    // Measured: worst 4.1e-13 (x86-64, glibc 2.36).
                     assert!(m < 2e-12, "{at}: relative differences {d:?}");
                     worst = worst.max(m);
                     compared += 1;
@@ -85,12 +121,8 @@ fn eight_lane_solve_equals_one_section_solve() {
             }
         }
     }
-    println!("{compared} blade evaluations, {unconverged} unconverged sections, worst {worst:.1e}");
-    assert!(unconverged > 0, "the no-root fallback was not exercised");
-    assert!(
-        worst > 0.0,
-        "no evaluation differed in any bit: the batched path did not run"
-    );
+    println!("{path}: {compared} blade evaluations, {unconverged} unconverged sections, worst {worst:.1e}");
+    (unconverged, worst)
 }
 
 /// Anchored starts in the batched path: a trim-like sequence of evaluations at one J, δβ moving in

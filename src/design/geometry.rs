@@ -215,13 +215,7 @@ impl Geometry {
             }
             airfoils.push(Airfoil::Linear(af));
         }
-        Blade {
-            panels,
-            airfoils,
-            blades: self.blades,
-            tip_radius: self.tip_radius,
-            mass: None,
-        }
+        Blade::new(panels, airfoils, self.blades, self.tip_radius)
     }
 }
 

@@ -39,6 +39,26 @@ pub trait SectionLift<T: Real> {
     fn lift(&self, alpha: T, re: T, mach: T) -> (T, T::Mask);
     /// Drag and moment coefficients (see [`SectionModel::drag_moment`]).
     fn drag_moment(&self, alpha: T, cl: T, stalled: T::Mask, re: T, mach: T) -> (T, T);
+    /// [`SectionLift::lift`], and what of Re the drag can reuse ([`SectionLift::drag_moment_kept`]):
+    /// a Reynolds variation's x and s (nothing for other models).
+    #[inline(always)]
+    fn lift_keeping(&self, alpha: T, re: T, mach: T) -> (T, T::Mask, [T; 2]) {
+        let (cl, stalled) = self.lift(alpha, re, mach);
+        (cl, stalled, [T::cst(0.0); 2])
+    }
+    /// [`SectionLift::drag_moment`] with what [`SectionLift::lift_keeping`] kept at the same Re.
+    #[inline(always)]
+    fn drag_moment_kept(
+        &self,
+        alpha: T,
+        cl: T,
+        stalled: T::Mask,
+        re: T,
+        mach: T,
+        _kept: &[T; 2],
+    ) -> (T, T) {
+        self.drag_moment(alpha, cl, stalled, re, mach)
+    }
     /// Distance to the nearest lift jump (see [`SectionModel::switch_distance`]).
     fn switch_distance(&self, alpha: T::Base, mach: T::Base) -> T::Base;
     /// Zero-lift angle of attack [rad] (see [`SectionModel::alpha_zero_lift`]).
@@ -236,6 +256,35 @@ impl LinearAirfoil {
         }
     }
 
+    /// The lift's Reynolds-dependent constants at each Re of `re`, `None` without a Reynolds
+    /// variation: a caller that evaluates the lift at the same Re many times (a ψ scan's samples,
+    /// across a trim's δβ) keeps them and calls [`LinearAirfoil::lift_with`].
+    pub fn lift_consts(&self, re: impl Iterator<Item = f64>) -> Option<Vec<LiftConsts>> {
+        let c = LinearConsts::of(self);
+        let v = c.re.as_ref()?;
+        Some(
+            re.map(|re| LiftConsts(c.lift_consts_at_re(v, re)))
+                .collect(),
+        )
+    }
+
+    /// [`SectionModel::lift`] at the Re that gave `k`: the same bits.
+    pub fn lift_with(k: &LiftConsts, alpha: f64, mach: f64) -> (f64, bool) {
+        LinearConsts::lift_from(k.0, alpha, mach)
+    }
+
+    /// The bits of everything [`LinearAirfoil::lift_consts`] depends on besides Re.
+    pub fn lift_key(&self) -> Option<[u64; 17]> {
+        let v = self.re_variation.as_ref()?;
+        let head = [self.reref, v.x_min, v.x_max, v.x_mid, v.x_width];
+        let coef = [v.cl0, v.cla, v.clmin, v.clmax];
+        let mut key = [0; 17];
+        for (k, x) in key.iter_mut().zip(head.iter().chain(coef.iter().flatten())) {
+            *k = x.to_bits();
+        }
+        Some(key)
+    }
+
     fn check_order(&self) -> Result<(), String> {
         if self.clmin >= self.clmax {
             return Err(format!(
@@ -270,6 +319,11 @@ pub struct LinearConsts<B> {
     cm0: B,
     re: Option<ReConsts<B>>,
 }
+
+/// The lift's constants of a section with a Reynolds variation at one Re (cl0, cla, clmin, clmax),
+/// from [`LinearAirfoil::lift_consts`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LiftConsts([f64; 4]);
 
 /// [`ReVariation`] in the value type of a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -446,10 +500,43 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, B::Mask) {
+        Self::lift_from(self.lift_consts_at_re(v, re), alpha, mach)
+    }
+
+    /// The lift's constants [cl0, cla, clmin, clmax] at Reynolds number `re`.
+    #[inline(always)]
+    fn lift_consts_at_re<T: Real<Base = B, Mask = B::Mask>>(
+        &self,
+        v: &ReConsts<B>,
+        re: T,
+    ) -> [T; 4] {
         let (x, s) = v.terms(re.scale_by(self.inv_reref));
-        let cl0 = v.constant(CL0, x, s);
-        let cla = v.constant(CLA, x, s);
-        let (clmin, clmax) = (v.constant(CLMIN, x, s), v.constant(CLMAX, x, s));
+        Self::lift_consts_at_terms(v, x, s)
+    }
+
+    /// The lift's constants at the Reynolds variation's (x, s).
+    #[inline(always)]
+    fn lift_consts_at_terms<T: Real<Base = B, Mask = B::Mask>>(
+        v: &ReConsts<B>,
+        x: T,
+        s: T,
+    ) -> [T; 4] {
+        // No closure (`map`): inside the AVX2 build it would be compiled without AVX2.
+        [
+            v.constant(CL0, x, s),
+            v.constant(CLA, x, s),
+            v.constant(CLMIN, x, s),
+            v.constant(CLMAX, x, s),
+        ]
+    }
+
+    /// The lift at the constants [`LinearConsts::lift_consts_at_re`] gives.
+    #[inline(always)]
+    fn lift_from<T: Real<Base = B, Mask = B::Mask>>(
+        [cl0, cla, clmin, clmax]: [T; 4],
+        alpha: T,
+        mach: T,
+    ) -> (T, B::Mask) {
         let pg = (T::cst(1.0) - mach * mach).sqrt();
         let cl = (cl0 + alpha * cla) / pg;
         let zero = B::cst(0.0);
@@ -474,8 +561,24 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, T) {
+        let (x, s) = v.terms(re.scale_by(self.inv_reref));
+        self.drag_moment_at_terms(v, [x, s], alpha, cl, stalled, re, mach)
+    }
+
+    /// [`LinearConsts::drag_moment_at_re`] at the Reynolds variation's (x, s) of `re`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn drag_moment_at_terms<T: Real<Base = B, Mask = B::Mask>>(
+        &self,
+        v: &ReConsts<B>,
+        [x, s]: [T; 2],
+        alpha: T,
+        cl: T,
+        stalled: B::Mask,
+        re: T,
+        mach: T,
+    ) -> (T, T) {
         let re_ratio = re.scale_by(self.inv_reref);
-        let (x, s) = v.terms(re_ratio);
         let clcd0 = v.constant(CLCD0, x, s);
         let dcl = cl - clcd0;
         let upper = dcl.value().gt(B::cst(0.0));
@@ -548,6 +651,31 @@ impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for Linea
     #[inline(always)]
     fn drag_moment(&self, alpha: T, cl: T, stalled: M8<K>, re: T, mach: T) -> (T, T) {
         LinearConsts::drag_moment(self, alpha, cl, stalled, re, mach)
+    }
+    #[inline(always)]
+    fn lift_keeping(&self, alpha: T, re: T, mach: T) -> (T, M8<K>, [T; 2]) {
+        let Some(v) = &self.re else {
+            let (cl, stalled) = LinearConsts::lift(self, alpha, re, mach);
+            return (cl, stalled, [T::cst(0.0); 2]);
+        };
+        let (x, s) = v.terms(re.scale_by(self.inv_reref));
+        let (cl, stalled) = Self::lift_from(Self::lift_consts_at_terms(v, x, s), alpha, mach);
+        (cl, stalled, [x, s])
+    }
+    #[inline(always)]
+    fn drag_moment_kept(
+        &self,
+        alpha: T,
+        cl: T,
+        stalled: M8<K>,
+        re: T,
+        mach: T,
+        kept: &[T; 2],
+    ) -> (T, T) {
+        match &self.re {
+            Some(v) => self.drag_moment_at_terms(v, *kept, alpha, cl, stalled, re, mach),
+            None => LinearConsts::drag_moment(self, alpha, cl, stalled, re, mach),
+        }
     }
     #[inline(always)]
     fn switch_distance(&self, alpha: F64x8<K>, mach: F64x8<K>) -> F64x8<K> {

@@ -1,7 +1,7 @@
 //! A discretised blade and its integrated loads (PHYSICS.md §3–4): thrust, torque, and the pitching
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
-use super::airfoil::{LinearAirfoil, LinearConsts, SectionModel};
+use super::airfoil::{LinearConsts, SectionModel};
 use super::lanes::{F64x8, Kernel, Portable, SimdKernel, LANES, M8};
 use super::mass::{ctm_per_span, BladeMass, InertialMoments};
 use super::real::Mask;
@@ -9,6 +9,7 @@ use super::section::{
     bracket_section, newton_lanes, newton_section, qprop_psi_start, section_state, solve_section,
     Condition, Panel, PsiStart, ScanMemo, SectionSolution,
 };
+use std::sync::OnceLock;
 
 /// A blade on its integration panels, with the section model of each panel.
 #[derive(Clone, Debug)]
@@ -23,6 +24,53 @@ pub struct Blade<A> {
     pub tip_radius: f64,
     /// The blade's mass model (PHYSICS.md §4b); `None` is the aerodynamic-only model.
     pub mass: Option<std::sync::Arc<BladeMass>>,
+    /// The batched solve's constants of each group of eight panels (linear sections only), gathered
+    /// at the first batched evaluation: a trim evaluates one blade many times, and gathering (or
+    /// checking a kept copy against the sections, as a cache keyed by them did) took 4 % of a
+    /// default-section sweep. The sections must not change after that (nothing changes them; debug
+    /// builds check it).
+    lane_groups: OnceLock<Vec<LinearConsts<F64x8>>>,
+}
+
+impl<A> Blade<A> {
+    /// A blade of `panels` with the section model `airfoils` of each, no mass model.
+    pub fn new(panels: Vec<Panel>, airfoils: Vec<A>, blades: u32, tip_radius: f64) -> Self {
+        Blade {
+            panels,
+            airfoils,
+            blades,
+            tip_radius,
+            mass: None,
+            lane_groups: OnceLock::new(),
+        }
+    }
+}
+
+/// Panels of an `n`-panel blade that go through the batched solve: all but a lone leftover (one
+/// section on its own is cheaper than a group padded to eight lanes).
+fn batched_count(n: usize) -> usize {
+    if n % LANES == 1 {
+        n - 1
+    } else {
+        n
+    }
+}
+
+/// The constants of each group of eight of the first `count` sections (the last group padded with
+/// its last section).
+fn gather_groups<A: SectionModel>(airfoils: &[A], count: usize) -> Vec<LinearConsts<F64x8>> {
+    let linear = |i: usize| {
+        airfoils[i]
+            .linear()
+            .expect("the batched solve takes linear sections only")
+    };
+    (0..count)
+        .step_by(LANES)
+        .map(|i0| {
+            let used = (count - i0).min(LANES);
+            LinearConsts::gather(std::array::from_fn(|l| linear(i0 + l.min(used - 1))))
+        })
+        .collect()
 }
 
 /// Integrated loads of the rotor at one condition and blade rotation.
@@ -104,50 +152,6 @@ pub struct PsiCache {
     mode: CacheMode,
     /// The kernel of the batched (eight-lane) solve.
     kernel: SimdKernel,
-    /// The batched solve's section constants, gathered once per blade.
-    lanes: LaneSections,
-}
-
-/// The eight-lane constants of a blade's linear sections, kept while the blade's sections stay the
-/// same: a trim evaluates one blade many times, and gathering a Reynolds variation's 28 values per
-/// lane at every evaluation took about 8 % of a default-section sweep. Keyed by a copy of the
-/// sections, so a cache used on another blade gathers again.
-#[derive(Clone, Debug, Default)]
-struct LaneSections {
-    /// The sections the groups were gathered from, panel by panel.
-    sections: Vec<LinearAirfoil>,
-    /// The constants of each group of eight panels (the last padded with its last panel).
-    groups: Vec<LinearConsts<F64x8>>,
-}
-
-impl LaneSections {
-    /// The groups of `airfoils` (linear sections only), gathered unless kept from the last call.
-    fn refresh<A: SectionModel>(&mut self, airfoils: &[A]) {
-        let same = self.sections.len() == airfoils.len()
-            && self
-                .sections
-                .iter()
-                .zip(airfoils)
-                .all(|(k, a)| a.linear() == Some(k));
-        if same {
-            return;
-        }
-        self.sections = airfoils
-            .iter()
-            .map(|a| {
-                *a.linear()
-                    .expect("the batched solve takes linear sections only")
-            })
-            .collect();
-        let (n, s) = (self.sections.len(), &self.sections);
-        self.groups = (0..n)
-            .step_by(LANES)
-            .map(|i0| {
-                let used = (n - i0).min(LANES);
-                LinearConsts::gather(std::array::from_fn(|l| &s[i0 + l.min(used - 1)]))
-            })
-            .collect();
-    }
 }
 
 /// How a [`PsiCache`] starts each evaluation's sections.
@@ -301,7 +305,6 @@ impl PsiCache {
             scans: Vec::new(),
             mode: CacheMode::Cold,
             kernel: SimdKernel::Auto,
-            lanes: LaneSections::default(),
         }
     }
     /// A cold cache that never starts from an anchor: every section solved from QPROP's ψ₀ at every
@@ -312,7 +315,6 @@ impl PsiCache {
             scans: Vec::new(),
             mode: CacheMode::StrictlyCold,
             kernel: SimdKernel::Auto,
-            lanes: LaneSections::default(),
         }
     }
     /// The same cache with its batched solve on `kernel` (default: [`SimdKernel::Auto`]).
@@ -373,12 +375,15 @@ impl<A: SectionModel> Blade<A> {
         add: &mut impl FnMut(usize, SectionSolution),
     ) {
         let n = count;
-        cache.lanes.refresh(&self.airfoils[..n]);
+        let groups = self
+            .lane_groups
+            .get_or_init(|| gather_groups(&self.airfoils, n));
+        debug_assert!(*groups == gather_groups(&self.airfoils, n));
         for i0 in (0..n).step_by(LANES) {
             let used = (n - i0).min(LANES);
             let idx: [usize; LANES] = std::array::from_fn(|l| i0 + l.min(used - 1));
             let panels = Panel::<F64x8<K>>::gather(std::array::from_fn(|l| &self.panels[idx[l]]));
-            let linear = cache.lanes.groups[i0 / LANES].on_kernel::<K>();
+            let linear = groups[i0 / LANES].on_kernel::<K>();
             let mut found: [Option<SectionSolution>; LANES] = [None; LANES];
             let mut out = [None; LANES];
             let mut anchored = M8::<K>::splat(false);
@@ -526,7 +531,7 @@ impl<A: SectionModel> Blade<A> {
         // and so does a lone leftover panel (cheaper than a group padded to eight lanes).
         let mut first_single = 0;
         if cache.mode != CacheMode::Warm && self.airfoils.iter().all(|a| a.linear().is_some()) {
-            let count = if n % LANES == 1 { n - 1 } else { n };
+            let count = batched_count(n);
             if with_derivative {
                 self.solve_lanes_on_best_kernel::<2>(c, dbeta, cache, count, &mut add);
             } else {

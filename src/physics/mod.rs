@@ -12,7 +12,7 @@ pub mod section;
 pub mod sensitivity;
 pub mod trim;
 
-pub use airfoil::{Airfoil, LinearAirfoil, ReVariation, SectionModel, TableSection};
+pub use airfoil::{Airfoil, LiftConsts, LinearAirfoil, ReVariation, SectionModel, TableSection};
 pub use blade::{Blade, Loads, PsiCache, SectionRecord};
 pub use mass::{BladeMass, Counterweight, InertialMoments, PanelMass, PivotFriction};
 pub use pivot::{PivotGeometry, PivotSpec};

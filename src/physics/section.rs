@@ -1,7 +1,7 @@
 //! The blade-element/vortex section solve of QPROP 1.22 (PHYSICS.md §1) and the per-span loads and
 //! pitching moment of one section (§3, §4). Pure functions of plain data; no I/O.
 
-use super::airfoil::{SectionLift, SectionModel};
+use super::airfoil::{LiftConsts, LinearAirfoil, SectionLift, SectionModel};
 use super::lanes::{F64x8, Kernel, LANES};
 use super::real::{Dual, Lanes, Mask, Real};
 use std::f64::consts::PI;
@@ -133,6 +133,8 @@ pub struct Residual<T: Real> {
     cl: T,
     stalled: T::Mask,
     reversed: T::Mask,
+    /// What the lift kept of Re for the drag ([`SectionLift::lift_keeping`]).
+    kept: [T; 2],
 }
 
 impl<T: Real> Residual<T> {
@@ -151,6 +153,10 @@ impl<T: Real> Residual<T> {
             cl: T::select(m, a.cl, b.cl),
             stalled: mask(a.stalled, b.stalled),
             reversed: mask(a.reversed, b.reversed),
+            kept: [
+                T::select(m, a.kept[0], b.kept[0]),
+                T::select(m, a.kept[1], b.kept[1]),
+            ],
         }
     }
 }
@@ -230,8 +236,26 @@ pub fn residual_from_kinematics<T: Real, A: SectionLift<T>>(
     p: &Panel<T::Base>,
     af: &A,
 ) -> Residual<T> {
-    let alpha = T::base(p.beta) + dbeta - kin.phi;
-    let (cl, stalled) = af.lift(alpha, kin.re, kin.mach);
+    let alpha = angle_of_attack(kin, dbeta, p);
+    let (cl, stalled, kept) = af.lift_keeping(alpha, kin.re, kin.mach);
+    residual_from_lift(kin, alpha, (cl, stalled, kept), p)
+}
+
+/// α = β + δβ − φ.
+#[inline(always)]
+fn angle_of_attack<T: Real>(kin: &Kinematics<T>, dbeta: T, p: &Panel<T::Base>) -> T {
+    T::base(p.beta) + dbeta - kin.phi
+}
+
+/// The residual from the kinematics and the lift at α (the section model's, or the same from
+/// constants kept for the kinematics' Re).
+#[inline(always)]
+fn residual_from_lift<T: Real>(
+    kin: &Kinematics<T>,
+    alpha: T,
+    (cl, stalled, kept): (T, T::Mask, [T; 2]),
+    p: &Panel<T::Base>,
+) -> Residual<T> {
     Residual {
         residual: kin.gamma - (cl * kin.w).scale_by(p.chord.scale(0.5)),
         wa: kin.wa,
@@ -243,6 +267,7 @@ pub fn residual_from_kinematics<T: Real, A: SectionLift<T>>(
         cl,
         stalled,
         reversed: kin.reversed,
+        kept,
     }
 }
 
@@ -266,7 +291,7 @@ pub fn section_loads<T: Real, A: SectionLift<T>>(
     c: &Condition,
     af: &A,
 ) -> SectionState<T> {
-    let (cd, cm) = af.drag_moment(r.alpha, r.cl, r.stalled, r.re, r.mach);
+    let (cd, cm) = af.drag_moment_kept(r.alpha, r.cl, r.stalled, r.re, r.mach, &r.kept);
     let half_rho_c_w = r.w.scale_by(p.chord.scale(0.5 * c.rho));
     let fa = half_rho_c_w * (r.cl * r.wt - cd * r.wa);
     let ft = half_rho_c_w * (r.cl * r.wa + cd * r.wt);
@@ -496,7 +521,7 @@ pub fn bracket_section<const N: usize, A: SectionModel>(
     memo: &mut ScanMemo,
 ) -> SectionSolution {
     let q = qprop_psi_start(dbeta, p, c, af);
-    let (psi, converged) = bracket_psi(dbeta, p, c, af, q, memo.samples(p, c));
+    let (psi, converged) = bracket_psi(dbeta, p, c, af, q, memo.scan(p, c, af.linear()));
     outputs(&state_n::<N, A>(psi, dbeta, p, c, af), psi, 0.0, converged)
 }
 
@@ -709,19 +734,36 @@ fn scan_psi(lo: f64, h: f64, i: usize) -> f64 {
 }
 
 /// The [`Kinematics`] at the scan's ψ samples of one section at one condition: they do not depend
-/// on δβ, so a trim's repeated scans of a rootless section compute them once. Keyed by the bits of
-/// everything they are built from (the panel's radius and chord, the whole condition), so a cache
-/// reused on another blade or speed recomputes them; the residuals are then the same bits as a
-/// fresh scan's (the same operations on the same values).
+/// on δβ, so a trim's repeated scans of a rootless section compute them once; so are the lift's
+/// constants at the samples' Re, for a section with a Reynolds variation (ln and exp of Re at every
+/// sample otherwise). Keyed by the bits of everything they are built from (the panel's radius and
+/// chord, the whole condition; the section's Reynolds variation), so a cache reused on another blade
+/// or speed recomputes them; the residuals are then the same bits as a fresh scan's (the same
+/// operations on the same values).
 #[derive(Clone, Debug, Default)]
 pub struct ScanMemo {
     key: Option<[u64; 9]>,
     samples: Vec<Kinematics<f64>>,
+    lift_key: Option<[u64; 17]>,
+    lift: Vec<LiftConsts>,
+}
+
+/// A scan's kept samples: the kinematics and, for a section with a Reynolds variation, the lift's
+/// constants at each.
+struct ScanSamples<'a> {
+    kinematics: &'a [Kinematics<f64>],
+    lift: Option<&'a [LiftConsts]>,
 }
 
 impl ScanMemo {
-    /// The scan's samples for panel `p` at `c`, computed unless kept from the last call.
-    fn samples(&mut self, p: &Panel, c: &Condition) -> &[Kinematics<f64>] {
+    /// The scan's samples for panel `p` at `c` (section `linear`, if linear), computed unless kept
+    /// from the last call.
+    fn scan(
+        &mut self,
+        p: &Panel,
+        c: &Condition,
+        linear: Option<&LinearAirfoil>,
+    ) -> ScanSamples<'_> {
         let key = [
             p.r,
             p.chord,
@@ -741,8 +783,22 @@ impl ScanMemo {
                 (0..=PSI_SCAN_SAMPLES).map(|i| section_kinematics(scan_psi(lo, h, i), p, c)),
             );
             self.key = Some(key);
+            self.lift_key = None;
         }
-        &self.samples
+        let lift_key = linear.and_then(LinearAirfoil::lift_key);
+        if let (Some(k), Some(a)) = (lift_key, linear) {
+            if self.lift_key != Some(k) {
+                // Some: a lift key means a Reynolds variation.
+                self.lift = a
+                    .lift_consts(self.samples.iter().map(|s| s.re))
+                    .unwrap_or_default();
+                self.lift_key = Some(k);
+            }
+        }
+        ScanSamples {
+            kinematics: &self.samples,
+            lift: lift_key.map(|_| &self.lift[..]),
+        }
     }
 }
 
@@ -755,10 +811,18 @@ fn bracket_psi<A: SectionModel>(
     c: &Condition,
     af: &A,
     psi0: f64,
-    samples: &[Kinematics<f64>],
+    samples: ScanSamples,
 ) -> (f64, bool) {
     let (lo, h) = scan_grid(p, c);
-    let f = |i: usize| residual_from_kinematics(&samples[i], dbeta, p, af).residual;
+    let kin = samples.kinematics;
+    let f = |i: usize| match samples.lift {
+        Some(k) => {
+            let alpha = angle_of_attack(&kin[i], dbeta, p);
+            let (cl, stalled) = LinearAirfoil::lift_with(&k[i], alpha, kin[i].mach);
+            residual_from_lift(&kin[i], alpha, (cl, stalled, [0.0; 2]), p).residual
+        }
+        None => residual_from_kinematics(&kin[i], dbeta, p, af).residual,
+    };
     let mut best: Option<(f64, f64, f64)> = None;
     let mut closest = (lo, f64::INFINITY);
     let mut a = lo;
