@@ -5,7 +5,7 @@
 //! shipped shape space runs on every path (grid, Latin hypercube, analyze, shards and merge).
 
 mod cli_common;
-use cli_common::{ok, run, sweep, ROOT};
+use cli_common::{ok, run, sweep, sweep_args, ROOT};
 use freepitch::design::params::{Param, ParamValues, PARAMS};
 use freepitch::design::shape::{basis, chord_factor, twist_offset_deg, STATIONS};
 use freepitch::design::{load_design, Design};
@@ -188,15 +188,7 @@ fn space_on_j(dir: &Path, name: &str, base: &str, axes: &str, extra: &str, j: &s
 
 /// Exit 1 or 2, one stderr line holding every needle, nothing under `out`.
 fn refused(space: &str, out: &Path, needles: &[&str]) {
-    let o = run(&[
-        "sweep",
-        space,
-        "--backend",
-        "cpu",
-        "-q",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(&sweep_args(space, out));
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(matches!(o.status.code(), Some(1 | 2)), "{space}: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");

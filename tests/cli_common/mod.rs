@@ -38,9 +38,9 @@ pub fn ok(args: &[&str]) {
     ok_in(Path::new(ROOT), args)
 }
 
-/// Runs `freepitch sweep SPACE --backend cpu -q --out OUT EXTRA...` and asserts it succeeded.
-pub fn sweep(space: &str, out: &Path, extra: &[&str]) {
-    let mut args = vec![
+/// The arguments `sweep SPACE --backend cpu -q --out OUT`.
+pub fn sweep_args<'a>(space: &'a str, out: &'a Path) -> Vec<&'a str> {
+    vec![
         "sweep",
         space,
         "--backend",
@@ -48,7 +48,12 @@ pub fn sweep(space: &str, out: &Path, extra: &[&str]) {
         "-q",
         "--out",
         out.to_str().unwrap(),
-    ];
+    ]
+}
+
+/// Runs `freepitch sweep SPACE --backend cpu -q --out OUT EXTRA...` and asserts it succeeded.
+pub fn sweep(space: &str, out: &Path, extra: &[&str]) {
+    let mut args = sweep_args(space, out);
     args.extend_from_slice(extra);
     ok(&args);
 }
