@@ -148,8 +148,8 @@ def tag(key):
     return "_".join(str(v) for v in key)
 
 
-def main():
-    data = sys.argv[1]
+def all_results(data):
+    """Every candidate's per-sweep errors (runs kept in results/calibration/), and the sections."""
     os.makedirs(WORK, exist_ok=True)
     with open(os.path.join(ROOT, "assets", "sections.toml"), "rb") as f:
         sections = tomllib.load(f)
@@ -165,6 +165,12 @@ def main():
         runs = pool.map(lambda k: run(data, tag(k), corrected(sections[k[0]], *k[1:])), keys)
         results.update(zip(keys, runs))
     print(f"stage 2: {len(keys)} candidates of {', '.join(best)}", file=sys.stderr)
+    return results, sections
+
+
+def main():
+    data = sys.argv[1]
+    results, _ = all_results(data)
     families = sorted({s["family"] for s in next(iter(results.values()))})
     held, chosen, fam_ct = lofo(results, families)
     print("family  sweeps  chosen without it                              CT RMS  |d eta|  |dJ0|",

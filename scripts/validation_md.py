@@ -19,6 +19,24 @@ KEEP = "## Two blades by hand"
 FIGURES = ["ct_predicted_vs_measured", "cp_predicted_vs_measured", "error_vs_re"]
 
 
+def lofo_line(cal):
+    """The shipped leave-one-family-out figures: the first line of figures after the one that
+    introduces them in assets/calibration.toml."""
+    marker = "Leave-one-family-out (candidate, feature and law chosen without the family"
+    i = next(k for k, l in enumerate(cal) if l.startswith(marker))
+    return next(l.strip() for l in cal[i:] if l.strip().startswith("median CT RMS"))
+
+
+def lofo_goals(cal):
+    """A paragraph saying which figures decide the goals (the report's goal table is the fit on
+    all families)."""
+    return (
+        "The goals of issue 17 are stated leave-one-family-out; the goal table's column below is the "
+        "default fitted on all families. Leave-one-family-out (the last section, what decides the "
+        "goals): " + lofo_line(cal)
+    )
+
+
 def main():
     run = sys.argv[1]
     with open(os.path.join(run, "report.md")) as f:
@@ -41,6 +59,8 @@ def main():
         "without airfoil data gets). The sections below up to \"Two blades by hand\" are generated",
         "(`scripts/validation_md.py`); `tests/validate_cli.rs` fails when the code no longer gives them.",
         "",
+        lofo_goals(cal),
+        "",
         report.rstrip(),
         "",
         "## Figures",
@@ -54,15 +74,20 @@ def main():
         "The default's section and its five global corrections were chosen on this database, then its drag",
         "factor's law in the blade's largest chord ratio (scripts/calibrate_chord_drag.py). To say how the",
         "model does on a propeller family it has never seen, each family is predicted by the candidate the",
-        "same selection picks without that family (the second block: the law, and the feature it uses,",
-        "fitted without the family, each held-out blade run with its predicted factor; the five global",
-        "corrections there are those chosen on all families):",
+        "same selection picks without that family. The first block is the selection without the law; the",
+        "second is what ships: the corrections (the best five of the first block's selection, each with its",
+        "own law), the feature and the law all chosen without the family, each held-out blade run with",
+        "its predicted factor. Its last line quotes the same with the corrections held at the choice on",
+        "all families, as 6996a87 did, which let the held-out family into its own prediction:",
         "",
         "```",
         *cal,
         "```",
         "",
         "Before, on the same database:",
+        "- the default of 6996a87 (the same constants, the leave-one-family-out with the five",
+        "  corrections held at the all-family choice): leave-one-family-out median CT RMS 8.83 %,",
+        "  median abs(Δη_max) 0.0284, worst family mit 26.5 %, median abs(ΔJ(CT = 0)) 0.0314.",
         "- the default of d803c0b (the five corrections, one drag factor 2.25 for every blade): fitted on",
         "  all, median CT RMS 8.8 % of CT_max, median abs(Δη_max) 0.034, worst family mit 26.5 %, median",
         "  abs(ΔJ(CT = 0)) 0.031; leave-one-family-out 9.3 %, 0.0375, apcff 27.8 %, 0.032.",
@@ -107,6 +132,20 @@ def main():
         "geometry file) correlates +0.50 but does no better left out. With each blade at its own best",
         "shift (an oracle) the median CT RMS would be 4.0 % and the worst family mit 17.5 %: the camber",
         "nobody published is the remaining error, and the geometry does not carry it.",
+        "",
+        "The worst families (scripts/diagnose_families.py, the default above; the model unchanged, the",
+        "family's data altered to see what it would take). Five of them err by a zero-lift offset at",
+        "every J, of either sign, which one section for all cannot follow: the family's median CT RMS",
+        "with every β of its geometry shifted falls from 24.3 to 8.2 % for apcff (−3°; apcff_9x4's",
+        "geometry has P/D 0.658 at 0.75 R against 0.444 in its name, and its measured J₀ is 0.575),",
+        "23.0 to 7.5 % for apcsf (+3°), 18.8 to 6.6 % for da4022 (−2°), 15.9 to 9.3 % for mae (+2°)",
+        "and 14.4 to 10.7 % for pl (+2°). mit is different: its thrust is short by a factor at every J",
+        "(predicted/measured CT at J < 0.4 J₀ 0.59 and 0.64, the two lowest of 102 blades, whose median",
+        "is 1.02 and 5th–95th percentile 0.84–1.29), its zero-thrust J off by 0.046 in the median; no",
+        "β shift brings it below 18.5 %, while its chords times 1.75 bring it to 7.4 % (4 blades:",
+        "9.2 %). The other families' blades at Re(0.75 R) < 25,000 are predicted at 0.93–1.39 of their",
+        "low-J thrust, so this is not a low-Reynolds loss the model misses; mit's geometry file (or blade",
+        "count) and its measured thrust do not agree under any section this model can represent.",
         "",
     ]
     with open(os.path.join(ROOT, "VALIDATION.md"), "w") as f:
