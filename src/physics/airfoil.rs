@@ -268,6 +268,13 @@ impl LinearAirfoil {
         )
     }
 
+    /// [`LinearAirfoil::lift_consts`] at one Re.
+    pub fn lift_consts_at(&self, re: f64) -> Option<LiftConsts> {
+        let c = LinearConsts::of(self);
+        let v = c.re.as_ref()?;
+        Some(LiftConsts(c.lift_consts_at_re(v, re)))
+    }
+
     /// [`SectionModel::lift`] at the Re that gave `k`: the same bits.
     pub fn lift_with(k: &LiftConsts, alpha: f64, mach: f64) -> (f64, bool) {
         LinearConsts::lift_from(k.0, alpha, mach)
@@ -358,21 +365,36 @@ impl ReConsts<f64> {
 }
 
 impl<B: Real<Base = B>> ReConsts<B> {
-    /// x = ln(Re/reref) clamped, and the transition step s(x), from `re_ratio` = Re/reref.
+    /// x = ln(Re/reref) clamped, and the transition step s(x), from `re_ratio` = Re/reref. Re does
+    /// not depend on δβ: they are computed with ψ's derivative alone ([`Real::Psi`]; the same bits
+    /// of value and dψ, without the zeros of dδβ).
     #[inline(always)]
-    fn terms<T: Real<Base = B, Mask = B::Mask>>(&self, re_ratio: T) -> (T, T) {
-        let x = re_ratio.ln();
-        let x = T::select(x.lt(self.x_min), T::base(self.x_min), x);
-        let x = T::select(x.gt(self.x_max), T::base(self.x_max), x);
-        let e = (T::base(self.x_mid) - x).scale_by(self.inv_width).exp();
-        (x, T::cst(1.0) / (T::cst(1.0) + e))
+    fn terms<T: Real<Base = B, Mask = B::Mask>>(&self, re_ratio: T) -> (T::Psi, T::Psi) {
+        let x = re_ratio.psi_part().ln();
+        let x = T::Psi::select(x.lt(self.x_min), T::Psi::base(self.x_min), x);
+        let x = T::Psi::select(x.gt(self.x_max), T::Psi::base(self.x_max), x);
+        let e = (T::Psi::base(self.x_mid) - x)
+            .scale_by(self.inv_width)
+            .exp();
+        (x, T::Psi::cst(1.0) / (T::Psi::cst(1.0) + e))
     }
 
     /// Constant `k` at (x, s).
     #[inline(always)]
     fn constant<T: Real<Base = B, Mask = B::Mask>>(&self, k: usize, x: T, s: T) -> T {
-        let [a, b, d] = self.coef[k];
+        Self::constant_of(self.coef[k], x, s)
+    }
+
+    /// The constant of coefficients `[a, b, d]` at (x, s).
+    #[inline(always)]
+    fn constant_of<T: Real<Base = B, Mask = B::Mask>>([a, b, d]: [B; 3], x: T, s: T) -> T {
         T::base(a) + x.scale_by(b) + s.scale_by(d)
+    }
+
+    /// Constant `k` at (x, s) in the solve's type `T` (its δβ derivative zero).
+    #[inline(always)]
+    fn full<T: Real<Base = B, Mask = B::Mask>>(&self, k: usize, x: T::Psi, s: T::Psi) -> T {
+        T::from_psi(self.constant(k, x, s))
     }
 }
 
@@ -500,7 +522,8 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
         mach: T,
     ) -> (T, B::Mask) {
-        Self::lift_from(self.lift_consts_at_re(v, re), alpha, mach)
+        let (x, s) = v.terms(re.scale_by(self.inv_reref));
+        Self::lift_at_terms(v, x, s, alpha, mach)
     }
 
     /// The lift's constants [cl0, cla, clmin, clmax] at Reynolds number `re`.
@@ -511,23 +534,47 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         re: T,
     ) -> [T; 4] {
         let (x, s) = v.terms(re.scale_by(self.inv_reref));
-        Self::lift_consts_at_terms(v, x, s)
-    }
-
-    /// The lift's constants at the Reynolds variation's (x, s).
-    #[inline(always)]
-    fn lift_consts_at_terms<T: Real<Base = B, Mask = B::Mask>>(
-        v: &ReConsts<B>,
-        x: T,
-        s: T,
-    ) -> [T; 4] {
         // No closure (`map`): inside the AVX2 build it would be compiled without AVX2.
         [
-            v.constant(CL0, x, s),
-            v.constant(CLA, x, s),
-            v.constant(CLMIN, x, s),
-            v.constant(CLMAX, x, s),
+            v.full(CL0, x, s),
+            v.full(CLA, x, s),
+            v.full(CLMIN, x, s),
+            v.full(CLMAX, x, s),
         ]
+    }
+
+    /// [`LinearConsts::lift_from`] at the Reynolds variation's (x, s), the same bits: clmin and
+    /// clmax as values for the stall test, and the one a stalled lane needs in full only where some
+    /// lane is stalled.
+    #[inline(always)]
+    fn lift_at_terms<T: Real<Base = B, Mask = B::Mask>>(
+        v: &ReConsts<B>,
+        x: T::Psi,
+        s: T::Psi,
+        alpha: T,
+        mach: T,
+    ) -> (T, B::Mask) {
+        let cl0 = v.constant(CL0, x, s);
+        let cla = v.constant(CLA, x, s);
+        let pg = (T::cst(1.0) - mach * mach).sqrt();
+        let cl = (T::from_psi(cl0) + alpha * T::from_psi(cla)) / pg;
+        let (xv, sv) = (x.value(), s.value());
+        let zero = B::cst(0.0);
+        let above = (cl.value() - v.constant(CLMAX, xv, sv)).gt(zero);
+        let stalled = above | (cl.value() - v.constant(CLMIN, xv, sv)).lt(zero);
+        if !stalled.any() {
+            return (cl, stalled);
+        }
+        // Each lane's limit from its own coefficients: the same bits as selecting between both.
+        let [max, min] = [v.coef[CLMAX], v.coef[CLMIN]];
+        let limit = [
+            B::select(above, max[0], min[0]),
+            B::select(above, max[1], min[1]),
+            B::select(above, max[2], min[2]),
+        ];
+        let limit = T::from_psi(ReConsts::constant_of(limit, x, s));
+        let cl_stalled = (alpha - T::from_psi(cl0 / cla)).cos() * limit;
+        (T::select(stalled, cl_stalled, cl), stalled)
     }
 
     /// The lift at the constants [`LinearConsts::lift_consts_at_re`] gives.
@@ -562,7 +609,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         mach: T,
     ) -> (T, T) {
         let (x, s) = v.terms(re.scale_by(self.inv_reref));
-        self.drag_moment_at_terms(v, [x, s], alpha, cl, stalled, re, mach)
+        self.drag_moment_at_terms::<T>(v, [x, s], alpha, cl, stalled, re, mach)
     }
 
     /// [`LinearConsts::drag_moment_at_re`] at the Reynolds variation's (x, s) of `re`.
@@ -571,7 +618,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
     fn drag_moment_at_terms<T: Real<Base = B, Mask = B::Mask>>(
         &self,
         v: &ReConsts<B>,
-        [x, s]: [T; 2],
+        [x, s]: [T::Psi; 2],
         alpha: T,
         cl: T,
         stalled: B::Mask,
@@ -580,10 +627,10 @@ impl<B: Real<Base = B>> LinearConsts<B> {
     ) -> (T, T) {
         let re_ratio = re.scale_by(self.inv_reref);
         let clcd0 = v.constant(CLCD0, x, s);
-        let dcl = cl - clcd0;
+        let dcl = cl - T::from_psi(clcd0);
         let upper = dcl.value().gt(B::cst(0.0));
-        let cd2 = T::select(upper, v.constant(CD2U, x, s), v.constant(CD2L, x, s)).max_cst(0.0);
-        let cd0 = v.constant(CD0, x, s).max_cst(0.0);
+        let cd2 = T::select(upper, v.full(CD2U, x, s), v.full(CD2L, x, s)).max_cst(0.0);
+        let cd0 = v.full::<T>(CD0, x, s).max_cst(0.0);
         let mut cd = (cd0 + dcl * dcl * cd2) * re_ratio.powf(self.reexp);
         let rise = mach.gt(B::cst(MACH_CRIT));
         if rise.any() {
@@ -592,7 +639,7 @@ impl<B: Real<Base = B>> LinearConsts<B> {
         }
         if stalled.any() {
             let alpha_cd0 = (clcd0 - v.constant(CL0, x, s)) / v.constant(CLA, x, s);
-            let sn = (alpha - alpha_cd0).sin();
+            let sn = (alpha - T::from_psi(alpha_cd0)).sin();
             cd = T::select(stalled, cd + (sn * sn).scale(2.0), cd);
         }
         (cd, T::base(self.cm0))
@@ -659,8 +706,8 @@ impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for Linea
             return (cl, stalled, [T::cst(0.0); 2]);
         };
         let (x, s) = v.terms(re.scale_by(self.inv_reref));
-        let (cl, stalled) = Self::lift_from(Self::lift_consts_at_terms(v, x, s), alpha, mach);
-        (cl, stalled, [x, s])
+        let (cl, stalled) = Self::lift_at_terms(v, x, s, alpha, mach);
+        (cl, stalled, [T::from_psi(x), T::from_psi(s)])
     }
     #[inline(always)]
     fn drag_moment_kept(
@@ -673,7 +720,10 @@ impl<K: Kernel, T: Real<Base = F64x8<K>, Mask = M8<K>>> SectionLift<T> for Linea
         kept: &[T; 2],
     ) -> (T, T) {
         match &self.re {
-            Some(v) => self.drag_moment_at_terms(v, *kept, alpha, cl, stalled, re, mach),
+            Some(v) => {
+                let kept = [kept[0].psi_part(), kept[1].psi_part()];
+                self.drag_moment_at_terms::<T>(v, kept, alpha, cl, stalled, re, mach)
+            }
             None => LinearConsts::drag_moment(self, alpha, cl, stalled, re, mach),
         }
     }

@@ -628,6 +628,27 @@ fn exp<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
 /// ln m, e·ln 2 added in two parts. ln 0 = −∞, ln of a negative number or NaN is NaN, ln ∞ = ∞.
 #[inline(always)]
 fn ln<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
+    // 2⁵⁴
+    const SUBNORMAL_SCALE: f64 = 18_014_398_509_481_984.0;
+    // Every lane positive, normal and finite (a Reynolds number's ratio always): none of the
+    // special cases' selects below would change a lane, so skip them (the same bits).
+    let normal = x.ge(F64x8::cst(f64::MIN_POSITIVE)) & x.le(F64x8::cst(f64::MAX));
+    if !(!normal).any() {
+        return ln_core::<K, false>(x, normal);
+    }
+    // Subnormals: scale into the normal range first.
+    let tiny = x.lt(F64x8::cst(f64::MIN_POSITIVE));
+    let xs = F64x8::select(tiny, x * F64x8::cst(SUBNORMAL_SCALE), x);
+    let y = ln_core::<K, true>(xs, tiny);
+    let zero = F64x8::cst(0.0);
+    let y = F64x8::select(x.le(zero) | !x.ge(zero), F64x8::cst(f64::NAN), y);
+    let y = F64x8::select(x.gt(F64x8::cst(f64::MAX)), x, y);
+    F64x8::select(x.ge(zero) & x.le(zero), F64x8::cst(f64::NEG_INFINITY), y)
+}
+
+/// [`ln`] of `xs` (positive; `tiny` where it was a subnormal scaled by 2⁵⁴, read when `TINY`).
+#[inline(always)]
+fn ln_core<K: Kernel, const TINY: bool>(xs: F64x8<K>, tiny: M8<K>) -> F64x8<K> {
     const P: [f64; 6] = [
         1.018_756_638_045_809_317_96e-4,
         4.974_949_949_767_470_014_25e-1,
@@ -644,11 +665,7 @@ fn ln<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
         2.312_516_201_267_653_405_83e1,
     ];
     const MANTISSA: u64 = (1 << 52) - 1;
-    const SUBNORMAL_SCALE: f64 = 18_014_398_509_481_984.0; // 2⁵⁴
     let one = F64x8::cst(1.0);
-    // Subnormals: scale into the normal range first.
-    let tiny = x.lt(F64x8::cst(f64::MIN_POSITIVE));
-    let xs = F64x8::select(tiny, x * F64x8::cst(SUBNORMAL_SCALE), x);
     let bits = xs.bits();
     // m in [0.5, 1), e the matching exponent.
     let m = F64x8::from_bits(K::or(K::and(bits, [MANTISSA; LANES]), [1022 << 52; LANES]));
@@ -656,7 +673,11 @@ fn ln<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     let two52 = 4_503_599_627_370_496.0f64;
     let biased = K::and(K::shr52(bits), [0x7ff; LANES]);
     let e = F64x8::from_bits(K::or(biased, [two52.to_bits(); LANES])) - F64x8::cst(two52 + 1022.0);
-    let e = F64x8::select(tiny, e - F64x8::cst(54.0), e);
+    let e = if TINY {
+        F64x8::select(tiny, e - F64x8::cst(54.0), e)
+    } else {
+        e
+    };
     let small = m.lt(F64x8::cst(std::f64::consts::FRAC_1_SQRT_2));
     let e = F64x8::select(small, e - one, e);
     let r = F64x8::select(small, m + m, m) - one;
@@ -664,11 +685,7 @@ fn ln<K: Kernel>(x: F64x8<K>) -> F64x8<K> {
     let y = r * (z * poly(r, &P) / poly1(r, &Q));
     let y = y - e.scale(2.121_944_400_546_905_827_679e-4);
     let y = y - z.scale(0.5);
-    let y = r + y + e.scale(0.693_359_375);
-    let zero = F64x8::cst(0.0);
-    let y = F64x8::select(x.le(zero) | !x.ge(zero), F64x8::cst(f64::NAN), y);
-    let y = F64x8::select(x.gt(F64x8::cst(f64::MAX)), x, y);
-    F64x8::select(x.ge(zero) & x.le(zero), F64x8::cst(f64::NEG_INFINITY), y)
+    r + y + e.scale(0.693_359_375)
 }
 
 /// asin on |x| ≤ 0.5 (Cephes asin.c's rational approximation on [0, 0.625]).
@@ -789,6 +806,15 @@ fn atan(x: F64x8) -> F64x8 {
 impl<K: Kernel> Real for F64x8<K> {
     type Base = F64x8<K>;
     type Mask = M8<K>;
+    type Psi = Self;
+    #[inline(always)]
+    fn psi_part(self) -> Self {
+        self
+    }
+    #[inline(always)]
+    fn from_psi(p: Self) -> Self {
+        p
+    }
     #[inline(always)]
     fn cst(x: f64) -> Self {
         F64x8::new([x; LANES])

@@ -35,6 +35,15 @@ pub trait Real:
     type Base: Real<Base = Self::Base, Mask = Self::Mask>;
     /// Lane-wise booleans of the value.
     type Mask: Mask;
+    /// The same number with ψ's derivative alone (direction 0 of a [`Dual`]; `Self` where there are
+    /// no other directions): what depends on ψ but not on δβ (the Reynolds number and what a
+    /// section's Reynolds variation makes of it) has a zero δβ derivative, so it is computed in this
+    /// type, without the zeros.
+    type Psi: Real<Base = Self::Base, Mask = Self::Mask>;
+    /// The value and ψ's derivative (exactly those bits).
+    fn psi_part(self) -> Self::Psi;
+    /// `p` with every other derivative zero.
+    fn from_psi(p: Self::Psi) -> Self;
     /// A constant (zero derivative), the same in every lane.
     fn cst(x: f64) -> Self;
     /// A constant of the base type (zero derivative).
@@ -107,6 +116,15 @@ impl<T: Real<Base = f64, Mask = bool>> ScalarReal for T {}
 impl Real for f64 {
     type Base = f64;
     type Mask = bool;
+    type Psi = f64;
+    #[inline(always)]
+    fn psi_part(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn from_psi(p: f64) -> f64 {
+        p
+    }
     #[inline(always)]
     fn cst(x: f64) -> Self {
         x
@@ -289,6 +307,20 @@ impl<const N: usize, S: Real<Base = S>> Neg for Dual<N, S> {
 impl<const N: usize, S: Real<Base = S>> Real for Dual<N, S> {
     type Base = S;
     type Mask = S::Mask;
+    type Psi = Dual<1, S>;
+    #[inline(always)]
+    fn psi_part(self) -> Dual<1, S> {
+        Dual {
+            v: self.v,
+            d: [self.d[0]],
+        }
+    }
+    #[inline(always)]
+    fn from_psi(p: Dual<1, S>) -> Self {
+        let mut d = [S::cst(0.0); N];
+        d[0] = p.d[0];
+        Dual { v: p.v, d }
+    }
     #[inline(always)]
     fn cst(x: f64) -> Self {
         Dual {

@@ -655,11 +655,15 @@ fn golden_min_abs<A: SectionModel>(
     p: &Panel,
     c: &Condition,
     af: &A,
-    mut x0: f64,
-    mut x1: f64,
+    x0: f64,
+    x1: f64,
 ) -> f64 {
+    golden_min(|x: f64| residual_f64(x, dbeta, p, c, af).abs(), x0, x1)
+}
+
+/// The x of smallest `f` in [x0, x1] (golden section, one evaluation per step).
+fn golden_min(mut f: impl FnMut(f64) -> f64, mut x0: f64, mut x1: f64) -> f64 {
     let g = 0.5 * (5f64.sqrt() - 1.0);
-    let f = |x: f64| residual_f64(x, dbeta, p, c, af).abs();
     let (mut m0, mut m1) = (x1 - g * (x1 - x0), x0 + g * (x1 - x0));
     let (mut f0, mut f1) = (f(m0), f(m1));
     // 30 steps shrink the bracket by 0.618^30 ≈ 5e-7: ample for a closest approach.
@@ -746,6 +750,11 @@ pub struct ScanMemo {
     samples: Vec<Kinematics<f64>>,
     lift_key: Option<[u64; 17]>,
     lift: Vec<LiftConsts>,
+    /// The last closest-approach search's evaluations in order: the bits of ψ, the kinematics
+    /// there and (with a Reynolds variation) the lift's constants at its Re. A trim's next search
+    /// of the same rootless section starts from the same scan sample and takes the same first
+    /// steps while the minimum has not moved by more than the bracket; those reuse them.
+    closest: Vec<(u64, Kinematics<f64>, Option<LiftConsts>)>,
 }
 
 /// A scan's kept samples: the kinematics and, for a section with a Reynolds variation, the lift's
@@ -753,6 +762,8 @@ pub struct ScanMemo {
 struct ScanSamples<'a> {
     kinematics: &'a [Kinematics<f64>],
     lift: Option<&'a [LiftConsts]>,
+    /// [`ScanMemo`]'s evaluations of the last closest-approach search.
+    closest: &'a mut Vec<(u64, Kinematics<f64>, Option<LiftConsts>)>,
 }
 
 impl ScanMemo {
@@ -784,6 +795,7 @@ impl ScanMemo {
             );
             self.key = Some(key);
             self.lift_key = None;
+            self.closest.clear();
         }
         let lift_key = linear.and_then(LinearAirfoil::lift_key);
         if let (Some(k), Some(a)) = (lift_key, linear) {
@@ -793,11 +805,17 @@ impl ScanMemo {
                     .lift_consts(self.samples.iter().map(|s| s.re))
                     .unwrap_or_default();
                 self.lift_key = Some(k);
+                self.closest.clear();
             }
+        }
+        if self.lift_key != lift_key {
+            self.lift_key = lift_key;
+            self.closest.clear();
         }
         ScanSamples {
             kinematics: &self.samples,
             lift: lift_key.map(|_| &self.lift[..]),
+            closest: &mut self.closest,
         }
     }
 }
@@ -844,9 +862,37 @@ fn bracket_psi<A: SectionModel>(
     }
     match best {
         Some((a, b, fa)) => bisect(dbeta, p, c, af, a, b, fa),
-        None => (
-            golden_min_abs(dbeta, p, c, af, closest.0 - h, closest.0 + h),
-            false,
-        ),
+        None => {
+            // golden_min_abs, its evaluations kept: the same residuals (the kinematics and lift
+            // constants at the same ψ, as the scan's samples).
+            let kept = samples.closest;
+            let linear = af.linear();
+            let with_lift = samples.lift.is_some();
+            let mut i = 0;
+            let eval = |x: f64| {
+                let bits = x.to_bits();
+                if kept.get(i).is_none_or(|e| e.0 != bits) {
+                    kept.truncate(i);
+                    let kin = section_kinematics(x, p, c);
+                    let lift = match (with_lift, linear) {
+                        (true, Some(a)) => a.lift_consts_at(kin.re),
+                        _ => None,
+                    };
+                    kept.push((bits, kin, lift));
+                }
+                let (_, kin, lift) = &kept[i];
+                i += 1;
+                let r = match lift {
+                    Some(k) => {
+                        let alpha = angle_of_attack(kin, dbeta, p);
+                        let (cl, stalled) = LinearAirfoil::lift_with(k, alpha, kin.mach);
+                        residual_from_lift(kin, alpha, (cl, stalled, [0.0; 2]), p).residual
+                    }
+                    None => residual_from_kinematics(kin, dbeta, p, af).residual,
+                };
+                r.abs()
+            };
+            (golden_min(eval, closest.0 - h, closest.0 + h), false)
+        }
     }
 }
