@@ -256,19 +256,9 @@ impl LinearAirfoil {
         }
     }
 
-    /// The lift's Reynolds-dependent constants at each Re of `re`, `None` without a Reynolds
+    /// The lift's Reynolds-dependent constants at Reynolds number `re`, `None` without a Reynolds
     /// variation: a caller that evaluates the lift at the same Re many times (a ψ scan's samples,
     /// across a trim's δβ) keeps them and calls [`LinearAirfoil::lift_with`].
-    pub fn lift_consts(&self, re: impl Iterator<Item = f64>) -> Option<Vec<LiftConsts>> {
-        let c = LinearConsts::of(self);
-        let v = c.re.as_ref()?;
-        Some(
-            re.map(|re| LiftConsts(c.lift_consts_at_re(v, re)))
-                .collect(),
-        )
-    }
-
-    /// [`LinearAirfoil::lift_consts`] at one Re.
     pub fn lift_consts_at(&self, re: f64) -> Option<LiftConsts> {
         let c = LinearConsts::of(self);
         let v = c.re.as_ref()?;
@@ -280,7 +270,7 @@ impl LinearAirfoil {
         LinearConsts::lift_from(k.0, alpha, mach)
     }
 
-    /// The bits of everything [`LinearAirfoil::lift_consts`] depends on besides Re.
+    /// The bits of everything [`LinearAirfoil::lift_consts_at`] depends on besides Re.
     pub fn lift_key(&self) -> Option<[u64; 17]> {
         let v = self.re_variation.as_ref()?;
         let head = [self.reref, v.x_min, v.x_max, v.x_mid, v.x_width];
@@ -328,7 +318,7 @@ pub struct LinearConsts<B> {
 }
 
 /// The lift's constants of a section with a Reynolds variation at one Re (cl0, cla, clmin, clmax),
-/// from [`LinearAirfoil::lift_consts`].
+/// from [`LinearAirfoil::lift_consts_at`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiftConsts([f64; 4]);
 

@@ -798,17 +798,17 @@ impl ScanMemo {
             self.closest.clear();
         }
         let lift_key = linear.and_then(LinearAirfoil::lift_key);
-        if let (Some(k), Some(a)) = (lift_key, linear) {
-            if self.lift_key != Some(k) {
-                // Some: a lift key means a Reynolds variation.
-                self.lift = a
-                    .lift_consts(self.samples.iter().map(|s| s.re))
-                    .unwrap_or_default();
-                self.lift_key = Some(k);
-                self.closest.clear();
-            }
-        }
         if self.lift_key != lift_key {
+            // A lift key means a linear section with a Reynolds variation.
+            self.lift = match (lift_key, linear) {
+                (Some(_), Some(a)) => self
+                    .samples
+                    .iter()
+                    .map(|s| a.lift_consts_at(s.re))
+                    .collect::<Option<_>>()
+                    .unwrap_or_default(),
+                _ => Vec::new(),
+            };
             self.lift_key = lift_key;
             self.closest.clear();
         }
@@ -817,6 +817,25 @@ impl ScanMemo {
             lift: lift_key.map(|_| &self.lift[..]),
             closest: &mut self.closest,
         }
+    }
+}
+
+/// The residual at kept kinematics `kin` and, for a section with a Reynolds variation, the lift's
+/// constants `lift` at its Re (the same bits as [`residual_from_kinematics`]).
+fn kept_residual<A: SectionModel>(
+    kin: &Kinematics<f64>,
+    lift: Option<&LiftConsts>,
+    dbeta: f64,
+    p: &Panel,
+    af: &A,
+) -> f64 {
+    match lift {
+        Some(k) => {
+            let alpha = angle_of_attack(kin, dbeta, p);
+            let (cl, stalled) = LinearAirfoil::lift_with(k, alpha, kin.mach);
+            residual_from_lift(kin, alpha, (cl, stalled, [0.0; 2]), p).residual
+        }
+        None => residual_from_kinematics(kin, dbeta, p, af).residual,
     }
 }
 
@@ -833,14 +852,7 @@ fn bracket_psi<A: SectionModel>(
 ) -> (f64, bool) {
     let (lo, h) = scan_grid(p, c);
     let kin = samples.kinematics;
-    let f = |i: usize| match samples.lift {
-        Some(k) => {
-            let alpha = angle_of_attack(&kin[i], dbeta, p);
-            let (cl, stalled) = LinearAirfoil::lift_with(&k[i], alpha, kin[i].mach);
-            residual_from_lift(&kin[i], alpha, (cl, stalled, [0.0; 2]), p).residual
-        }
-        None => residual_from_kinematics(&kin[i], dbeta, p, af).residual,
-    };
+    let f = |i: usize| kept_residual(&kin[i], samples.lift.map(|k| &k[i]), dbeta, p, af);
     let mut best: Option<(f64, f64, f64)> = None;
     let mut closest = (lo, f64::INFINITY);
     let mut a = lo;
@@ -882,15 +894,7 @@ fn bracket_psi<A: SectionModel>(
                 }
                 let (_, kin, lift) = &kept[i];
                 i += 1;
-                let r = match lift {
-                    Some(k) => {
-                        let alpha = angle_of_attack(kin, dbeta, p);
-                        let (cl, stalled) = LinearAirfoil::lift_with(k, alpha, kin.mach);
-                        residual_from_lift(kin, alpha, (cl, stalled, [0.0; 2]), p).residual
-                    }
-                    None => residual_from_kinematics(kin, dbeta, p, af).residual,
-                };
-                r.abs()
+                kept_residual(kin, lift.as_ref(), dbeta, p, af).abs()
             };
             (golden_min(eval, closest.0 - h, closest.0 + h), false)
         }
