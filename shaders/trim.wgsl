@@ -490,7 +490,11 @@ struct NewtonOut { ok: bool, sol: Solution }
 // mirrors newton_lanes() (one lane)
 fn newton(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> NewtonOut {
     var psi = psi0;
+    // back at the nonzero psi of two iterates back: a cycle that is never accepted
+    var one_back = psi0;
+    var two_back = psi0;
     for (var i = 0; i < PSI_NEWTON_ITERS; i++) {
+        if (i >= 2 && psi == two_back && psi != 0.0) { break; }
         let r = section_residual(D(psi, 1.0, 0.0), D(dbeta, 0.0, 1.0), p, d, v);
         let res = r.residual.x;
         let slope = r.residual.y;
@@ -499,6 +503,8 @@ fn newton(dbeta: f32, p: Panel, d: Design, v: f32, psi0: f32) -> NewtonOut {
         if (abs(step) < PSI_ACCEPT) {
             return NewtonOut(true, outputs(p, d, r, psi, step, true));
         }
+        two_back = one_back;
+        one_back = psi;
         psi += step;
     }
     return NewtonOut(false, Solution(psi, false, false, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));

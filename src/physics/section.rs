@@ -562,7 +562,14 @@ pub fn newton_lanes<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
     let mut min_switch = k(f64::INFINITY);
     let (mut accepted, mut robust) = (none, none);
     let mut saved: Option<(Residual<Dual<N, B>>, B)> = None;
+    // ψ one and two iterates back. A lane back at a (nonzero, so the same bits) ψ of two iterates
+    // back repeats its last two steps for ever, never accepted: it stops now, with the same `None`
+    // as after the last iteration. (Most lanes without a root end so: 11,153 of the 16,878 that
+    // fail on the default-section space, 7 % of its eight-lane iterations.)
+    let (mut one_back, mut two_back) = (k(f64::NAN), k(f64::NAN));
     for _ in 0..PSI_NEWTON_ITERS {
+        let back = psi.le(two_back) & psi.ge(two_back) & (psi.lt(k(0.0)) | psi.gt(k(0.0)));
+        pending = pending & !back;
         if !pending.any() {
             break;
         }
@@ -600,6 +607,7 @@ pub fn newton_lanes<const N: usize, B: Lanes, A: SectionLift<Dual<N, B>>>(
             accepted = accepted | acc;
             pending = pending & !acc;
         }
+        (two_back, one_back) = (one_back, psi);
         psi = B::select(pending, psi + step, psi);
     }
     let loads = saved.map(|(r, step)| (section_loads(&r, p, c, af), step));
