@@ -17,6 +17,8 @@ zero-lift offset of 2-3 deg, of either sign. This screen asks whether a law coul
    and against the oracles (each family's own median shift; each blade's own best shift).
 4. The same with the shift taken from the blade's own static test (the one measurement a user
    with a thrust stand has), in full and halved.
+5. The shift fitted to one measured J sweep of the blade (its lowest rpm), scored on its other
+   sweeps (a user who has measured the propeller once).
 
 The corrections of assets/calibration.toml stay as shipped (chosen on all families), so "no shift"
 is the all-families figure (8.8 %), not the honest leave-one-family-out one (9.4 %): a law would
@@ -166,6 +168,18 @@ def main():
     print(f"4. The shift that fits the blade's own static test ({len(anchor)} blades have one):")
     for f in (1.0, 0.5):
         print(f"   {f:.1f} x that shift:                {score({b: f * anchor.get(b, 0.0) for b in best})}")
+    # 5. One measured J sweep per blade (its lowest rpm) gives the shift; its other sweeps are scored.
+    first = {b: min(ks, key=lambda k: int(base[k]["rpm"])) for b, ks in sweeps_of.items() if len(ks) > 1}
+    fit = {b: float(fine[np.argmin(np.interp(fine, SHIFTS, curve[k]))]) for b, k in first.items()}
+    rest = [k for k in files if blade[k] in first and k != first[blade[k]]]
+    for label, shift_of in (("no shift", {b: 0.0 for b in fit}), ("fitted", fit)):
+        at = {k: float(np.interp(shift_of[blade[k]], SHIFTS, curve[k])) for k in rest}
+        fam = {F: float(np.median([v for k, v in at.items() if family[k] == F]))
+               for F in families if any(family[k] == F for k in at)}
+        worst = max(fam, key=fam.get)
+        print(f"5. {label:8s} on the {len(rest)} other sweeps of the {len(fit)} blades with two or more, the shift "
+              f"fitted to the lowest-rpm one: median CT RMS {np.median(list(at.values())):.4f}, worst family "
+              f"{worst} {fam[worst]:.4f}")
 
 
 if __name__ == "__main__":
