@@ -155,6 +155,13 @@ def main():
     fam_best = {F: float(np.median([best[b] for b in best if fam_of[b] == F])) for F in families}
     print(f"   oracle, each family's median:   {score({b: fam_best[fam_of[b]] for b in best})}")
     print(f"   oracle, each blade's own best:  {score(best)}")
+    # Leave-one-blade-out within a family: the family's other blades' median best shift (a section
+    # per product line, fitted on the line's other blades); a family of one blade gets no shift.
+    lobo = {}
+    for b in best:
+        others = [best[o] for o in best if fam_of[o] == fam_of[b] and o != b]
+        lobo[b] = float(np.median(others)) if others else 0.0
+    print(f"   each family's median, fitted without the blade: {score(lobo)}")
     static = collections.defaultdict(lambda: collections.defaultdict(list))
     for s in SHIFTS:
         for r in runs[s][1]:
