@@ -55,6 +55,19 @@ def family_ct(sweeps, fam):
     return float(np.nanmedian([num(r, "CT_rms_over_max") for r in sweeps.values() if r["family"] == fam]))
 
 
+def altered_geometry(src, dst, chord=1.0, dbeta=0.0):
+    """The UIUC geometry file `src` written to `dst` with chord times `chord`, beta plus `dbeta` deg."""
+    with open(src) as f:
+        text = f.read().splitlines()
+    out = [text[0]]
+    for l in text[1:]:
+        if l.strip():
+            x, c, b = (float(v) for v in l.split())
+            out.append(f"{x:.4f} {c * chord:.4f} {b + dbeta:.3f}")
+    with open(dst, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
 def altered(data, fam, tag, chord=1.0, dbeta=0.0, blades=None):
     """A copy of `fam`'s data: chord times `chord`, beta plus `dbeta` deg, perf files as `blades`."""
     d = os.path.join(WORK, f"{fam}_{tag}")
@@ -67,15 +80,8 @@ def altered(data, fam, tag, chord=1.0, dbeta=0.0, blades=None):
     with open(os.path.join(d, "PROPS.tsv"), "w") as f:
         f.write(lines[0] + "".join(rows))
     for p in (l.split("\t")[0] for l in rows):
-        with open(os.path.join(data, "geom", f"{p}_geom.txt")) as f:
-            text = f.read().splitlines()
-        out = [text[0]]
-        for l in text[1:]:
-            if l.strip():
-                x, c, b = (float(v) for v in l.split())
-                out.append(f"{x:.4f} {c * chord:.4f} {b + dbeta:.3f}")
-        with open(os.path.join(d, "geom", f"{p}_geom.txt"), "w") as f:
-            f.write("\n".join(out) + "\n")
+        name = f"{p}_geom.txt"
+        altered_geometry(os.path.join(data, "geom", name), os.path.join(d, "geom", name), chord, dbeta)
         for n in os.listdir(os.path.join(data, "perf")):
             if re.match(re.escape(p) + r"_\d+b_", n):
                 m = n if blades is None else re.sub(r"_\d+b_", f"_{blades}b_", n, count=1)

@@ -26,7 +26,7 @@ have to beat the former to be worth an honest refit.
 
 Run from the repository root after `cargo build --release`:
   python3 scripts/offset_features.py ../shared/data/uiuc
-Its runs are kept in results/offset-features/ (nine validates, about half a minute on 2 cores).
+Its runs are kept in results/offset-features/ (nine validates, about a second on 2 cores).
 """
 
 import collections
@@ -39,6 +39,8 @@ import subprocess
 import sys
 
 import numpy as np
+
+from diagnose_families import altered_geometry
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "target", "release", "freepitch")
@@ -58,15 +60,7 @@ def shifted_copy(data, s):
     shutil.copy(os.path.join(data, "PROPS.tsv"), d)
     os.symlink(os.path.abspath(os.path.join(data, "perf")), os.path.join(d, "perf"))
     for n in os.listdir(os.path.join(data, "geom")):
-        with open(os.path.join(data, "geom", n)) as f:
-            text = f.read().splitlines()
-        out = [text[0]]
-        for line in text[1:]:
-            if line.strip():
-                x, c, b = (float(v) for v in line.split())
-                out.append(f"{x:.4f} {c:.4f} {b + s:.3f}")
-        with open(os.path.join(d, "geom", n), "w") as f:
-            f.write("\n".join(out) + "\n")
+        altered_geometry(os.path.join(data, "geom", n), os.path.join(d, "geom", n), dbeta=s)
     return d
 
 
@@ -83,12 +77,7 @@ def validate(data, s):
 
 
 def features(data, name, props):
-    rows = []
-    with open(os.path.join(data, "geom", f"{name}_geom.txt")) as f:
-        for line in f.read().splitlines()[1:]:
-            if line.strip():
-                rows.append([float(v) for v in line.split()])
-    x, c, beta = np.array(rows).T
+    x, c, beta = np.loadtxt(os.path.join(data, "geom", f"{name}_geom.txt"), skiprows=1).T
     b75 = float(np.interp(0.75, x, beta))
     return {
         "P/D (name)": float(props["pitch_in"]) / float(props["diameter_in"]),
