@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerates VALIDATION.md's database part from a `freepitch validate` run of the full UIUC database.
 
-  cargo run --release -- validate ../shared/data/uiuc --out results/validate
+  cargo run --release -- validate data/uiuc --out results/validate
   cargo run --release -- report results/validate --png
   python3 scripts/validation_md.py results/validate
 
@@ -53,7 +53,7 @@ def main():
     out = [
         "# Validation against the UIUC wind-tunnel data",
         "",
-        "Every J sweep and static test of the UIUC Propeller Database in `../shared/data/uiuc/` (102 blades,",
+        "Every J sweep and static test of the UIUC Propeller Database in `data/uiuc/` (104 blades,",
         "19 families; Brandt, Deters, Ananda, Dantsker & Selig, Vols 1–3) predicted by `freepitch validate`",
         "with the fixed blade at the measured rpm and J and the **default section model** (what a blade",
         "without airfoil data gets). The sections below up to \"Two blades by hand\" are generated",

@@ -241,13 +241,8 @@ fn a_template_with_qprop_constants_predicts_what_analyze_gives() {
 
 #[test]
 fn the_full_database_run_is_the_one_pinned_in_validation_md() {
-    // ../shared/data/uiuc is beside the repository on the developers' machines and CI; elsewhere
-    // there is nothing to compare.
-    let full = Path::new(ROOT).join("../shared/data/uiuc");
-    if !full.join("PROPS.tsv").exists() {
-        eprintln!("no {}: skipped", full.display());
-        return;
-    }
+    // The whole UIUC database ships in data/uiuc (data/uiuc/README.md).
+    let full = Path::new(ROOT).join("data/uiuc");
     let out = tmp("full");
     let o = run(&[
         "validate",

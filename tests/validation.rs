@@ -1,5 +1,5 @@
 //! Validation against the UIUC wind-tunnel data (Brandt, Deters, Ananda, Dantsker & Selig, UIUC
-//! Propeller Database Vol. 1; files copied to tests/data/uiuc/): CT, CP, η against J at the measured
+//! Propeller Database Vol. 1; files in data/uiuc/perf/): CT, CP, η against J at the measured
 //! rpm for the Graupner CAM 10x8 and the APC Thin Electric 10x7, each with QPROP's linear constants
 //! (Drela's CAM values) and with the tabulated Clark Y polars of its design file.
 //!
@@ -125,7 +125,7 @@ fn cases() -> Vec<Case> {
 #[test]
 fn uiuc_wind_tunnel_comparison_matches_validation_md() {
     let doc = std::fs::read_to_string(root().join("VALIDATION.md")).unwrap();
-    let data = root().join("tests/data/uiuc");
+    let data = root().join("data/uiuc/perf");
     let mut rows = Vec::new();
     let mut missing = Vec::new();
     let mut wrong = Vec::new();
