@@ -20,7 +20,7 @@ implements); the candidate and law are written into assets/calibration.toml with
 errors as comments.
 
 Run from the repository root after `cargo build --release`, after scripts/calibrate_default.py:
-  python3 scripts/calibrate_chord_drag.py ../shared/data/uiuc
+  python3 scripts/calibrate_chord_drag.py data/uiuc
 Its runs are kept in results/calibration/chord/.
 """
 

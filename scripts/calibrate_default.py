@@ -21,7 +21,7 @@ chosen and F's sweeps are predicted with it; the errors quoted are those held-ou
 The candidate best on all families becomes the default (assets/calibration.toml).
 
 Run (from the repository root, after cargo build --release):
-  python3 scripts/calibrate_default.py ../shared/data/uiuc > /tmp/calibration.toml && mv /tmp/calibration.toml assets/
+  python3 scripts/calibrate_default.py data/uiuc > /tmp/calibration.toml && mv /tmp/calibration.toml assets/
 Progress and the leave-one-family-out table go to stderr; results/calibration/ keeps the runs.
 """
 

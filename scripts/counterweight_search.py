@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Counterweight search for the seed's dynamic claim (docs/simulate.md). Usage:
+"""Counterweight search for Heinzen et al.'s dynamic claim (docs/simulate.md). Usage:
 
     freepitch sweep designs/heinzen-18in-80c-counterweight.space.toml --backend cpu --out results/cw
     python3 scripts/counterweight_search.py results/cw/points.csv [N]
 
 Reads a sweep's points.csv (free blade at a fixed rpm over a J grid) and,
-for each design, the quasi-steady operating line with each motor (PHYSICS.md §7): at each flight speed
+for each design, the quasi-steady operating line with each motor (docs/physics.md §7): at each flight speed
 V from 40 to 200 ft/s the shaft speed where the motor's torque equals the blade's, the blade's torque
 at another rpm scaled as Ω² at the same J (the trim at a J does not depend on rpm but for Reynolds and
 Mach effects). Ranks the designs by

@@ -13,7 +13,7 @@ some families' data, and prints:
    an altered geometry fits is one the section model cannot fix.
 
 Run from the repository root after `cargo build --release`:
-  python3 scripts/diagnose_families.py ../shared/data/uiuc
+  python3 scripts/diagnose_families.py data/uiuc
 Its runs are kept in results/diagnose/.
 """
 

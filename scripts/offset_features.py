@@ -25,7 +25,7 @@ is the all-families figure (8.8 %), not the honest leave-one-family-out one (9.4
 have to beat the former to be worth an honest refit.
 
 Run from the repository root after `cargo build --release`:
-  python3 scripts/offset_features.py ../shared/data/uiuc
+  python3 scripts/offset_features.py data/uiuc
 Its runs are kept in results/offset-features/ (nine validates, about a second on 2 cores).
 """
 

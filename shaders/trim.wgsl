@@ -29,7 +29,7 @@ struct Panel {
     outer_n_re: u32,
     outer_weight: f32,  // tables: weight of the outboard polar (radial blend)
     alpha0: f32,        // tables: blended zero-lift angle [rad], for QPROP's ψ start (host-computed)
-    inertia_diff: f32,  // I_ξξ − I_ζζ per span about the pivot [kg·m] (PHYSICS.md §4b; 0 massless)
+    inertia_diff: f32,  // I_ξξ − I_ζζ per span about the pivot [kg·m] (docs/physics.md §4b; 0 massless)
 }
 
 struct Design {
@@ -52,7 +52,7 @@ struct Point {
 struct PointOut {
     dbeta: f32, thrust: f32, torque: f32, moment: f32,
     dmoment: f32, status: u32, reversed: u32, evaluations: u32,
-    ctm: f32, counterweight: f32, band_lo: f32, band_hi: f32, // mass designs (PHYSICS.md §4b)
+    ctm: f32, counterweight: f32, band_lo: f32, band_hi: f32, // mass designs (docs/physics.md §4b)
 }
 
 @group(0) @binding(0) var<uniform> params: Params;

@@ -52,7 +52,7 @@ pub fn analysis_derivatives(
         ));
     }
     // The sensitivity partials hold the aerodynamic moment only: with a [mass] table the CTM and
-    // counterweight terms (PHYSICS.md §4b) would be missing from dM/dδβ and dM/dp.
+    // counterweight terms (docs/physics.md §4b) would be missing from dM/dδβ and dM/dp.
     if a.prepared.blade.mass.is_some() {
         return Err(Error::invalid(format!(
             "{}: derivatives of a blade with a [mass] table are not computed yet (the inertial moments are not in the sensitivity partials): remove the [mass] table to get the massless derivatives",

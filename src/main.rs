@@ -159,7 +159,7 @@ struct MissionArgs {
     /// No summary on stdout.
     #[arg(long, short)]
     quiet: bool,
-    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (docs/physics.md §4b).
     #[arg(long)]
     no_mass: bool,
 }
@@ -174,7 +174,7 @@ struct SimulateArgs {
     /// No summary on stdout.
     #[arg(long)]
     quiet: bool,
-    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (docs/physics.md §4b).
     #[arg(long)]
     no_mass: bool,
 }
@@ -196,7 +196,7 @@ struct BenchArgs {
     /// Skip the GPU path.
     #[arg(long)]
     cpu_only: bool,
-    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (docs/physics.md §4b).
     #[arg(long)]
     no_mass: bool,
 }
@@ -234,7 +234,7 @@ struct SweepArgs {
     /// DIR/distributions/, wide CSVs ready for `freepitch pod`.
     #[arg(long)]
     distributions: bool,
-    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (docs/physics.md §4b).
     #[arg(long)]
     no_mass: bool,
 }
@@ -348,7 +348,7 @@ struct AnalyzeArgs {
     /// No summary on stdout.
     #[arg(long, short)]
     quiet: bool,
-    /// Drop the designs' [mass] tables: the aerodynamic-only model (PHYSICS.md §4b).
+    /// Drop the designs' [mass] tables: the aerodynamic-only model (docs/physics.md §4b).
     #[arg(long)]
     no_mass: bool,
 }
@@ -366,7 +366,7 @@ struct PodArgs {
     /// Keep the fewest modes whose cumulative energy fraction reaches this (default 0.999).
     #[arg(long)]
     energy: Option<f64>,
-    /// Subtract the mean distribution first (the seed does not).
+    /// Subtract the mean distribution first (Serrano et al. 2022 do not).
     #[arg(long)]
     center: bool,
     /// Coefficient interpolation: auto (cubic on a full grid, rbf otherwise), cubic, linear, rbf.

@@ -1,4 +1,4 @@
-//! Envelope metrics of one design over its J grid (PHYSICS.md §6).
+//! Envelope metrics of one design over its J grid (docs/physics.md §6).
 //!
 //! Only physically meaningful points (`ok`, `stop_min`, `stop_max`: [`PointStatus::is_meaningful`])
 //! take part; the others are counted in `points_not_converged` and `points_outside_model`

@@ -1,5 +1,5 @@
 //! Figures of an `analyze` run (issue 8, first part): η, CT and CP against J for the free blade and its
-//! fixed-pitch twin, and δβ against J with the stops marked (the seed's figures 3–4). SVG only, through
+//! fixed-pitch twin, and δβ against J with the stops marked (Heinzen et al.'s figures 3–4). SVG only, through
 //! plotters' SVG backend: text goes in as `<text>`, so no font files are needed; deterministic bytes.
 
 use crate::batch::PointResult;
@@ -663,7 +663,7 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     Ok(svg)
 }
 
-/// Spanwise α and cl of an analyze run with `--sections` (the seed's figure 5): at the points nearest
+/// Spanwise α and cl of an analyze run with `--sections` (Heinzen et al.'s figure 5): at the points nearest
 /// to `at_j`, or at four J spread over the run.
 pub fn sections_svg(
     title: &str,

@@ -12,7 +12,7 @@
 //! ok on both, none outside; worst |Δδβ| 1.8e-3°, |Δη| 2.7e-4, |ΔT| 3.2e-3 of the largest |T|.
 //!
 //! Why η and T are measured as they are (the same rule on every space):
-//! - η only where T, P > 0: η = TV/P enters the metrics only at thrusting points (PHYSICS.md §6), and
+//! - η only where T, P > 0: η = TV/P enters the metrics only at thrusting points (docs/physics.md §6), and
 //!   at a braking or windmilling point, where P passes through zero, TV/P magnifies the f32 rounding
 //!   without bound (on the massed shard 46 points differ by more than 2e-3 with η compared everywhere,
 //!   all with T < 0 and η between −141 and 795). T and δβ are still compared at those points.

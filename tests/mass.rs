@@ -1,4 +1,4 @@
-//! Blade mass in the moment balance (PHYSICS.md §4b, issue 15): the centrifugal twisting moment
+//! Blade mass in the moment balance (docs/physics.md §4b, issue 15): the centrifugal twisting moment
 //! against its closed form, the counterweight against −½mL²Ω²sin2(φ₀+δβ), the total against XROTOR's
 //! MPREC form (xbend.f, STLOAD), derivatives against central differences, the trim with the total
 //! moment, the friction dead band, and bad `[mass]` input refused with file:line.
@@ -242,7 +242,7 @@ fn counterweight_cancelling_ctm_keeps_the_massless_trim() {
         trim0.dbeta.to_degrees(),
         trim.dbeta.to_degrees()
     );
-    // And without the counterweight the same blade flattens far from it (PHYSICS.md §4b: ~25°).
+    // And without the counterweight the same blade flattens far from it (docs/physics.md §4b: ~25°).
     let bare = solve_speeds(&mb, &massed.fluid, RPM, &[v], free)[0];
     assert!(
         (trim0.dbeta - bare.dbeta).to_degrees() > 15.0,

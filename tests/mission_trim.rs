@@ -1,5 +1,5 @@
 //! `freepitch mission` physics: the thrust-equals-drag trim residual at every feasible point, the
-//! drag polar against a hand calculation (PHYSICS.md §9), and infeasible cases reported as data.
+//! drag polar against a hand calculation (docs/physics.md §9), and infeasible cases reported as data.
 
 use freepitch::mission::{
     load_aircraft, load_candidates, parse_aircraft, run_mission, Aircraft, Case, Hold, Infeasible,

@@ -1,5 +1,5 @@
 //! Issue 18: `freepitch optimize SPACE --aircraft A.toml` scores designs by the mission of the
-//! second seed. A front design's mission columns are the ones `freepitch mission` writes for that
+//! Serrano et al. 2022. A front design's mission columns are the ones `freepitch mission` writes for that
 //! design alone (the same `fly`, so equal to the last printed digit, no tolerance); a mission
 //! column in `[ranking]` without `--aircraft` is refused in one line, with no output written.
 

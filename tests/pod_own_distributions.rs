@@ -1,6 +1,6 @@
 //! POD on the product's own distributions: the free Graupner CAM 10x8 (designs/graupner-cam-10x8.toml,
 //! 5000 rpm, trimmed blade) solved along J; spanwise dT/dr and dQ/dr over the 25 panels are the
-//! snapshots, J the parameter. As in the seed's figures 21–22, the integrated quantities (thrust T =
+//! snapshots, J the parameter. As in Serrano et al.'s figures 21–22, the integrated quantities (thrust T =
 //! Σ dT/dr·dr, torque Q = Σ dQ/dr·dr, as the blade solver sums them) are rebuilt from K modes, at the
 //! sampled J (reconstruction) and at J midway between them (surrogate), and compared with the solver.
 //! (`freepitch sweep --distributions` will feed designs × J the same way.)
@@ -118,7 +118,7 @@ fn integrated_thrust_and_torque_against_mode_count() {
     }
     // Measured (this design, worst over J): K = 2 reconstruction T 5.4e-3, Q 7.8e-4; surrogate at unsampled
     // J 4.4e-3, 9.8e-4. K = 6: reconstruction 2.0e-4, 4.9e-4; surrogate 4.7e-4, 1.5e-3 (there the
-    // interpolation over J, not the mode count, limits Q). Bounds are 3× those, all inside the seed's
+    // interpolation over J, not the mode count, limits Q). Bounds are 3× those, all inside Serrano et al.'s
     // figures (< 3 % with 2 modes, < 1 % with 6); more modes must pay on thrust (K = 6 ≥ 3× better than
     // K = 2, measured 27× and 9×); and the surrogate must beat taking the neighbouring sampled J (the
     // mode count cannot help a predictor that ignores J).

@@ -2,7 +2,7 @@
 //!
 //! u(x; α, h) = f₁(α,h)·g₁(x) + f₂(α,h)·g₂(x) + f₃(α,h)·g₃(x) over 40 points x ∈ [0, 1]: rank 3, so POD
 //! with K = 3 is exact (reconstruction ~1e-15) and every prediction error below is interpolation error of
-//! the smooth coefficient surfaces. Parameters span the seed's ranges: α 1…9 (deg), h 0…1.
+//! the smooth coefficient surfaces. Parameters span Serrano et al.'s ranges: α 1…9 (deg), h 0…1.
 //!
 //! Tolerances are stated per test: measured errors with a margin of ~3, each also required to be far below
 //! the error of a trivial predictor (nearest sampled configuration), and the grid ones to shrink at the
@@ -109,7 +109,7 @@ fn midpoints(na: usize, nh: usize) -> Vec<(f64, f64)> {
 
 #[test]
 fn grid_cubic_predicts_unsampled_configurations_and_converges() {
-    // The seed's layout: 9 angles × 5 heights = 45 configurations.
+    // Serrano et al.'s layout: 9 angles × 5 heights = 45 configurations.
     let coarse = pod(&grid(9, 5), SurrogateChoice::Auto);
     assert_eq!(coarse.surrogate.method(), "grid-cubic");
     assert!(coarse.surrogate.info().full_grid);

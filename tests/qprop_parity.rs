@@ -1,4 +1,4 @@
-//! Parity with QPROP 1.22 on Drela's Graupner CAM 6x3 example (shared/data/qprop/cam6x3: QPROP's own
+//! Parity with QPROP 1.22 on Drela's Graupner CAM 6x3 example (tests/data/qprop/cam6x3: QPROP's own
 //! output at 12000 rpm printed to 9 digits). Acceptance: thrust and torque within 0.5 % at every
 //! thrusting point (issue 2). The solve is the same, so we hold it to about 3x the differences measured
 //! (thrust 6.3e-6, torque 3.3e-5, δβ sweep 2.6e-6): what is left is QPROP's own 1e-6 ψ tolerance.

@@ -162,7 +162,7 @@ fn derivatives_match_central_differences() {
 }
 
 /// A blade with a `[mass]` table is refused (the partials hold the aerodynamic moment only, so its
-/// dδβ/dp would miss the CTM and counterweight terms of PHYSICS.md §4b), naming the design file.
+/// dδβ/dp would miss the CTM and counterweight terms of docs/physics.md §4b), naming the design file.
 #[test]
 fn derivatives_of_a_massed_blade_are_refused_by_file() {
     let file = "designs/graupner-cam-10x8-massed.toml";

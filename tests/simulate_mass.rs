@@ -1,4 +1,4 @@
-//! Blade mass in `simulate` (issue 15; PHYSICS.md §4b, §7): the inertias from the design's `[mass]`
+//! Blade mass in `simulate` (issue 15; docs/physics.md §4b, §7): the inertias from the design's `[mass]`
 //! table, the CTM and counterweight moments in the pitch dynamics (the same `physics::mass` terms
 //! the trim uses), and the pivot's stick-slip friction (Karnopp). References: the static trim and
 //! its friction dead band of the physics core (`solve_trim`, `dead_band`), on the shipped
@@ -193,7 +193,7 @@ fn a_blade_density_beside_the_mass_table_is_refused() {
     }
 }
 
-/// `--no-mass` on a file that points to a massed design is the seed's model: the same run, bit
+/// `--no-mass` on a file that points to a massed design is Heinzen et al.'s model: the same run, bit
 /// for bit, as the massless design with the planform estimate at the table's material.
 #[test]
 fn no_mass_is_the_massless_model_bit_for_bit() {

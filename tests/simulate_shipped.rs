@@ -1,5 +1,5 @@
-//! The shipped seed runs (designs/heinzen-dynamic-*.sim.toml, the seed paper's section III): what they
-//! reproduce of the seed's results, and what they do not, pinned so a change to the core that alters
+//! The shipped runs of Heinzen et al.'s case (designs/heinzen-dynamic-*.sim.toml, Heinzen et al.'s section III): what they
+//! reproduce of Heinzen et al.'s results, and what they do not, pinned so a change to the core that alters
 //! the picture is noticed. The numbers are the ones quoted in the files and docs/simulate.md.
 
 mod sim_common;
@@ -11,7 +11,7 @@ use sim_common::*;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// A shipped file run as the seed's massless model (`--no-mass`; `keep_mass` false) or with its
+/// A shipped file run as Heinzen et al.'s massless model (`--no-mass`; `keep_mass` false) or with its
 /// design's `[mass]` table.
 fn shipped_with(name: &str, keep_mass: bool) -> (Trajectory, Trajectory) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -23,7 +23,7 @@ fn shipped_with(name: &str, keep_mass: bool) -> (Trajectory, Trajectory) {
     (r.free, r.fixed)
 }
 
-/// The seed's massless model of a shipped file (what it ran before the `[mass]` table).
+/// Heinzen et al.'s massless model of a shipped file (what it ran before the `[mass]` table).
 fn shipped(name: &str) -> (Trajectory, Trajectory) {
     shipped_with(name, false)
 }
@@ -100,7 +100,7 @@ fn shipped_ic_run() {
     assert!(free.samples.iter().skip(50).all(|s| s.rpm() > 6000.0));
 }
 
-/// The seed's 40 and 200 ft/s [m/s].
+/// Heinzen et al.'s 40 and 200 ft/s [m/s].
 const V40: f64 = 12.192;
 const V200: f64 = 60.96;
 
@@ -146,7 +146,7 @@ fn trim_at(sim: &Simulation, rpm: f64, v: f64) -> (f64, f64) {
     (s.dbeta, s.loads.torque)
 }
 
-/// Why the seed's "load and RPM change very little" is not reproduced (docs/simulate.md, "Why the free
+/// Why Heinzen et al.'s "load and RPM change very little" is not reproduced (docs/simulate.md, "Why the free
 /// blade's load is not held"): it is a property of the static trim, before any motor or dynamics.
 #[test]
 fn seed_load_claim_is_beyond_the_static_trim() {
@@ -155,14 +155,14 @@ fn seed_load_claim_is_beyond_the_static_trim() {
         let sim = with_static_margin(dir.path(), sm);
         // At any one rpm a motor of no-load speed 7.5-8 kRPM can hold, the trimmed free blade absorbs
         // more than twice the torque at 200 ft/s than at 40 ft/s: equal loads at equal rpm (what the
-        // seed reports) cannot both hold, whatever the motor curve.
+        // Heinzen et al. report) cannot both hold, whatever the motor curve.
         for rpm in [5000.0, 6000.0, 7000.0, 8000.0] {
             let (_, q40) = trim_at(&sim, rpm, V40);
             let (_, q200) = trim_at(&sim, rpm, V200);
             assert!(q200 > 2.1 * q40, "SM {sm} {rpm} rpm: {q40} -> {q200} N·m");
         }
     }
-    // SM 0.10, the seed's dCM/dCL = -0.10, gives the seed's θ range at a held 6500 rpm (-0.1 to just
+    // SM 0.10, Heinzen et al.'s dCM/dCL = -0.10, gives Heinzen et al.'s θ range at a held 6500 rpm (-0.1 to just
     // over +0.2 rad), and with it 2.9 times the load: 3.2 kW at 200 ft/s, beyond a 2-hp motor.
     let sim = with_static_margin(dir.path(), 0.10);
     let (t40, q40) = trim_at(&sim, 6500.0, V40);
@@ -197,7 +197,7 @@ fn seed_load_claim_is_beyond_the_static_trim() {
     assert!(per_degree > 0.5 && per_degree < 0.6, "{per_degree}");
 }
 
-/// The criterion of docs/simulate.md ("The seed's dynamic claim with blade mass"): over every output
+/// The criterion of docs/simulate.md ("The paper's dynamic claim with blade mass"): over every output
 /// from 2 s (40 ft/s, spun up) to the end, leaving out the 0.5 s after the step to 200 ft/s, the
 /// largest |x/x(2 s) − 1| of the load torque and of the rpm.
 fn held(t: &Trajectory) -> (f64, f64) {

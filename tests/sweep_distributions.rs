@@ -1,6 +1,6 @@
 //! `freepitch sweep --distributions` feeding `freepitch pod` (issue 6 on the product's own data): the
 //! stored spanwise dT/dr and dQ/dr integrate back to each point's thrust and torque; POD with K modes
-//! rebuilds the integrated quantities with an error that falls with K (as the seed's figures 21–22); and
+//! rebuilds the integrated quantities with an error that falls with K (as Serrano et al.'s figures 21–22); and
 //! the distribution files survive sharding and merge byte for byte.
 
 use freepitch::pod::{decompose, read_snapshots, ModeSelection, PodOptions, SurrogateChoice};
@@ -178,7 +178,7 @@ fn pod_cli_reports_integrated_error_against_modes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rel = column(&pod_out.join("integrated.csv"), "max_relative_error");
     assert_eq!(rel.len(), 8);
-    // Thrust from 2 and 6 modes, as the seed's figs. 21–22 (< 3 %, < 1 %); all 8 modes better still.
+    // Thrust from 2 and 6 modes, as Serrano et al.'s figs. 21–22 (< 3 %, < 1 %); all 8 modes better still.
     assert!(rel[1] < 0.03 && rel[5] < 0.01 && rel[7] < rel[0], "{rel:?}");
     // A weights file that misses a point column is refused, naming it.
     let bad = t.path().join("w.csv");

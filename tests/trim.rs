@@ -1,4 +1,4 @@
-//! The free blade's trim (PHYSICS.md §5) on the seed paper's case: Graupner CAM 10x8, CM0 0.06,
+//! The free blade's trim (docs/physics.md §5) on the case of Heinzen, Hall & Gopalarathnam 2010: Graupner CAM 10x8, CM0 0.06,
 //! static margin 0.10 (designs/graupner-cam-10x8.toml), 5000 rpm, J 0…2.
 
 use freepitch::batch::{condition, rotor_speeds, solve_points, solve_speeds, Hold, PointResult};

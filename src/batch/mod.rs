@@ -79,7 +79,7 @@ impl OperatingPoint {
     }
 }
 
-/// One solved operating point with its coefficients (UIUC convention, PHYSICS.md §3).
+/// One solved operating point with its coefficients (UIUC convention, docs/physics.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointResult {
     /// Advance ratio V/(nD).

@@ -1,4 +1,4 @@
-//! Readers for QPROP prop files and UIUC geometry files (PHYSICS.md §3; shared/data/README.md).
+//! Readers for QPROP prop files and UIUC geometry files (docs/physics.md §3; data/uiuc/README.md).
 
 use super::geometry::{check_stations, Geometry};
 use crate::error::{Error, Result};

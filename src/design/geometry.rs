@@ -1,4 +1,4 @@
-//! Blade geometry at its stations, and its discretisation into integration panels (PHYSICS.md §3).
+//! Blade geometry at its stations, and its discretisation into integration panels (docs/physics.md §3).
 
 use super::spline::Spline;
 use crate::physics::{Airfoil, Blade, LinearAirfoil, Panel, Polar, TableSection};

@@ -1,6 +1,6 @@
-//! The design file's `[mass]` table (PHYSICS.md §4b): the blade's section mass model (a solid NACA
+//! The design file's `[mass]` table (docs/physics.md §4b): the blade's section mass model (a solid NACA
 //! 4-digit section of a density and thickness ratio, or a table file of m′, I_ξξ, I_ζζ along r), a root
-//! counterweight and the pivot bearing's friction. Absent, the blade is massless (the seed's model).
+//! counterweight and the pivot bearing's friction. Absent, the blade is massless (Heinzen et al.'s model).
 
 use super::{line_of_offset, Geometry};
 use crate::error::{Error, Result};

@@ -83,7 +83,7 @@ pub struct Design {
     pub j: Option<Vec<f64>>,
     /// Default speeds [m/s].
     pub v_mps: Option<Vec<f64>>,
-    /// The blade's mass model (`[mass]`, PHYSICS.md §4b); `None`: massless.
+    /// The blade's mass model (`[mass]`, docs/physics.md §4b); `None`: massless.
     pub mass: Option<mass::MassSpec>,
 }
 
@@ -251,7 +251,7 @@ impl Design {
         Ok(())
     }
 
-    /// Discretises the blade and places the pivot (PHYSICS.md §3–4).
+    /// Discretises the blade and places the pivot (docs/physics.md §3–4).
     pub fn prepare(&self) -> Prepared {
         let mut blade = self.geometry.blade(self.panels, self.cm0);
         let pivot = self.pivot.map(|spec| {

@@ -38,7 +38,7 @@ pub enum Param {
     StopMin,
     /// Upper δβ stop [deg].
     StopMax,
-    /// Solid-section blade material density [kg/m³] (`[mass]`, PHYSICS.md §4b).
+    /// Solid-section blade material density [kg/m³] (`[mass]`, docs/physics.md §4b).
     Density,
     /// Solid-section thickness ratio t/c of the mass model.
     ThicknessRatio,

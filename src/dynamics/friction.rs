@@ -1,4 +1,4 @@
-//! Stick-slip friction of the pivot bearing (PHYSICS.md §4b, §7): Karnopp's model (D. Karnopp,
+//! Stick-slip friction of the pivot bearing (docs/physics.md §4b, §7): Karnopp's model (D. Karnopp,
 //! "Computer simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys., Meas.,
 //! Control 107(1):100–103, 1985).
 //!

@@ -1,4 +1,4 @@
-//! Time-domain dynamics of a free (or locked) blade and the disk it turns on (PHYSICS.md §7, seed 000
+//! Time-domain dynamics of a free (or locked) blade and the disk it turns on (docs/physics.md §7, Heinzen et al. 2010
 //! section III). Pure: a model, an integrator and a driver; files and plots live in
 //! [`crate::simulate`].
 //!
@@ -14,7 +14,7 @@
 //! every evaluation (ψ warm-started between evaluations), c_θ the quasi-steady aerodynamic pitch
 //! damping and I_pitch = structural + apparent inertia ([`aero`]), M_stop the penalty contact of the
 //! stops ([`model::StopContact`]), τ_motor an electric or IC curve ([`motor`]) and V(t), throttle(t)
-//! piecewise-linear schedules with steps ([`schedule`]). With the design's `[mass]` table (PHYSICS.md
+//! piecewise-linear schedules with steps ([`schedule`]). With the design's `[mass]` table (docs/physics.md
 //! §4b), M_pivot includes the blade's centrifugal twisting and counterweight moments (the same
 //! `physics::mass` functions the trim uses), the inertias come from that table, and the pivot's
 //! Coulomb friction acts as stick-slip ([`friction`]); without it, inertias may be estimated from the

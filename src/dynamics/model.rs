@@ -1,4 +1,4 @@
-//! The equations of motion (PHYSICS.md §7) as a pure right-hand side: state in, derivatives and the
+//! The equations of motion (docs/physics.md §7) as a pure right-hand side: state in, derivatives and the
 //! loads behind them out. No integration, no I/O.
 
 use super::aero::pitch_damping;

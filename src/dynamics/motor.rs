@@ -1,4 +1,4 @@
-//! Motor torque curves at full throttle (seed 000 section III, PHYSICS.md §7). The throttle scales the
+//! Motor torque curves at full throttle (Heinzen et al. 2010 section III, docs/physics.md §7). The throttle scales the
 //! curve: τ = throttle(t)·τ_full(Ω).
 
 /// A motor's full-throttle torque against shaft speed.
@@ -13,7 +13,7 @@ pub enum Motor {
         /// No-load speed Ω₀ [rad/s].
         no_load_speed: f64,
     },
-    /// τ = τ_max[1 − ((Ω − Ω_peak)/(Ω₀ − Ω_peak))²], the seed's internal-combustion curve: peak torque
+    /// τ = τ_max[1 − ((Ω − Ω_peak)/(Ω₀ − Ω_peak))²], Heinzen et al.'s internal-combustion curve: peak torque
     /// τ_max at Ω_peak, zero at Ω₀ and at 2Ω_peak − Ω₀. Outside those two zeros the torque is held at 0
     /// rather than following the parabola to large negative values: a running engine at a fixed
     /// throttle setting neither drives itself backwards at low speed nor brakes quadratically harder

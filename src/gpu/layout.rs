@@ -61,7 +61,7 @@ pub struct PanelGpu {
     pub outer_weight: f32,
     /// Zero-lift angle [rad] of the section (blended for tables): QPROP's ψ start.
     pub alpha0: f32,
-    /// I_ξξ − I_ζζ per span about the pivot [kg·m] (PHYSICS.md §4b; 0 massless).
+    /// I_ξξ − I_ζζ per span about the pivot [kg·m] (docs/physics.md §4b; 0 massless).
     pub inertia_diff: f32,
 }
 

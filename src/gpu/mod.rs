@@ -582,7 +582,7 @@ fn pack(jobs: &[Job]) -> Result<Packed, BackendError> {
         let mass = j.blade.mass.as_deref();
         for (i, (p, a)) in j.blade.panels.iter().zip(&j.blade.airfoils).enumerate() {
             let mut g = panel_gpu(p, a, &mut polars)?;
-            // The panel's CTM term (PHYSICS.md §4b): I_xixi - I_zetazeta.
+            // The panel's CTM term (docs/physics.md §4b): I_xixi - I_zetazeta.
             g.inertia_diff =
                 mass.map_or(0.0, |m| m.panels[i].i_chordwise - m.panels[i].i_thickness) as f32;
             panels.push(g);

@@ -1,6 +1,6 @@
 //! The aircraft file (`*.aircraft.toml`, format in docs/mission.md): mass, wing, drag polar,
 //! propeller count, atmosphere, speeds, mission legs and propeller limits; and the drag polar of
-//! PHYSICS.md §9 (seed 001, eq. 1).
+//! docs/physics.md §9 (Serrano et al. 2022, eq. 1).
 
 use crate::design::{files, line_of_offset, toml_error, Fluid};
 use crate::error::{Error, Result};
@@ -200,7 +200,7 @@ pub fn isa_troposphere(altitude_m: f64) -> Fluid {
 }
 
 impl Aircraft {
-    /// Drag polar at speed `u` [m/s] climbing at `climb_rate` [m/s] (PHYSICS.md §9; small climb
+    /// Drag polar at speed `u` [m/s] climbing at `climb_rate` [m/s] (docs/physics.md §9; small climb
     /// angles: lift = weight).
     pub fn drag(&self, u: f64, climb_rate: f64) -> DragPoint {
         let q_s = 0.5 * self.fluid.rho * u * u * self.wing_area_m2;

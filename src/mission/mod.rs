@@ -1,5 +1,5 @@
 //! `freepitch mission`: a distributed-propulsion aircraft flown on each propeller design
-//! (PHYSICS.md §9, seed 001 eqs. 1–2). At every listed speed and mission leg, the rpm at which
+//! (docs/physics.md §9, Serrano et al. 2022 eqs. 1–2). At every listed speed and mission leg, the rpm at which
 //! n_props·T = D (+ m·g·ẇ/U when climbing), the blade trimmed at that rpm; the same for the design's
 //! fixed-pitch twin (blade locked at δβ = 0). Designs are ranked by mission energy, top speed and
 //! static thrust. Pure model and solver: no printing; the writers are in [`write`].

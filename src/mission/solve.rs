@@ -1,4 +1,4 @@
-//! Thrust-equals-drag trim of one propeller design (PHYSICS.md §9): at each flight speed, the rpm
+//! Thrust-equals-drag trim of one propeller design (docs/physics.md §9): at each flight speed, the rpm
 //! at which the propellers together give the required thrust, with the blade trimmed (or locked) at
 //! that rpm. Nested solve: Brent's method on rpm outside, the blade trim (`solve_trim`) inside.
 

@@ -1,5 +1,5 @@
 //! Section aerodynamic models behind one interface ([`SectionModel`]). The linear model is QPROP 1.22's
-//! (PHYSICS.md §2) plus a constant pitching moment about the aerodynamic centre; the tabulated one
+//! (docs/physics.md §2) plus a constant pitching moment about the aerodynamic centre; the tabulated one
 //! reads polars ([`super::polar`]); [`Airfoil`] is either, per panel.
 
 use super::lanes::{F64x8, Kernel, LANES, M8};

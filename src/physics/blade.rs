@@ -1,4 +1,4 @@
-//! A discretised blade and its integrated loads (PHYSICS.md §3–4): thrust, torque, and the pitching
+//! A discretised blade and its integrated loads (docs/physics.md §3–4): thrust, torque, and the pitching
 //! moment about the pivot with its exact derivative dM/dδβ (ψ follows δβ implicitly).
 
 use super::airfoil::{LinearConsts, SectionModel};
@@ -22,7 +22,7 @@ pub struct Blade<A> {
     pub blades: u32,
     /// Tip radius R [m].
     pub tip_radius: f64,
-    /// The blade's mass model (PHYSICS.md §4b); `None` is the aerodynamic-only model.
+    /// The blade's mass model (docs/physics.md §4b); `None` is the aerodynamic-only model.
     pub mass: Option<std::sync::Arc<BladeMass>>,
     /// The batched solve's constants of each group of eight panels (linear sections only), gathered
     /// at the first batched evaluation: a trim evaluates one blade many times, and gathering (or

@@ -1,4 +1,4 @@
-//! Blade mass in the moment balance (PHYSICS.md §4b): the centrifugal twisting moment (CTM) of each
+//! Blade mass in the moment balance (docs/physics.md §4b): the centrifugal twisting moment (CTM) of each
 //! panel, a root counterweight, and the Coulomb friction of the pivot bearing.
 //!
 //! Per unit span, about the pivot line (nose-up positive), with θ = β + δβ the section's angle from

@@ -1,8 +1,8 @@
-//! Pivot location, sweep and static margin (PHYSICS.md §4, seed 000 eqs. 7–10).
+//! Pivot location, sweep and static margin (docs/physics.md §4, Heinzen et al. 2010 eqs. 7–10).
 //!
 //! Chordwise positions x are metres aft of the blade's reference radial line; the straight chord
 //! fraction s of every section lies on it, so the a.c. of a section sits at (x_ac − s)·c(r). The pivot is a
-//! straight radial axis at x_p. As a chord fraction, `pivot_x_over_c` is the pivot's place on the seed's
+//! straight radial axis at x_p. As a chord fraction, `pivot_x_over_c` is the pivot's place on Heinzen et al.'s
 //! weighted mean chord c' measured from that chord's leading edge: x_p = (pivot_x_over_c − s)·c'. With one
 //! x_ac along the blade this gives static_margin = x_ac − pivot_x_over_c for every sweep and j_ref.
 
@@ -46,7 +46,7 @@ pub struct PivotGeometry {
     pub j_ref: f64,
 }
 
-/// S', c' and X'_ac of the seed's weighting, on the integration panels.
+/// S', c' and X'_ac of Heinzen et al.'s weighting, on the integration panels.
 fn weighted_chord<A: SectionModel>(
     panels: &[Panel],
     airfoils: &[A],

@@ -1,4 +1,4 @@
-//! Tabulated section polars: cl, cd, cm against α at several Reynolds numbers (PHYSICS.md §2,
+//! Tabulated section polars: cl, cd, cm against α at several Reynolds numbers (docs/physics.md §2,
 //! tabulated extension), extended to ±180° by a post-stall model and resampled on one uniform α grid.
 //!
 //! - In α: a monotone piecewise cubic (Fritsch–Carlson PCHIP) through the table's points, so the ψ

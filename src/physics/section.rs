@@ -1,4 +1,4 @@
-//! The blade-element/vortex section solve of QPROP 1.22 (PHYSICS.md §1) and the per-span loads and
+//! The blade-element/vortex section solve of QPROP 1.22 (docs/physics.md §1) and the per-span loads and
 //! pitching moment of one section (§3, §4). Pure functions of plain data; no I/O.
 
 use super::airfoil::{LiftConsts, LinearAirfoil, SectionLift, SectionModel};
@@ -175,7 +175,7 @@ pub struct Kinematics<T: Real> {
     reversed: T::Mask,
 }
 
-/// [`Kinematics`] of one section at ψ (PHYSICS.md §1–2).
+/// [`Kinematics`] of one section at ψ (docs/physics.md §1–2).
 #[inline(always)]
 pub fn section_kinematics<T: Real>(psi: T, p: &Panel<T::Base>, c: &Condition) -> Kinematics<T> {
     let k = |x: f64| <T::Base as Real>::cst(x);
@@ -228,7 +228,7 @@ pub fn section_kinematics<T: Real>(psi: T, p: &Panel<T::Base>, c: &Condition) ->
     }
 }
 
-/// The residual from a section's [`Kinematics`] at blade rotation δβ (PHYSICS.md §2).
+/// The residual from a section's [`Kinematics`] at blade rotation δβ (docs/physics.md §2).
 #[inline(always)]
 pub fn residual_from_kinematics<T: Real, A: SectionLift<T>>(
     kin: &Kinematics<T>,
@@ -271,7 +271,7 @@ fn residual_from_lift<T: Real>(
     }
 }
 
-/// The residual of the section solve at ψ and blade rotation δβ (PHYSICS.md §1–2).
+/// The residual of the section solve at ψ and blade rotation δβ (docs/physics.md §1–2).
 #[inline(always)]
 pub fn section_residual<T: Real, A: SectionLift<T>>(
     psi: T,
@@ -283,7 +283,7 @@ pub fn section_residual<T: Real, A: SectionLift<T>>(
     residual_from_kinematics(&section_kinematics(psi, p, c), dbeta, p, af)
 }
 
-/// Drag, loads and pivot moment from a residual state (PHYSICS.md §2–4).
+/// Drag, loads and pivot moment from a residual state (docs/physics.md §2–4).
 #[inline(always)]
 pub fn section_loads<T: Real, A: SectionLift<T>>(
     r: &Residual<T>,
@@ -318,7 +318,7 @@ pub fn section_loads<T: Real, A: SectionLift<T>>(
     }
 }
 
-/// Full section state at ψ and blade rotation δβ (PHYSICS.md §1–4).
+/// Full section state at ψ and blade rotation δβ (docs/physics.md §1–4).
 #[inline(always)]
 pub fn section_state<T: Real, A: SectionLift<T>>(
     psi: T,

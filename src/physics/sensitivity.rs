@@ -8,7 +8,7 @@
 //!
 //! The partials at fixed ψ and δβ come from the section kernel's own dual numbers (ψ and δβ
 //! directions) and from the section model evaluated in dual numbers of Re and Mach, combined by how
-//! each parameter enters the section equations (PHYSICS.md §1–4):
+//! each parameter enters the section equations (docs/physics.md §1–4):
 //! - `cm0` shifts every section's cm (both section models add it): only the moment, by q·c².
 //! - `static_margin` moves the pivot forward by c'·ΔSM (c' the weighted mean chord), so every arm
 //!   grows by c': only the moment, by −q·c·cn·c'.
@@ -108,7 +108,7 @@ struct AtFixedPsi {
 
 /// The loads' derivatives at blade rotation `dbeta` [rad]. Each section is solved from QPROP's ψ₀,
 /// the root every evaluation of the sweep and `analyze` gives it. `mean_chord_m` is the weighted mean
-/// chord c' of the pivot placement (PHYSICS.md §4).
+/// chord c' of the pivot placement (docs/physics.md §4).
 pub fn blade_partials<A: SectionModel>(
     blade: &Blade<A>,
     c: &Condition,

@@ -1,4 +1,4 @@
-//! Trim of a free blade (PHYSICS.md §5): δβ with M_pivot(δβ) = 0 and dM/dδβ < 0 inside the stops.
+//! Trim of a free blade (docs/physics.md §5): δβ with M_pivot(δβ) = 0 and dM/dδβ < 0 inside the stops.
 //!
 //! The search follows the blade's own motion: the blade turns the way its moment pushes it (nose-up
 //! when M > 0), so from the start (the neighbouring J's answer) we step in the direction of M —
@@ -195,7 +195,7 @@ pub fn solve_trim<A: SectionModel>(
     solve_moment(blade, c, start, s, cache, 0.0)
 }
 
-/// The friction dead band (PHYSICS.md §4b) around a trim at `trim` [rad]: the δβ interval where
+/// The friction dead band (docs/physics.md §4b) around a trim at `trim` [rad]: the δβ interval where
 /// |M| ≤ `friction` [N·m], i.e. from the δβ where M = +M_f (below the stable trim, M falling with δβ)
 /// to where M = −M_f; an edge with no such δβ inside the stops is the stop the blade would reach.
 pub fn dead_band<A: SectionModel>(

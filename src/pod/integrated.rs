@@ -1,4 +1,4 @@
-//! Integrated quantities from K modes (seed 001, figs. 21–22): the weighted sum Σ_j w_j·u_ij of each
+//! Integrated quantities from K modes (Serrano et al. 2022, figs. 21–22): the weighted sum Σ_j w_j·u_ij of each
 //! configuration's distribution (e.g. dT/dr with panel widths → thrust), rebuilt from the first K modes,
 //! against the snapshot's own sum.
 

@@ -1,5 +1,5 @@
 //! `freepitch pod`: proper orthogonal decomposition of distributions over a configuration space, and a
-//! surrogate that predicts whole distributions at configurations never computed (PHYSICS.md §8, seed 001
+//! surrogate that predicts whole distributions at configurations never computed (docs/physics.md §8, Serrano et al. 2022
 //! eqs. 3–8).
 //!
 //! # Entry points
@@ -27,7 +27,7 @@
 //!   error per configuration. Pure computation: no files, no printing.
 //! - [`PodResult::predict`], [`predict_queries`]: the surrogate at new configurations;
 //!   [`PodResult::distribution`] and [`PodResult::reconstruct`] rebuild distributions from any number of
-//!   leading modes (for integrated quantities against the mode count, as in the seed's figures 21–22).
+//!   leading modes (for integrated quantities against the mode count, as in Serrano et al.'s figures 21–22).
 //! - [`write_outputs`], [`write_predictions`]: the CSVs, `surrogate.json` and the SVG plots.
 //!
 //! The file formats and options are described in `docs/pod.md`.
@@ -71,7 +71,7 @@ pub const DEFAULT_ENERGY: f64 = 0.999;
 pub struct PodOptions {
     /// Modes kept.
     pub modes: ModeSelection,
-    /// Subtract the mean distribution before decomposing (the seed does not).
+    /// Subtract the mean distribution before decomposing (Serrano et al. 2022 do not).
     pub center: bool,
     /// Interpolation of the coefficients.
     pub surrogate: SurrogateChoice,
@@ -117,7 +117,7 @@ pub struct PodResult {
     pub singular_values: Vec<f64>,
     /// λ_j = s_j²/(m−1): the eigenvalues of C = UᵀU/(m−1).
     pub eigenvalues: Vec<f64>,
-    /// λ_j / Σλ (the seed's TKE_j).
+    /// λ_j / Σλ (Serrano et al.'s TKE_j).
     pub energy_fraction: Vec<f64>,
     /// Σ_{i≤j} λ_i / Σλ.
     pub cumulative: Vec<f64>,
@@ -382,7 +382,7 @@ impl PodResult {
         out
     }
 
-    /// Configuration `i` rebuilt from its first `k` ≤ K modes (the seed's eq. 8 truncated).
+    /// Configuration `i` rebuilt from its first `k` ≤ K modes (Serrano et al.'s eq. 8 truncated).
     pub fn reconstruct(&self, i: usize, k: usize) -> Vec<f64> {
         self.distribution(&self.coefficients[i][..k.min(self.mode_count())])
     }

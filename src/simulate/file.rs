@@ -505,7 +505,7 @@ fn refuse_blade_keys(cx: &Ctx, section: Option<&InertiaSection>) -> Result<()> {
     Ok(())
 }
 
-/// `--no-mass` on a design with a `[mass]` table: the seed's planform estimate at the table's
+/// `--no-mass` on a design with a `[mass]` table: Heinzen et al.'s planform estimate at the table's
 /// solid density and thickness ratio.
 fn planform_of_table(
     cx: &Ctx,

@@ -224,7 +224,7 @@ pub fn sweep_metrics(results: &[TestResult]) -> Vec<SweepMetrics> {
                 cp_rms: rms_over(&cp, cp_max),
                 eta_max: (
                     max_of(p.iter().map(|x| x.eta.0)),
-                    // Over the points the model has thrusting (T > 0, P > 0; PHYSICS §6): near the
+                    // Over the points the model has thrusting (T > 0, P > 0; docs/physics.md §6): near the
                     // windmill state J·CT/CP of a tiny CP is no efficiency.
                     max_of(
                         p.iter()
