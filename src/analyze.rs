@@ -287,6 +287,13 @@ pub fn summary(design: &Design, req: &AnalyzeRequest, a: &Analysis) -> String {
         "  dbeta range {:.3} .. {:.3} deg; {windmill}\n",
         m.dbeta_min_deg, m.dbeta_max_deg,
     );
+    let edge: Vec<&str> = m.at_grid_edge().collect();
+    if !edge.is_empty() {
+        s += &format!(
+            "  at the grid's first or last J (the grid may cut them): {}\n",
+            edge.join(", ")
+        );
+    }
     s
 }
 

@@ -421,7 +421,21 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .map(|w| pod::integrated::read_weights(w, snaps.points()))
         .transpose()?;
     // faer's split degree, fixed: the outputs' bits depend on it, not on the cores.
-    let result = pod::decompose_with(&snaps, &opts, pod::Parallelism::default())?;
+    let bar = terminal_bar(
+        a.quiet,
+        snaps.configurations() as u64,
+        "leave-one-out {bar:40} {pos}/{len} configurations  {per_sec}  ETA {eta}",
+    );
+    let progress = |done: u64, total: u64| {
+        if let Some(b) = &bar {
+            b.set_length(total);
+            b.set_position(done);
+        }
+    };
+    let result = pod::decompose_observed(&snaps, &opts, pod::Parallelism::default(), &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     let predictions = queries
         .as_ref()
         .map(|q| pod::predict_queries(&result, q))
@@ -651,6 +665,11 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
             "{}: {} designs in {} generations, {:.2} s ({:.0} designs/s); {} on the feasible front, hypervolume {:.6}{compare}",
             space.name, s.evaluations, s.generations, s.wall_s, s.evaluations as f64 / s.wall_s, s.front, s.hypervolume
         );
+        if let Some(msg) =
+            freepitch::sweep::grid_edge_notice(&s.objectives_at_grid_edge, s.evaluations)
+        {
+            println!("  notice: {msg}");
+        }
         println!(
             "  wrote {}/{{designs,pareto,history,points}}.csv, figures, report.html and run.json",
             out.display()
@@ -729,6 +748,11 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
             summary.points as f64 / summary.wall_s,
             if summary.resumed_chunks > 0 { format!(", resumed after {} chunks", summary.resumed_chunks) } else { String::new() }
         );
+        if let Some(msg) =
+            freepitch::sweep::grid_edge_notice(&summary.objectives_at_grid_edge, summary.designs)
+        {
+            println!("  notice: {msg}");
+        }
         println!("  {} designs on the Pareto front; wrote {}/{{points,fixed_points,designs,pareto}}.csv and run.json", summary.pareto.len(), out.display());
     }
     Ok(())

@@ -43,6 +43,19 @@ pub struct Metrics {
     pub points_not_converged: u32,
     /// Converged points outside the model (`reversed_flow`, `unphysical`).
     pub points_outside_model: u32,
+    /// The metrics that sit on the grid's first or last J, so the grid may cut them: a bit per
+    /// [`METRIC_NAMES`] index ([`Metrics::at_grid_edge`]).
+    pub grid_edge: u16,
+}
+
+/// The metric indexes (into [`METRIC_NAMES`]) that can sit on a grid edge.
+mod edge {
+    pub const ETA_PEAK: usize = 0;
+    pub const J_AT_ETA_PEAK: usize = 1;
+    pub const ENVELOPE_WIDTH_J: usize = 2;
+    pub const J_WINDMILL: usize = 3;
+    pub const DBETA_MIN_DEG: usize = 7;
+    pub const DBETA_MAX_DEG: usize = 8;
 }
 
 /// Names of the metric columns, in CSV order.
@@ -79,6 +92,20 @@ impl Metrics {
             self.points_outside_model as f64,
         ]
     }
+
+    /// The names of the metrics at a grid edge, in [`METRIC_NAMES`] order: the peak η (and its J)
+    /// at the grid's first or last J, an envelope that reaches either, a windmill J that is the
+    /// last J (thrust to the end) or before the first, a δβ extreme there off the stops. J = 0 is
+    /// no edge (no grid goes below it); `ct_static` is the first J's by definition.
+    pub fn at_grid_edge(&self) -> impl Iterator<Item = &'static str> + '_ {
+        (0..METRIC_NAMES.len())
+            .filter(|&k| self.grid_edge & (1 << k) != 0)
+            .map(|k| METRIC_NAMES[k])
+    }
+
+    fn mark_edge(&mut self, k: usize) {
+        self.grid_edge |= 1 << k;
+    }
 }
 
 fn valid(p: &PointResult) -> bool {
@@ -106,24 +133,35 @@ fn crossing(x0: f64, g0: f64, x1: f64, g1: f64) -> f64 {
     }
 }
 
-/// The windmill J of `points` (ascending J); see [`Metrics::j_windmill`].
-fn j_windmill(points: &[PointResult]) -> f64 {
+/// The windmill J of `points` (ascending J); see [`Metrics::j_windmill`]. True with it when it is
+/// a bound set by the grid: thrust to the last meaningful J, or none from the first one on.
+fn j_windmill(points: &[PointResult]) -> (f64, bool) {
     let Some(i) = points.iter().position(|p| valid(p) && p.thrust <= 0.0) else {
-        return points.iter().rev().find(|p| valid(p)).map_or(0.0, |p| p.j);
+        let last = points.iter().rev().find(|p| valid(p));
+        return last.map_or((0.0, false), |p| (p.j, true));
     };
     if !points[..i].iter().any(|p| valid(p) && p.thrust > 0.0) {
-        return 0.0;
+        return (0.0, points[i].j > 0.0);
     }
     match &points[i - 1] {
-        prev if valid(prev) => crossing(prev.j, prev.thrust, points[i].j, points[i].thrust),
-        _ => points[i].j,
+        prev if valid(prev) => {
+            let j = crossing(prev.j, prev.thrust, points[i].j, points[i].thrust);
+            (j, false)
+        }
+        _ => (points[i].j, false),
     }
+}
+
+/// Whether point `i` of `points` is at a grid edge: the last, or the first with J > 0.
+fn on_edge(points: &[PointResult], i: usize) -> bool {
+    i + 1 == points.len() || (i == 0 && points[0].j > 0.0)
 }
 
 /// Metrics of `points` (ascending J) with the efficient-envelope `fraction` (e.g. 0.9).
 pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
+    let (j_wm, wm_at_edge) = j_windmill(points);
     let mut m = Metrics {
-        j_windmill: j_windmill(points),
+        j_windmill: j_wm,
         ct_static: points.iter().find(|p| valid(p)).map_or(0.0, |p| p.ct),
         dbeta_min_deg: f64::INFINITY,
         dbeta_max_deg: f64::NEG_INFINITY,
@@ -154,33 +192,68 @@ pub fn metrics(points: &[PointResult], fraction: f64) -> Metrics {
         m.dbeta_min_deg = 0.0;
         m.dbeta_max_deg = 0.0;
     }
+    if wm_at_edge {
+        m.mark_edge(edge::J_WINDMILL);
+    }
+    mark_dbeta_edges(points, &mut m);
     let Some(k) = peak else {
         return m;
     };
     m.eta_peak = points[k].eta;
     m.j_at_eta_peak = points[k].j;
+    if on_edge(points, k) {
+        m.mark_edge(edge::ETA_PEAK);
+        m.mark_edge(edge::J_AT_ETA_PEAK);
+    }
     m.eta_mean = eta_sum / n_thrust as f64;
     m.cp_ratio = cp_max / cp_min;
     let thr = fraction * m.eta_peak;
     let g = |p: &PointResult| eta_eff(p) - thr;
-    let edge = |range: &mut dyn Iterator<Item = usize>| -> f64 {
+    // Each side: the J where η falls below the threshold, and whether the grid ended first.
+    let side = |range: &mut dyn Iterator<Item = usize>| -> (f64, bool) {
         let mut last = k;
         for i in range {
             let p = &points[i];
             if !valid(p) {
-                return points[last].j;
+                return (points[last].j, false);
             }
             if g(p) < 0.0 {
-                return crossing(points[last].j, g(&points[last]), p.j, g(p));
+                return (crossing(points[last].j, g(&points[last]), p.j, g(p)), false);
             }
             last = i;
         }
-        points[last].j
+        (points[last].j, on_edge(points, last))
     };
-    let right = edge(&mut (k + 1..points.len()));
-    let left = edge(&mut (0..k).rev());
+    let (right, right_cut) = side(&mut (k + 1..points.len()));
+    let (left, left_cut) = side(&mut (0..k).rev());
     m.envelope_width_j = right - left;
+    if right_cut || left_cut {
+        m.mark_edge(edge::ENVELOPE_WIDTH_J);
+    }
     m
+}
+
+/// Marks a δβ extreme that a meaningful point off the stops takes at a grid edge: the blade was
+/// still turning there.
+fn mark_dbeta_edges(points: &[PointResult], m: &mut Metrics) {
+    if m.dbeta_min_deg == m.dbeta_max_deg {
+        return; // a blade that does not turn (a fixed twin): no range to cut
+    }
+    for i in [0, points.len().saturating_sub(1)] {
+        let Some(p) = points.get(i).filter(|p| valid(p) && !p.status.on_stop()) else {
+            continue;
+        };
+        if !on_edge(points, i) {
+            continue;
+        }
+        let deg = p.dbeta.to_degrees();
+        if deg == m.dbeta_min_deg {
+            m.mark_edge(edge::DBETA_MIN_DEG);
+        }
+        if deg == m.dbeta_max_deg {
+            m.mark_edge(edge::DBETA_MAX_DEG);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -248,6 +321,43 @@ mod tests {
         assert_eq!(m.points_not_converged, 1);
         assert_eq!(m.points_outside_model, 1);
         assert!((m.j_windmill - 0.35).abs() < 1e-12);
+    }
+
+    #[test]
+    fn metrics_on_a_grid_edge_are_marked() {
+        let names = |m: &Metrics| m.at_grid_edge().collect::<Vec<_>>();
+        // Inside: the peak at J 0.2, the envelope closing on both sides, the windmill at 0.35.
+        let inside = vec![
+            pt(0.0, 0.0, 1.0),
+            pt(0.1, 0.6, 0.8),
+            pt(0.2, 0.8, 0.6),
+            pt(0.3, 0.7, 0.2),
+            pt(0.4, -0.5, -0.2),
+        ];
+        assert!(names(&metrics(&inside, 0.9)).is_empty());
+        // Cut at J 0.3: η still rising and T > 0 there (the envelope's right edge is the grid's).
+        let rising = vec![pt(0.1, 0.3, 1.0), pt(0.2, 0.6, 0.8), pt(0.3, 0.7, 0.6)];
+        assert_eq!(
+            names(&metrics(&rising, 0.9)),
+            [
+                "eta_peak",
+                "j_at_eta_peak",
+                "envelope_width_j",
+                "j_windmill"
+            ]
+        );
+        // A δβ extreme at the last J off the stops is cut; on the stop it is not.
+        let mut turning = inside.clone();
+        turning[4].dbeta = 0.3;
+        assert_eq!(names(&metrics(&turning, 0.9)), ["dbeta_max_deg"]);
+        turning[4].status = PointStatus::StopMax;
+        assert!(names(&metrics(&turning, 0.9)).is_empty());
+        // The peak on a first J above 0 is cut; J = 0 is no edge.
+        let falling = vec![pt(0.1, 0.8, 1.0), pt(0.2, 0.5, 0.5), pt(0.3, -0.5, -0.2)];
+        assert_eq!(
+            names(&metrics(&falling, 0.9)),
+            ["eta_peak", "j_at_eta_peak", "envelope_width_j"]
+        );
     }
 
     #[test]

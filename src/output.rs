@@ -6,7 +6,8 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Shortest text that reads back to the same `f64`; exponent form outside [1e-5, 1e15).
+/// Shortest text that reads back to the same `f64`; exponent form outside [1e-5, 1e15); NaN (an
+/// undefined number) as an empty field.
 pub fn fmt_f64(x: f64) -> String {
     let mut s = String::new();
     push_f64(&mut s, x);
@@ -21,14 +22,12 @@ pub fn push_f64(out: &mut String, x: f64) {
         out.push('0');
         return;
     }
+    // An undefined number (η of a point that does not thrust, a failed solve) is an empty field;
+    // an infinite one (the crowding distance at an objective's extreme) is written as such.
     if !x.is_finite() {
-        out.push_str(if x.is_nan() {
-            "nan"
-        } else if x > 0.0 {
-            "inf"
-        } else {
-            "-inf"
-        });
+        if !x.is_nan() {
+            out.push_str(if x > 0.0 { "inf" } else { "-inf" });
+        }
         return;
     }
     let a = x.abs();
@@ -116,4 +115,70 @@ pub fn write_atomic(path: &Path, content: &str) -> Result<()> {
     out.write_all(content.as_bytes())
         .map_err(|e| Error::io(path, e))?;
     f.commit()
+}
+
+/// JSON text meant for people with its fractional numbers rounded to 12 significant digits, so a
+/// value derived through radians or a pivot solve reads as given (`0.2`, not `0.19999999999999998`;
+/// `-30.0`, not `-29.999999999999996`). Integers, strings and the layout are kept; the CSVs, not
+/// this, are the round-trip exact record.
+pub fn json_for_people(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let (mut in_string, mut escaped) = (false, false);
+    let mut number = String::new();
+    let flush = |number: &mut String, out: &mut String| {
+        if !number.is_empty() {
+            out.push_str(&round_number_text(number));
+            number.clear();
+        }
+    };
+    for c in text.chars() {
+        if in_string {
+            out.push(c);
+            match (escaped, c) {
+                (true, _) => escaped = false,
+                (false, '\\') => escaped = true,
+                (false, '"') => in_string = false,
+                _ => {}
+            }
+        } else if c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E') {
+            number.push(c);
+        } else {
+            flush(&mut number, &mut out);
+            in_string = c == '"';
+            out.push(c);
+        }
+    }
+    flush(&mut number, &mut out);
+    out
+}
+
+/// A JSON number token rounded to 12 significant digits when it is fractional.
+fn round_number_text(token: &str) -> String {
+    let fractional = token.contains(['.', 'e', 'E']);
+    match token.parse::<f64>() {
+        Ok(x) if fractional && x.is_finite() => {
+            let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+            serde_json::Number::from_f64(rounded).map_or(token.to_string(), |n| n.to_string())
+        }
+        _ => token.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_for_people_rounds_round_off_and_keeps_the_rest() {
+        let text = "{\n  \"static_margin\": 0.19999999999999998,\n  \"stops_deg\": [\n    -29.999999999999996,\n    40.0\n  ],\n  \"counterweight_angle_deg\": 120.50000000000001,\n  \"inertia\": 5.3672e-6,\n  \"samples\": 12001,\n  \"name\": \"a 0.19999999999999998 \\\" e-3\"\n}";
+        let want = "{\n  \"static_margin\": 0.2,\n  \"stops_deg\": [\n    -30.0,\n    40.0\n  ],\n  \"counterweight_angle_deg\": 120.5,\n  \"inertia\": 5.3672e-6,\n  \"samples\": 12001,\n  \"name\": \"a 0.19999999999999998 \\\" e-3\"\n}";
+        assert_eq!(json_for_people(text), want);
+    }
+
+    #[test]
+    fn an_undefined_number_is_an_empty_field() {
+        assert_eq!(fmt_f64(f64::NAN), "");
+        assert_eq!(fmt_f64(f64::INFINITY), "inf");
+        assert_eq!(fmt_f64(0.19999999999999998), "0.19999999999999998");
+    }
 }

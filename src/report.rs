@@ -130,8 +130,10 @@ fn headline_analyze(dir: &Path) -> Option<String> {
             .collect::<Vec<f64>>()
     };
     let (jv, ev, dv) = (f(&j), f(&eta), f(&db));
+    // The peak over the points the metrics use (η is empty where it is no efficiency).
+    let meaningful = |i: usize| matches!(status[i].as_str(), "ok" | "stop_min" | "stop_max");
     let k = (0..ev.len())
-        .filter(|&i| ev[i].is_finite())
+        .filter(|&i| ev[i].is_finite() && meaningful(i))
         .max_by(|&a, &b| ev[a].total_cmp(&ev[b]))?;
     let ok = status.iter().filter(|s| *s == "ok").count();
     let (lo, hi) = dv

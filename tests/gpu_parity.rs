@@ -238,11 +238,13 @@ fn parity(space_file: &str, tables: bool, adjust: fn(&mut Space), shard: Option<
             .filter(|k| a.contains_key(**k))
             .map(|k| (f(a, k) - f(b, k)).abs())
             .fold(0.0, f64::max);
+        let thrusts = |r: &HashMap<String, String>| f(r, "thrust_N") > 0.0 && f(r, "power_W") > 0.0;
         let d = [
             (f(a, "dbeta_deg") - f(b, "dbeta_deg")).abs().max(band) / 0.05,
             // η only where the blade propels (T, P > 0): braking and windmilling points have P near
             // zero, where TV/P magnifies the f32 rounding without bound.
-            if f(a, "thrust_N") > 0.0 && f(a, "power_W") > 0.0 {
+            // (η is an empty field where a path does not thrust: issue 26.)
+            if thrusts(a) && thrusts(b) {
                 (f(a, "eta") - f(b, "eta")).abs() / 2e-3
             } else {
                 0.0

@@ -446,7 +446,7 @@ fn massed_sweep_columns_and_design_id_reproduction() {
         .lines()
         .next()
         .unwrap()
-        .ends_with(",band_width_max_deg,pareto_rank,crowding"));
+        .ends_with(",band_width_max_deg,metrics_at_grid_edge,pareto_rank,crowding"));
     assert_eq!(designs.lines().count(), 1 + 36);
     // The base has no friction: its column says 0 (no friction is μ = 0), never nan.
     let column = |text: &str, name: &str| -> Vec<String> {

@@ -42,16 +42,25 @@ fn check_points(path: &std::path::Path) -> HashMap<String, usize> {
     let mut counts = HashMap::new();
     for r in &body {
         *counts.entry(r[st].clone()).or_insert(0) += 1;
+        // An empty field is an undefined number: η where the point does not thrust (issue 26).
+        let f = |k: usize| match r[k].as_str() {
+            "" => f64::NAN,
+            x => x.parse::<f64>().unwrap(),
+        };
+        assert_eq!(
+            r[e].is_empty(),
+            !(f(t) > 0.0 && f(p) > 0.0),
+            "eta given where T <= 0 or P <= 0, or missing where both are positive: {r:?}"
+        );
         if !["ok", "stop_min", "stop_max"].contains(&r[st].as_str()) {
             continue;
         }
-        let f = |k: usize| r[k].parse::<f64>().unwrap();
         assert_eq!(
             r[rev], "0",
             "a meaningful point with reversed sections: {r:?}"
         );
         assert!(
-            f(e) <= 1.0 || f(t) <= 0.0,
+            f(t) <= 0.0 || f(e) <= 1.0,
             "eta > 1 on a meaningful point: {r:?}"
         );
         assert!(!(f(t) > 0.0 && f(p) <= 0.0), "thrust without power: {r:?}");

@@ -132,7 +132,9 @@ fn check_points(path: &Path) -> usize {
     );
     for r in &rows {
         if ["ok", "stop_min", "stop_max"].contains(&r[st].as_str()) {
-            let f = |k: usize| r[k].parse::<f64>().unwrap();
+            // An empty field is an undefined number (η where the point does not thrust).
+            let f = |k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+            assert_eq!(r[e].is_empty(), !(f(t) > 0.0 && f(p) > 0.0), "eta: {r:?}");
             assert_eq!(r[rev], "0", "{r:?}");
             assert!(!(f(t) > 0.0 && f(p) > 0.0 && f(e) > 1.0), "eta > 1: {r:?}");
             assert!(!(f(t) > 0.0 && f(p) <= 0.0), "thrust without power: {r:?}");

@@ -64,14 +64,15 @@ fn validate_writes_tables_summary_figures_and_report() {
     let (c_m, c_p) = (col(&h, "CT_measured"), col(&h, "CT_predicted"));
     for v in &val {
         let rows: Vec<&Vec<String>> = pred.iter().filter(|r| r[0] == v[0]).collect();
-        let f = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap();
+        let f = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
         let max = rows.iter().map(|r| f(r, c_m)).fold(f64::MIN, f64::max);
         let ms: f64 = rows
             .iter()
             .map(|r| (f(r, c_p) - f(r, c_m)).powi(2))
             .sum::<f64>()
             / rows.len() as f64;
-        let got: f64 = v[col(&vh, "CT_rms_over_max")].parse().unwrap();
+        // An undefined number is an empty field (issue 26).
+        let got: f64 = v[col(&vh, "CT_rms_over_max")].parse().unwrap_or(f64::NAN);
         if max <= 0.0 {
             // A sweep measured wholly in the windmill state has no largest CT to divide by.
             assert!(got.is_nan(), "{}: {got}", v[0]);

@@ -100,7 +100,7 @@ pub struct PointResult {
     pub ct: f64,
     /// P/(ρn³D⁵).
     pub cp: f64,
-    /// TV/P (0 when P = 0).
+    /// TV/P where T > 0 and P > 0; NaN elsewhere ([`propulsive_efficiency`]).
     pub eta: f64,
     /// Pivot moment of one blade [N·m].
     pub moment: f64,
@@ -139,6 +139,16 @@ pub fn condition<A>(blade: &Blade<A>, fluid: &Fluid, rpm: f64, v: f64) -> Condit
     }
 }
 
+/// Propulsive efficiency T·V/P where it exists, T > 0 and P > 0 (docs/physics.md §6); NaN (an
+/// empty field) elsewhere: a windmill's T·V/P with T < 0 and P < 0 is positive but is no efficiency.
+pub fn propulsive_efficiency(thrust: f64, power: f64, v: f64) -> f64 {
+    if thrust > 0.0 && power > 0.0 {
+        thrust * v / power
+    } else {
+        f64::NAN
+    }
+}
+
 /// Adds the operating point and the coefficients to a solved point.
 pub fn point_result(
     solved: &Solved,
@@ -163,11 +173,7 @@ pub fn point_result(
         power,
         ct: l.thrust / (fluid.rho * n * n * d.powi(4)),
         cp: power / (fluid.rho * n.powi(3) * d.powi(5)),
-        eta: if power != 0.0 {
-            l.thrust * v / power
-        } else {
-            0.0
-        },
+        eta: propulsive_efficiency(l.thrust, power, v),
         moment: l.moment,
         dmoment_ddbeta: l.dmoment_ddbeta,
         inertial: l.inertial,
@@ -307,11 +313,7 @@ mod tests {
             power,
             ct: 0.1,
             cp: 0.05,
-            eta: if power != 0.0 {
-                thrust * v / power
-            } else {
-                0.0
-            },
+            eta: propulsive_efficiency(thrust, power, v),
             moment: 0.0,
             dmoment_ddbeta: -1.0,
             status,

@@ -227,7 +227,7 @@ pub fn provenance_json(aircraft: &Aircraft, candidates: &[Candidate], run: &Miss
         "max_speed_method": aircraft.max_speed.as_str(),
         "blade_evaluations": run.evaluations,
     });
-    serde_json::to_string_pretty(&v).expect("json") + "\n"
+    crate::output::json_for_people(&serde_json::to_string_pretty(&v).expect("json")) + "\n"
 }
 
 /// Writes both CSVs and `mission.json` into `dir` (which must exist), each atomically.
@@ -288,13 +288,14 @@ pub fn summary(aircraft: &Aircraft, run: &MissionRun) -> String {
         for p in d.points.iter().filter(|p| p.case == Case::Speed) {
             let r = &p.trim.point;
             s.push_str(&format!(
-                "    U {:>5.1} m/s: D {:>6.2} N, {:>7.0} rpm, {:>6.1} W/prop, {:>7.1} W total, eta {:.3}, dbeta {:>6.2} deg, J {:.3}{}\n",
+                "    U {:>5.1} m/s: D {:>6.2} N, {:>7.0} rpm, {:>6.1} W/prop, {:>7.1} W total, eta {}, dbeta {:>6.2} deg, J {:.3}{}\n",
                 p.v_mps,
                 p.drag.drag_n,
                 r.rpm,
                 r.power,
                 r.power * n,
-                r.eta,
+                // Empty where the propeller does not thrust (T > 0, P > 0): no efficiency.
+                if r.eta.is_finite() { format!("{:.3}", r.eta) } else { "-".into() },
                 r.dbeta.to_degrees(),
                 r.j,
                 p.trim

@@ -97,6 +97,8 @@ pub struct OptimizeSummary {
     pub wall_s: f64,
     /// False when stopped early (`stop_after_generations`).
     pub finished: bool,
+    /// Per ranking objective, the designs whose value sits on the grid's first or last J.
+    pub objectives_at_grid_edge: Vec<(String, usize)>,
 }
 
 /// What is saved after each generation.
@@ -444,6 +446,7 @@ pub fn run_optimize(
                 compare_hypervolume: compare.map(|c| c.1),
                 wall_s: t0.elapsed().as_secs_f64(),
                 finished: false,
+                objectives_at_grid_edge: Vec::new(),
             });
         }
         let xs = if generation == 0 {
@@ -617,7 +620,14 @@ fn finish(
         history,
         (backend, &opts.cpu),
     )?;
+    let header = rows_header(search.space, search.aircraft);
+    let at_grid_edge = crate::sweep::objectives_at_grid_edge(
+        &header,
+        rows.iter().map(|r| r.as_str()),
+        &search.space.objectives,
+    );
     let summary = OptimizeSummary {
+        objectives_at_grid_edge: at_grid_edge,
         evaluations: rows.len(),
         generations: generation,
         front: front.len(),
@@ -844,6 +854,7 @@ fn provenance(
         })),
         "wall_s": summary.wall_s,
         "designs_per_second": summary.evaluations as f64 / summary.wall_s,
+        "objectives_at_grid_edge": (summary.objectives_at_grid_edge.iter()).map(|(c, n)| (c.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
         "files": files,
     });
     let mut run = run_header(space, backend, fallback);

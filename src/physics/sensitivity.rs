@@ -266,10 +266,11 @@ pub fn point_derivatives(b: &BladePartials, s: &PointState, param: Parameter) ->
     };
     let power = s.torque * omega;
     let dpower = dtorque * omega + s.torque * domega;
-    let deta = if power != 0.0 {
+    // η exists only where T > 0 and P > 0 (crate::batch::propulsive_efficiency), so does dη.
+    let deta = if s.thrust > 0.0 && power > 0.0 {
         (dthrust * s.v + s.thrust * dv) / power - s.thrust * s.v * dpower / (power * power)
     } else {
-        0.0
+        f64::NAN
     };
     PointDerivatives {
         thrust: dthrust,

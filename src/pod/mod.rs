@@ -174,6 +174,17 @@ pub fn decompose_with(
     opts: &PodOptions,
     parallelism: Parallelism,
 ) -> Result<PodResult> {
+    decompose_observed(snaps, opts, parallelism, &|_, _| {})
+}
+
+/// [`decompose_with`], telling `progress(done, total)` of the leave-one-out pass (its longest part:
+/// one local fit per configuration above the global RBF's size); the same results.
+pub fn decompose_observed(
+    snaps: &Snapshots,
+    opts: &PodOptions,
+    parallelism: Parallelism,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<PodResult> {
     let (m, n) = (snaps.configurations(), snaps.points().len());
     check_options(snaps, opts)?;
     let mut last = std::time::Instant::now();
@@ -215,7 +226,7 @@ pub fn decompose_with(
 
     let surrogate = Surrogate::fit(snaps, &basis.coefficients, opts.surrogate, parallelism)?;
     let surrogate_s = lap();
-    let loo = leave_one_out_errors(&surrogate, values, n, &basis.modes)?;
+    let loo = leave_one_out_errors(&surrogate, values, n, &basis.modes, progress)?;
     let timings = PodTimings {
         svd_s,
         reconstruction_s,
@@ -309,8 +320,9 @@ fn leave_one_out_errors(
     values: &[f64],
     n: usize,
     modes: &[Vec<f64>],
+    progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Vec<ErrorNorms>> {
-    let candidates = surrogate.leave_one_out()?;
+    let candidates = surrogate.leave_one_out(progress)?;
     Ok(candidates
         .par_iter()
         .enumerate()

@@ -41,7 +41,6 @@ pub(crate) struct Rbf {
     /// Neighbours per local fit: NEIGHBOURS, or 4(d + 1) in many dimensions.
     neighbours: usize,
     global: Option<Global>,
-    par: Par,
 }
 
 struct Global {
@@ -102,7 +101,6 @@ impl Rbf {
             values: coefficients.to_vec(),
             neighbours: NEIGHBOURS.max(4 * q),
             global: None,
-            par,
         };
         if m <= GLOBAL_MAX {
             let system = rbf.system(&all);
@@ -149,8 +147,14 @@ impl Rbf {
     }
 
     /// Every configuration's coefficients predicted without it (NaN where the rest is degenerate).
-    pub(crate) fn leave_one_out(&self) -> Result<Vec<Vec<f64>>> {
+    /// `progress(done, total)` hears of the configurations done.
+    pub(crate) fn leave_one_out(
+        &self,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<Vec<Vec<f64>>> {
         let k = self.values.first().map_or(0, Vec::len);
+        let total = self.centres.len() as u64;
+        let done = std::sync::atomic::AtomicU64::new(0);
         Ok(match &self.global {
             Some(g) => (0..self.centres.len())
                 .map(|i| {
@@ -163,8 +167,12 @@ impl Rbf {
             None => (0..self.centres.len())
                 .into_par_iter()
                 .map(|i| {
-                    self.local(&self.centres[i], Some(i))
-                        .unwrap_or_else(|| vec![f64::NAN; k])
+                    let fit = self.local(&self.centres[i], Some(i));
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    if n % 64 == 0 || n == total {
+                        progress(n, total);
+                    }
+                    fit.unwrap_or_else(|| vec![f64::NAN; k])
                 })
                 .collect(),
         })
@@ -229,9 +237,11 @@ impl Rbf {
             }
             let mut idx: Vec<usize> = cand[..take].iter().map(|c| c.1).collect();
             idx.sort_unstable();
-            if !is_flat(&self.centres, &idx, self.par) {
+            // Sequential inside: the local fits run in parallel already, and faer's split of a
+            // 71 × 71 system costs more than it saves (the leave-one-out pass ran 1 min, issue 26).
+            if !is_flat(&self.centres, &idx, Par::Seq) {
                 let w =
-                    Lu::new(self.system(&idx).as_ref(), self.par).solve(self.rhs(&idx).as_ref());
+                    Lu::new(self.system(&idx).as_ref(), Par::Seq).solve(self.rhs(&idx).as_ref());
                 return Some(self.evaluate(&idx, w.as_ref(), x));
             }
             if take == cand.len() {

@@ -219,10 +219,22 @@ impl Surrogate {
 
     /// Leave-one-out predictions of every configuration's coefficients: one candidate for an RBF, one per
     /// axis on a grid (the caller reports the worst).
-    pub(crate) fn leave_one_out(&self) -> Result<Vec<Vec<Vec<f64>>>> {
+    /// `progress(done, total)` hears of the configurations done.
+    pub(crate) fn leave_one_out(
+        &self,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<Vec<Vec<Vec<f64>>>> {
         match &self.model {
-            Model::Grid(g) => Ok(g.leave_one_out()),
-            Model::Rbf(r) => Ok(r.leave_one_out()?.into_iter().map(|c| vec![c]).collect()),
+            Model::Grid(g) => {
+                let out = g.leave_one_out();
+                progress(out.len() as u64, out.len() as u64);
+                Ok(out)
+            }
+            Model::Rbf(r) => Ok(r
+                .leave_one_out(progress)?
+                .into_iter()
+                .map(|c| vec![c])
+                .collect()),
         }
     }
 

@@ -356,7 +356,10 @@ fn summary_json(sim: &Simulation, r: &SimulationResult) -> String {
         },
         runs: vec![run_summary(&r.free), run_summary(&r.fixed)],
     };
-    let mut text = serde_json::to_string_pretty(&s).expect("plain data serialises");
+    // For people: the values as given, not their round-off through radians (issue 26).
+    let mut text = crate::output::json_for_people(
+        &serde_json::to_string_pretty(&s).expect("plain data serialises"),
+    );
     text.push('\n');
     text
 }

@@ -112,7 +112,13 @@ pub const BAND_METRIC: &str = "band_width_max_deg";
 /// constraint (`tip_mach <= 0.7`) like the metrics.
 pub const TIP_MACH_METRIC: &str = "tip_mach";
 
-/// Header of `designs.csv`: the parameters of `set` (and [`BAND_METRIC`] with the mass ones).
+/// The `designs.csv` column listing (`;`-separated) the metric columns of the row that sit on the
+/// grid's first or last J ([`crate::metrics::Metrics::at_grid_edge`]), so the grid may cut them;
+/// empty when none does.
+pub const GRID_EDGE_COLUMN: &str = "metrics_at_grid_edge";
+
+/// Header of `designs.csv`: the parameters of `set` (and [`BAND_METRIC`] with the mass ones), the
+/// metrics, [`GRID_EDGE_COLUMN`].
 pub fn designs_header(set: ParamSet) -> String {
     let mut h = vec![
         param_columns(set),
@@ -124,6 +130,7 @@ pub fn designs_header(set: ParamSet) -> String {
     if set.mass {
         h.push(BAND_METRIC.into());
     }
+    h.push(GRID_EDGE_COLUMN.into());
     h.push("pareto_rank,crowding".into());
     h.join(",")
 }
@@ -162,6 +169,8 @@ pub(super) fn design_row(
         row.push(',');
         push_f64(&mut row, x);
     }
+    row.push(',');
+    row.push_str(&m.at_grid_edge().join(";"));
     row
 }
 
@@ -189,6 +198,24 @@ impl DesignMetrics {
             free.eta_peak - fixed.eta_peak,
             free.j_windmill - fixed.j_windmill,
         ]
+    }
+
+    /// The metric columns at a grid edge ([`GRID_EDGE_COLUMN`]): the free blade's, the twin's
+    /// (`fixed_`), and a gain where either of its sides is.
+    pub fn at_grid_edge(&self) -> Vec<String> {
+        let free: Vec<&str> = self.free.at_grid_edge().collect();
+        let fixed: Vec<&str> = self.fixed.at_grid_edge().collect();
+        let mut names: Vec<String> = free.iter().map(|s| s.to_string()).collect();
+        names.extend(fixed.iter().map(|s| format!("fixed_{s}")));
+        for gain in GAIN_NAMES {
+            let metric = gain
+                .strip_prefix("gain_")
+                .expect("gains are named gain_METRIC");
+            if free.contains(&metric) || fixed.contains(&metric) {
+                names.push(gain.to_string());
+            }
+        }
+        names
     }
 
     /// The metric fields in [`designs_header`] order.
@@ -272,6 +299,7 @@ pub fn refused_design_row(p: &DesignParams, rpm: f64, tip_mach: f64, set: ParamS
     push_f64(&mut row, tip_mach);
     let metrics = 2 * METRIC_NAMES.len() + GAIN_NAMES.len() + usize::from(set.mass);
     row.push_str(&",nan".repeat(metrics));
+    row.push(','); // no metric, none at a grid edge
     row
 }
 

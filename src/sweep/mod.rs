@@ -19,12 +19,13 @@ pub mod space;
 pub use columns::{
     band_width_max_deg, design_point_rows, designs_header, fixed_points_header, geometry_columns,
     param_columns, points_header, refused_design_row, varying_axes, DesignMetrics, MetricColumn,
-    SectionValue, BAND_METRIC, DISTRIBUTIONS, TIP_MACH_METRIC,
+    SectionValue, BAND_METRIC, DISTRIBUTIONS, GRID_EDGE_COLUMN, TIP_MACH_METRIC,
 };
 pub use evaluate::{evaluate_designs, Evaluated};
 pub use plan::{design_job, solve_design, space_backend};
 pub use ranking::{
-    metric_objectives, objective_indexes, quantize, record_from_row, write_ranked, DesignRecord,
+    grid_edge_notice, metric_objectives, objective_indexes, objectives_at_grid_edge, quantize,
+    record_from_row, write_ranked, DesignRecord,
 };
 pub(crate) use run::run_header;
 pub use run::run_sweep;
@@ -128,6 +129,9 @@ pub struct SweepSummary {
     pub resumed_chunks: usize,
     /// Design ids of the rank-1 designs.
     pub pareto: Vec<usize>,
+    /// Per ranking objective, the designs whose value sits on the grid's first or last J
+    /// ([`objectives_at_grid_edge`]).
+    pub objectives_at_grid_edge: Vec<(String, usize)>,
 }
 
 /// The files whose bytes and lines `run.json` records (and `merge` checks).

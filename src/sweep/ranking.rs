@@ -69,7 +69,15 @@ pub fn record_from_row(
     let objectives = idx
         .iter()
         .map(|&(i, max)| {
-            let v: f64 = fields.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
+            // An empty field is an undefined number (output::push_f64), as NaN is.
+            let number = |s: &&str| {
+                if s.is_empty() {
+                    Some(f64::NAN)
+                } else {
+                    s.parse().ok()
+                }
+            };
+            let v: f64 = fields.get(i).and_then(number).ok_or_else(|| {
                 Error::parse(
                     path,
                     line,
@@ -141,4 +149,45 @@ pub fn write_ranked(
     all.commit()?;
     front.commit()?;
     Ok(pareto_ids)
+}
+
+/// For each objective, how many of `rows` (designs.csv rows under `header`) list its column in
+/// [`super::columns::GRID_EDGE_COLUMN`]: designs whose ranking the J grid may cut. Empty when the
+/// header has no such column.
+pub fn objectives_at_grid_edge<'a>(
+    header: &str,
+    rows: impl Iterator<Item = &'a str>,
+    objectives: &[Objective],
+) -> Vec<(String, usize)> {
+    let Some(at) = header
+        .split(',')
+        .position(|c| c == super::columns::GRID_EDGE_COLUMN)
+    else {
+        return Vec::new();
+    };
+    let mut counts: Vec<(String, usize)> =
+        objectives.iter().map(|o| (o.column.clone(), 0)).collect();
+    for row in rows {
+        let listed = row.split(',').nth(at).unwrap_or("");
+        for (column, n) in counts.iter_mut() {
+            *n += usize::from(listed.split(';').any(|c| c == column));
+        }
+    }
+    counts
+}
+
+/// The notice that the J grid cuts ranking objectives (None when it cuts none): e.g. "ranking
+/// objective eta_peak at the grid's first or last J for 435 of 576 designs".
+pub fn grid_edge_notice(counts: &[(String, usize)], designs: usize) -> Option<String> {
+    let cut: Vec<String> = (counts.iter())
+        .filter(|(_, n)| *n > 0)
+        .map(|(c, n)| format!("{c} for {n} of {designs} designs"))
+        .collect();
+    (!cut.is_empty()).then(|| {
+        format!(
+            "ranking objectives at the grid's first or last J (the grid may cut them; designs.csv: {}): {}",
+            super::columns::GRID_EDGE_COLUMN,
+            cut.join(", ")
+        )
+    })
 }

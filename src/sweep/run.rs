@@ -41,6 +41,8 @@ pub fn run_sweep(
     };
     let done = plan.solve_and_write(opened, backend, obs)?;
     let pareto_ids = write_ranked(&opts.out, &done.records, space.rank_resolution, &header)?;
+    let rows = done.records.iter().map(|r| r.row.as_str());
+    let at_grid_edge = objectives_at_grid_edge(&header, rows, &space.objectives);
     drop(done.designs);
     let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
     let _ = std::fs::remove_file(opts.out.join(PROGRESS_FILE));
@@ -51,6 +53,7 @@ pub fn run_sweep(
         wall_s: t0.elapsed().as_secs_f64(),
         resumed_chunks: first_chunk,
         pareto: pareto_ids.iter().map(|&i| range.0 + i).collect(),
+        objectives_at_grid_edge: at_grid_edge,
     };
     let files = crate::outset::files_record(&opts.out, &recorded_files(opts.distributions))?;
     let run = provenance(&plan, backend, done.fallback.as_deref(), &summary, files);
@@ -232,6 +235,7 @@ fn provenance(
         "resumed_chunks": summary.resumed_chunks,
         "wall_s": summary.wall_s,
         "points_per_second": summary.points as f64 / summary.wall_s,
+        "objectives_at_grid_edge": (summary.objectives_at_grid_edge.iter()).map(|(c, n)| (c.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
         "files": files,
     });
     let mut run = run_header(space, backend, fallback);
