@@ -9,7 +9,7 @@ use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
 use freepitch::list::parse_list;
 use freepitch::output::{prepare_out_dir, write_atomic};
-use freepitch::outset::{FileSet, ANALYZE_FILES};
+use freepitch::outset::FileSet;
 use freepitch::physics::lanes::SimdKernel;
 use freepitch::simulate;
 use freepitch::sweep::merge::merge;
@@ -426,23 +426,26 @@ fn run_pod(a: PodArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|q| pod::predict_queries(&result, q))
         .transpose()?;
-    prepare_out_dir(&out, "--out")?;
-    pod::write_outputs(&out, &result).with_context(|| format!("writing into {}", out.display()))?;
+    let folder = FileSet::begin(&out, "--out", "pod")?;
+    let staged = folder.staging();
+    pod::write_outputs(staged, &result)
+        .with_context(|| format!("writing into {}", out.display()))?;
     let integrated = match &weights {
         Some(weights) => {
             let e = pod::integrated::integrated_errors(&snaps, &result, weights);
-            pod::integrated::write_integrated(&out, &e)?;
+            pod::integrated::write_integrated(staged, &e)?;
             if let (Some(q), Some(p)) = (&queries, &predictions) {
-                pod::integrated::write_predicted_integrals(&out, q, p, weights)?;
+                pod::integrated::write_predicted_integrals(staged, q, p, weights)?;
             }
             e
         }
         None => Vec::new(),
     };
     if let (Some(q), Some(p)) = (&queries, &predictions) {
-        pod::write_predictions(&out, &result, q, p)
+        pod::write_predictions(staged, &result, q, p)
             .with_context(|| format!("writing into {}", out.display()))?;
     }
+    folder.commit()?;
     if !a.quiet {
         print!("{}", result.summary());
         if !integrated.is_empty() {
@@ -537,11 +540,12 @@ fn run_analyze_space(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     }
     let p = space.params(id);
     let (pivot, pts) = solve_design(&space, &p, &cpu);
-    let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
+    let folder = FileSet::begin(&a.out, "--out", "analyze")?;
     let mass = space.base.mass.is_some();
     let mut text = points_header(space.param_set()) + "\n";
     design_point_rows(&p, &pivot, &pts, mass, &mut text);
-    write_atomic(&a.out.join("points.csv"), &text)?;
+    write_atomic(&folder.staging().join("points.csv"), &text)?;
+    folder.commit()?;
     if !a.quiet {
         let m = freepitch::metrics::metrics(&pts, space.envelope_fraction);
         let peak = if m.eta_peak > 0.0 {
@@ -638,8 +642,6 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     };
     let observer = GenerationBar(bar, a.quiet);
     let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;
-    freepitch::optimize::write_figures(&out, &space.name)?;
-    freepitch::report::write_report(&out)?;
     if let Some(b) = &observer.0 {
         b.finish_and_clear();
     }
@@ -712,8 +714,6 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         cpu,
     };
     let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
-    // The figures are the report layer's, drawn from the finished files.
-    freepitch::plot::write_sweep_figures(&out, &space.name)?;
     if let Some(b) = &observer.0 {
         b.finish_and_clear();
     }
@@ -775,9 +775,8 @@ fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
 }
 
 fn run_report(a: ReportArgs) -> anyhow::Result<()> {
-    let page = freepitch::report::write_report(&a.dir)?;
+    let (page, n) = freepitch::report::write_report(&a.dir, a.png)?;
     if a.png {
-        let n = freepitch::report::write_pngs(&a.dir)?;
         println!("wrote {n} PNG figures");
     }
     println!("wrote {}", page.display());
@@ -786,8 +785,6 @@ fn run_report(a: ReportArgs) -> anyhow::Result<()> {
 
 fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
     let n = merge(&a.dirs, &a.out)?;
-    let name = (a.out.file_name()).map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    freepitch::plot::write_sweep_figures(&a.out, &name)?;
     println!(
         "merged {} shards, {n} designs, into {}",
         a.dirs.len(),
@@ -831,10 +828,13 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         None => None,
     };
     freepitch::analyze::check_request(&design, &req)?;
-    let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
+    let folder = FileSet::begin(&a.out, "--out", "analyze")?;
     let result = analyze(&design, &req)?;
-    write_analysis(&a.out, &result).with_context(|| format!("writing into {}", a.out.display()))?;
-    write_analyze_figures(&a.out, &design, &req, &result, figure_j.as_deref())?;
+    let staging = folder.staging();
+    write_analysis(staging, &result)
+        .with_context(|| format!("writing into {}", a.out.display()))?;
+    write_analyze_figures(staging, &design, &req, &result, figure_j.as_deref())?;
+    folder.commit()?;
     if !a.quiet {
         print!("{}", summary(&design, &req, &result));
         println!("  wrote {}", a.out.join("points.csv").display());
@@ -919,10 +919,11 @@ fn run_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let sim = simulate::load_simulation_with(&a.sim, !a.no_mass)?;
     let out = a.out.unwrap_or_else(|| simulate::default_out_dir(&a.sim));
-    prepare_out_dir(&out, "--out")?;
+    let folder = FileSet::begin(&out, "--out", "simulate")?;
     let result = simulate::run(&sim)?;
-    simulate::write_results(&out, &sim, &result)
+    simulate::write_results(folder.staging(), &sim, &result)
         .with_context(|| format!("writing into {}", out.display()))?;
+    folder.commit()?;
     if !a.quiet {
         print!("{}", simulate::summary(&sim, &result));
         println!(
@@ -984,10 +985,12 @@ fn run_mission_cmd(a: MissionArgs) -> anyhow::Result<()> {
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(format!("mission-{}", aircraft.name)));
-    prepare_out_dir(&out, "--out")?;
+    let folder = FileSet::begin(&out, "--out", "mission")?;
     let run = mission::run_mission(&aircraft, &candidates);
-    mission::write::write_mission(&out, &aircraft, &candidates, &run)
+    let title = (out.file_name()).map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    mission::write::write_mission_titled(folder.staging(), &title, &aircraft, &candidates, &run)
         .with_context(|| format!("writing into {}", out.display()))?;
+    folder.commit()?;
     if !a.quiet {
         print!("{}", mission::write::summary(&aircraft, &run));
         println!(

@@ -89,15 +89,20 @@ impl AtomicFile {
         out.write_all(b).map_err(|e| Error::io(&self.tmp, e))
     }
 
-    /// Flushes, syncs and renames into place.
+    /// Flushes, syncs and renames into place; on an error (a full disk) the temporary file is
+    /// removed.
     pub fn commit(mut self) -> Result<()> {
         let out = self.out.take().expect("open until commit");
-        let f = out
-            .into_inner()
-            .map_err(|e| Error::io(&self.tmp, e.into_error()))?;
-        f.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
-        drop(f);
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+        let done = (out.into_inner())
+            .map_err(|e| Error::io(&self.tmp, e.into_error()))
+            .and_then(|f| f.sync_all().map_err(|e| Error::io(&self.tmp, e)))
+            .and_then(|()| {
+                std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+            });
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        done
     }
 }
 

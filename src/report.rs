@@ -150,18 +150,37 @@ fn headline_analyze(dir: &Path) -> Option<String> {
     ))
 }
 
-/// Writes `DIR/report.html`; returns its path.
-pub fn write_report(dir: &Path) -> Result<std::path::PathBuf> {
+/// Writes `DIR/report.html` (and redraws the figures from the folder's files), under the folder's
+/// lock, and adds what it wrote to the folder's set (the next run there removes them with it);
+/// with `png`, a PNG beside every figure too. Returns the page's path and the PNGs written.
+pub fn write_report(dir: &Path, png: bool) -> Result<(std::path::PathBuf, usize)> {
     if !dir.is_dir() {
         return Err(Error::invalid(format!(
             "{}: not a run folder (no such directory)",
             dir.display()
         )));
     }
+    let lock = crate::outset::lock_for_update(dir, "report")?;
     let title = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
+    let page = write_report_titled(dir, &title)?;
+    let mut written = vec!["report.html".to_string()];
+    if dir.join("mission_designs.csv").exists() {
+        written.push("power_speed.svg".into());
+    }
+    let pngs = if png { write_pngs(dir)? } else { Vec::new() };
+    let n = pngs.len();
+    written.extend(pngs);
+    crate::outset::add_to_set(&lock, dir, &written)?;
+    Ok((page, n))
+}
+
+/// Writes `DIR/report.html` titled `title` (the caller holds the folder, or writes a staged set);
+/// returns its path.
+pub fn write_report_titled(dir: &Path, title: &str) -> Result<std::path::PathBuf> {
+    let title = title.to_string();
     let optimize = dir.join("history.csv").exists();
     if optimize {
         crate::optimize::write_figures(dir, &title)?;
@@ -284,9 +303,9 @@ fn svg_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     Ok(svgs)
 }
 
-/// Writes NAME.png beside every NAME.svg of `dir`; returns how many.
-pub fn write_pngs(dir: &Path) -> Result<usize> {
-    let mut n = 0;
+/// Writes NAME.png beside every NAME.svg of `dir`; returns their names.
+fn write_pngs(dir: &Path) -> Result<Vec<String>> {
+    let mut n = Vec::new();
     for p in svg_files(dir)? {
         let svg = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
         let png = svg_to_png(&svg).map_err(|e| Error::file(&p, e.to_string()))?;
@@ -294,7 +313,12 @@ pub fn write_pngs(dir: &Path) -> Result<usize> {
         let mut f = crate::output::AtomicFile::create(&out)?;
         f.bytes(&png)?;
         f.commit()?;
-        n += 1;
+        n.push(
+            out.file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned(),
+        );
     }
     Ok(n)
 }

@@ -92,6 +92,7 @@ fn writes_points_and_sections_with_the_required_columns() {
     let names: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name())
+        .filter(|n| n != ".freepitch-files.json")
         .collect();
     assert!(out.join("sections.svg").exists());
     assert_eq!(names.len(), 4, "{names:?}");

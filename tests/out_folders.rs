@@ -1,6 +1,7 @@
 //! Issue 16: one run per output folder at a time (a lock with its owner's pid; a dead owner's lock
-//! is taken over), a folder holds one run's files or none (a new run removes the old set before it
-//! writes), and merge / resume refuse files that do not match their recorded lengths and lines.
+//! is taken over), a folder holds one run's files or none (the new set replaces the old one in one
+//! commit, tests/integrity.rs), and merge / resume refuse files that do not match their recorded
+//! lengths and lines.
 
 mod cli_common;
 use cli_common::{kill_after_first_record, run, BIN, ROOT};
@@ -108,35 +109,46 @@ fn two_runs_into_one_folder_never_mix() {
     }
 }
 
+/// A new run killed before its commit leaves the previous run's set whole (issue 25: the new set
+/// is staged and committed as one step; issue 16 had the old set removed first, which lost it when
+/// the new run failed). Its resume then replaces the whole set.
 #[test]
-fn a_new_run_killed_early_leaves_none_of_the_old_runs_files() {
+fn a_new_run_killed_early_leaves_the_old_runs_set_whole() {
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("o");
     assert!(sweep(SHIPPED, &out, &[]).status.success());
-    let old_designs = std::fs::read(out.join("designs.csv")).unwrap();
-    let (resume, dir) = (space("resume"), out.to_str().unwrap().to_string());
-    let args = ["sweep", &resume, "--backend", "cpu", "-q", "--out", &dir];
-    kill_after_first_record(&args, &out.join(".sweep-progress.json"));
-    assert!(
-        !out.join("run.json").exists(),
-        "the killed run wrote run.json"
-    );
-    for f in [
+    let files = [
+        "run.json",
         "points.csv",
         "designs.csv",
         "fixed_points.csv",
         "pareto.csv",
         "pareto.svg",
-    ] {
-        assert!(
-            !out.join(f).exists(),
-            "the old run's {f} is still there beside the new run's partials"
+    ];
+    let old: Vec<Vec<u8>> = files
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    let (resume, dir) = (space("resume"), out.to_str().unwrap().to_string());
+    let args = ["sweep", &resume, "--backend", "cpu", "-q", "--out", &dir];
+    kill_after_first_record(&args, &out.join(".sweep-progress.json"));
+    for (f, bytes) in files.iter().zip(&old) {
+        assert_eq!(
+            &std::fs::read(out.join(f)).unwrap(),
+            bytes,
+            "the old run's {f} changed"
         );
     }
-    assert_ne!(old_designs.len(), 0);
-    // The stale lock of the killed run does not block the resume.
+    // The stale lock of the killed run does not block the resume, which replaces the set.
     let o = sweep(&space("resume"), &out, &["--resume"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert!(run["space_file"]
+        .as_str()
+        .unwrap()
+        .ends_with("resume.space.toml"));
+    assert!(run["resumed_chunks"].as_u64().unwrap() > 0);
 }
 
 #[test]

@@ -99,10 +99,13 @@ fn outputs_have_the_documented_shape() {
     assert!(
         svg.contains("<svg") && svg.contains("Pareto rank 1") && svg.contains("fixed-pitch twins")
     );
-    // Nothing temporary left behind.
+    // Nothing temporary left behind (the set's manifest aside).
     for e in std::fs::read_dir(&out).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
-        assert!(!name.starts_with('.'), "left {name}");
+        assert!(
+            !name.starts_with('.') || name == ".freepitch-files.json",
+            "left {name}"
+        );
     }
 }
 

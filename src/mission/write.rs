@@ -237,6 +237,21 @@ pub fn write_mission(
     candidates: &[Candidate],
     run: &MissionRun,
 ) -> Result<()> {
+    let title = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_mission_titled(dir, &title, aircraft, candidates, run)
+}
+
+/// [`write_mission`] into `dir` (a staged set), the figure titled `title` (the output folder's name).
+pub fn write_mission_titled(
+    dir: &Path,
+    title: &str,
+    aircraft: &Aircraft,
+    candidates: &[Candidate],
+    run: &MissionRun,
+) -> Result<()> {
     write_atomic(&dir.join("mission_points.csv"), &points_csv(aircraft, run))?;
     write_atomic(
         &dir.join("mission_designs.csv"),
@@ -246,10 +261,6 @@ pub fn write_mission(
         &dir.join("mission.json"),
         &provenance_json(aircraft, candidates, run),
     )?;
-    let title = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
     write_atomic(
         &dir.join("power_speed.svg"),
         &crate::plot::mission_svg(dir, &title)?,

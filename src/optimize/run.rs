@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The files of an `optimize` run's complete set.
+/// The files of an `optimize` run's complete set as older versions wrote it, without a manifest.
 pub const OPTIMIZE_FILES: [&str; 8] = [
     "run.json",
     "designs.csv",
@@ -419,7 +419,7 @@ pub fn run_optimize(
     let compare = (opts.compare_designs.as_deref())
         .map(|p| compare_hypervolume(&search, p))
         .transpose()?;
-    let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &OPTIMIZE_FILES)?;
+    let mut folder = crate::outset::FileSet::begin(&opts.out, "--out", "optimize")?;
     let state_path = opts.out.join(STATE_FILE);
     let key = (opts.evaluations, opts.population, opts.seed);
     let (mut generation, mut rows, mut history) = (0, Vec::new(), Vec::new());
@@ -495,8 +495,14 @@ pub fn run_optimize(
         fallback: fallback.as_deref(),
         compare,
     };
-    let summary = finish(&search, opts, backend, &done, t0)?;
-    let _ = std::fs::remove_file(&state_path);
+    let staging = folder.staging().to_path_buf();
+    let summary = finish(&search, opts, backend, &done, t0, &staging)?;
+    // The figures and the report belong to the set: drawn before it is committed, under the lock.
+    crate::optimize::write_figures(&staging, &space.name)?;
+    let title = (opts.out.file_name()).map_or("run".into(), |n| n.to_string_lossy().into_owned());
+    crate::report::write_report_titled(&staging, &title)?;
+    folder.remove_after_commit([STATE_FILE.to_string()]);
+    folder.commit()?;
     Ok(summary)
 }
 
@@ -599,6 +605,7 @@ fn finish(
     backend: &dyn Backend,
     done: &Finished,
     t0: Instant,
+    dir: &Path,
 ) -> Result<OptimizeSummary> {
     let Finished {
         generations: generation,
@@ -609,14 +616,7 @@ fn finish(
         compare,
     } = *done;
     let hv = search.hypervolume(evals);
-    let front = write_outputs(
-        search,
-        &opts.out,
-        rows,
-        evals,
-        history,
-        (backend, &opts.cpu),
-    )?;
+    let front = write_outputs(search, dir, rows, evals, history, (backend, &opts.cpu))?;
     let summary = OptimizeSummary {
         evaluations: rows.len(),
         generations: generation,
@@ -628,12 +628,12 @@ fn finish(
         finished: true,
     };
     let files = crate::outset::files_record(
-        &opts.out,
+        dir,
         &["designs.csv", "pareto.csv", "history.csv", "points.csv"].map(String::from),
     )?;
     let run = provenance(search, opts, backend, fallback, &summary, compare, files);
     write_atomic(
-        &opts.out.join("run.json"),
+        &dir.join("run.json"),
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
     Ok(summary)

@@ -38,10 +38,9 @@ pub(super) fn distribution_header(
 /// diameter axis); otherwise the widths differ per geometry and the file is not written.
 pub(super) fn write_panel_widths(
     space: &Space,
-    dir: &Path,
+    path: &Path,
     blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> Result<()> {
-    let path = dir.join("panel_widths.csv");
     if space.axis(Param::Diameter).is_some_and(|a| a.varies()) {
         let _ = std::fs::remove_file(&path);
         return Ok(());

@@ -15,6 +15,8 @@ struct ShardRun {
     inputs: String,
     objectives: Vec<String>,
     resolution: f64,
+    /// Whether its set has the distribution files (its run.json's files record lists them).
+    distributions: bool,
 }
 
 fn read_run(dir: &Path) -> Result<ShardRun> {
@@ -36,8 +38,11 @@ fn read_run(dir: &Path) -> Result<ShardRun> {
     let r1 = range[1].as_u64().ok_or_else(|| bad("design_range"))? as usize;
     // A shard's files must be the ones its run wrote (a truncated copy is refused).
     crate::outset::check_files_record(dir, &v["files"])?;
+    let distributions =
+        (v["files"].as_object()).is_some_and(|m| m.keys().any(|k| k.starts_with("distributions/")));
     Ok(ShardRun {
         dir: dir.to_path_buf(),
+        distributions,
         range: (r0, r1),
         total: v["designs_total"]
             .as_u64()
@@ -99,9 +104,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     let mut runs: Vec<ShardRun> = dirs.iter().map(|d| read_run(d)).collect::<Result<_>>()?;
     runs.sort_by_key(|r| r.range.0);
     check_shards(&runs)?;
+    refuse_out_among_shards(&runs, out)?;
     let first = &runs[0];
-    let _folder = crate::outset::FileSet::begin(out, "--out", &crate::outset::SWEEP_FILES)?;
-    let names = join_point_files(&runs, out)?;
+    let folder = crate::outset::FileSet::begin(out, "--out", "merge")?;
+    let staging = folder.staging();
+    let names = join_point_files(&runs, staging)?;
     let objectives: Vec<Objective> = first
         .objectives
         .iter()
@@ -114,7 +121,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         })
         .collect();
     let (header, records) = read_design_records(&runs, &objectives)?;
-    write_ranked(out, &records, first.resolution, &header)?;
+    write_ranked(staging, &records, first.resolution, &header)?;
     let run = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "merged_from": runs.iter().map(|r| r.dir.display().to_string()).collect::<Vec<_>>(),
@@ -123,13 +130,36 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         "design_range": [0, first.total],
         "objectives": first.objectives,
         "rank_resolution": first.resolution,
-        "files": crate::outset::files_record(out, &super::recorded_files(names.len() > 2))?,
+        "files": crate::outset::files_record(staging, &super::recorded_files(names.len() > 2))?,
     });
+    // The figures belong to the set: drawn before it is committed, under the lock.
+    let title = (out.file_name()).map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    crate::plot::write_sweep_figures(staging, &title)?;
     write_atomic(
-        &out.join("run.json"),
+        &staging.join("run.json"),
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
+    folder.commit()?;
     Ok(records.len())
+}
+
+/// Refuses an `out` that is one of the shard folders (or holds one): the merged set would
+/// replace the shard it is read from.
+fn refuse_out_among_shards(runs: &[ShardRun], out: &Path) -> Result<()> {
+    let Ok(out_real) = out.canonicalize() else {
+        return Ok(()); // not there yet: no shard is in it
+    };
+    for r in runs {
+        let shard = r.dir.canonicalize().map_err(|e| Error::io(&r.dir, e))?;
+        if shard == out_real {
+            return Err(Error::invalid(format!(
+                "merge --out {}: that is the shard folder {}; merge into a folder of its own",
+                out.display(),
+                r.dir.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The shards (sorted by range) come from the same inputs and cover 0..total once each.
@@ -181,7 +211,7 @@ fn check_shards(runs: &[ShardRun]) -> Result<()> {
 /// `out`, one header each; returns the files written, relative to `out`.
 fn join_point_files(runs: &[ShardRun], out: &Path) -> Result<Vec<String>> {
     let mut names: Vec<String> = vec!["points.csv".into(), "fixed_points.csv".into()];
-    if runs.iter().all(|r| r.dir.join("distributions").is_dir()) {
+    if runs.iter().all(|r| r.distributions) {
         prepare_out_dir(&out.join("distributions"), "--out")?;
         names.extend(
             super::DISTRIBUTIONS

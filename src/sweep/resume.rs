@@ -16,21 +16,24 @@ pub(super) struct GrowingFile {
     pub(super) len: u64,
     /// Lines written (the resume check counts them again).
     pub(super) lines: u64,
+    /// SHA-256 state of the bytes written (the resume check hashes them again).
+    pub(super) hash: sha2::Sha256,
 }
 
 impl GrowingFile {
-    /// Opens `.NAME.partial` afresh, or at `resume` = (bytes, lines) of a recorded progress, after
-    /// checking the file still holds those ([`crate::outset::check_prefix`]).
-    pub(super) fn open(path: &Path, resume: Option<(u64, u64)>) -> Result<Self> {
+    /// Opens `.NAME.partial` afresh, or at `resume` = (bytes, lines, SHA-256) of a recorded
+    /// progress, after checking the file still holds those ([`crate::outset::check_prefix`]).
+    pub(super) fn open(path: &Path, resume: Option<(u64, u64, &str)>) -> Result<Self> {
         let resume_len = resume.map(|r| r.0);
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let tmp = path.with_file_name(format!(".{name}.partial"));
-        if let Some((len, lines)) = resume {
-            crate::outset::check_prefix(&tmp, len, lines)?;
-        }
+        let hash = match resume {
+            Some((len, lines, sha256)) => crate::outset::check_prefix(&tmp, len, lines, sha256)?,
+            None => sha2::Sha256::default(),
+        };
         let io = |e| Error::io(&tmp, e);
         let mut f = OpenOptions::new()
             .create(true)
@@ -47,14 +50,17 @@ impl GrowingFile {
             out: BufWriter::with_capacity(1 << 20, f),
             len,
             lines: resume.map_or(0, |r| r.1),
+            hash,
         })
     }
     pub(super) fn write(&mut self, s: &str) -> Result<()> {
+        use sha2::Digest;
         self.out
             .write_all(s.as_bytes())
             .map_err(|e| Error::io(&self.tmp, e))?;
         self.len += s.len() as u64;
         self.lines += s.bytes().filter(|&b| b == b'\n').count() as u64;
+        self.hash.update(s.as_bytes());
         Ok(())
     }
     pub(super) fn sync(&mut self) -> Result<()> {
@@ -64,9 +70,23 @@ impl GrowingFile {
             .sync_data()
             .map_err(|e| Error::io(&self.tmp, e))
     }
-    pub(super) fn commit(mut self) -> Result<()> {
+    /// SHA-256 (hex) of the bytes written so far.
+    fn sha256(&self) -> String {
+        use sha2::Digest;
+        crate::outset::hex(&self.hash.clone().finalize())
+    }
+    /// Syncs and links the finished file into the staged set at `to` (copied where the file
+    /// system has no hard links). The partial stays until the set is committed: a run killed
+    /// before the commit resumes from it.
+    pub(super) fn stage(mut self, to: &Path) -> Result<()> {
         self.sync()?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+        if let Some(parent) = to.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+        }
+        if std::fs::hard_link(&self.tmp, to).is_err() {
+            std::fs::copy(&self.tmp, to).map_err(|e| Error::io(to, e))?;
+        }
+        Ok(())
     }
 }
 
@@ -87,6 +107,10 @@ pub(super) struct Progress {
     /// then the distributions): `--resume` refuses partial files that no longer match.
     #[serde(default)]
     pub(super) lines: Vec<u64>,
+    /// SHA-256 (hex) of the files at the recorded lengths, in the same order: a change that keeps
+    /// the length is refused too.
+    #[serde(default)]
+    pub(super) sha256: Vec<String>,
 }
 
 /// The growing outputs of a sweep and the progress record that `--resume` trusts, appended chunk
@@ -140,6 +164,11 @@ impl ChunkWriter {
                 .chain(&self.distributions)
                 .map(|f| f.lines)
                 .collect();
+            p.sha256 = [&self.points, &self.fixed, &self.designs]
+                .into_iter()
+                .chain(&self.distributions)
+                .map(GrowingFile::sha256)
+                .collect();
             let json = serde_json::to_string(p).map_err(|e| Error::invalid(e.to_string()))?;
             write_atomic(&self.progress_path, &json)?;
             pause_while_asked();
@@ -148,16 +177,29 @@ impl ChunkWriter {
         Ok(())
     }
 
-    /// Renames the finished CSVs into place; returns `designs.rows`, still partial (the ranked
-    /// `designs.csv` is written from the records).
-    pub(super) fn commit(self) -> Result<GrowingFile> {
-        self.points.commit()?;
-        self.fixed.commit()?;
-        for f in self.distributions {
-            f.commit()?;
+    /// Links the finished CSVs into the staged set `staging` (named there as in `out`); returns
+    /// `designs.rows`, still partial (the ranked `designs.csv` is written from the records), and
+    /// the partial files' names in `out`, removed once the set is committed.
+    pub(super) fn stage(self, out: &Path, staging: &Path) -> Result<(GrowingFile, Vec<String>)> {
+        let mut partials = vec![rel(out, &self.designs.tmp)];
+        for f in [self.points, self.fixed]
+            .into_iter()
+            .chain(self.distributions)
+        {
+            partials.push(rel(out, &f.tmp));
+            let to = staging.join(rel(out, &f.path));
+            f.stage(&to)?;
         }
-        Ok(self.designs)
+        Ok((self.designs, partials))
     }
+}
+
+/// `path` relative to `out` (a file of the run's folder).
+fn rel(out: &Path, path: &Path) -> String {
+    path.strip_prefix(out)
+        .unwrap_or(path)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// Waits while the file named by `FREEPITCH_PAUSE_FILE` exists (the test hook of the module doc).
@@ -165,6 +207,9 @@ fn pause_while_asked() {
     let Some(path) = std::env::var_os("FREEPITCH_PAUSE_FILE") else {
         return;
     };
+    if std::env::var_os("FREEPITCH_PAUSE_AT").is_some() {
+        return; // the file is for a pause in the commit (crate::outset::pause_at)
+    }
     while Path::new(&path).exists() {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -216,6 +261,7 @@ pub(super) fn open_outputs(
         designs_len: 0,
         distribution_lens: Vec::new(),
         lines: Vec::new(),
+        sha256: Vec::new(),
     };
     let previous: Option<Progress> = if opts.resume {
         std::fs::read_to_string(&progress_path)
@@ -230,10 +276,15 @@ pub(super) fn open_outputs(
             && p.range == progress.range
             && p.chunk_designs == chunk
     });
-    // (bytes, lines) of file k of the progress record; a record without lines matches no file.
-    let at = |k: usize, len: Option<u64>| -> Option<(u64, u64)> {
+    // (bytes, lines, SHA-256) of file k of the progress record; a record without lines or hashes
+    // matches no file.
+    let at = |k: usize, len: Option<u64>| -> Option<(u64, u64, &str)> {
         let p = resumed.as_ref()?;
-        Some((len?, p.lines.get(k).copied().unwrap_or(u64::MAX)))
+        Some((
+            len?,
+            p.lines.get(k).copied().unwrap_or(u64::MAX),
+            p.sha256.get(k).map_or("", String::as_str),
+        ))
     };
     let lens = resumed
         .as_ref()

@@ -14,7 +14,7 @@ pub fn run_sweep(
 ) -> Result<SweepSummary> {
     space.check_sampled()?;
     let t0 = Instant::now();
-    let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &crate::outset::SWEEP_FILES)?;
+    let mut folder = crate::outset::FileSet::begin(&opts.out, "--out", "sweep")?;
     let range = opts
         .shard
         .map_or((0, space.len()), |s| s.range(space.len()));
@@ -39,11 +39,15 @@ pub fn run_sweep(
         chunk,
         objectives: &objectives,
     };
-    let done = plan.solve_and_write(opened, backend, obs)?;
-    let pareto_ids = write_ranked(&opts.out, &done.records, space.rank_resolution, &header)?;
+    let done = plan.solve_and_write(opened, backend, obs, folder.staging())?;
+    let staging = folder.staging().to_path_buf();
+    let pareto_ids = write_ranked(&staging, &done.records, space.rank_resolution, &header)?;
     drop(done.designs);
-    let _ = std::fs::remove_file(opts.out.join(".designs.rows.partial"));
-    let _ = std::fs::remove_file(opts.out.join(PROGRESS_FILE));
+    folder.remove_after_commit(done.partials);
+    folder.remove_after_commit([PROGRESS_FILE.to_string()]);
+    // The figures are the report layer's, drawn from the finished files before the set is
+    // committed, so they belong to it (and the lock is held while they are drawn).
+    crate::plot::write_sweep_figures(&staging, &space.name)?;
     let summary = SweepSummary {
         designs: range.1 - range.0,
         points: total_points,
@@ -52,14 +56,18 @@ pub fn run_sweep(
         resumed_chunks: first_chunk,
         pareto: pareto_ids.iter().map(|&i| range.0 + i).collect(),
     };
-    let files = crate::outset::files_record(&opts.out, &recorded_files(opts.distributions))?;
+    let files = crate::outset::files_record(&staging, &recorded_files(opts.distributions))?;
     let run = provenance(&plan, backend, done.fallback.as_deref(), &summary, files);
     write_atomic(
-        &opts.out.join("run.json"),
+        &staging.join("run.json"),
         &(serde_json::to_string_pretty(&run).expect("json") + "\n"),
     )?;
+    folder.commit()?;
     Ok(summary)
 }
+
+/// Where the first chunk's panel widths wait for the commit (beside the distribution partials).
+const PANEL_WIDTHS_PARTIAL: &str = "distributions/.panel_widths.csv.done";
 
 /// What the pipeline needs of a run.
 struct Plan<'a> {
@@ -74,10 +82,12 @@ struct Plan<'a> {
 }
 
 /// What the pipeline leaves: the design records to rank, `designs.rows` (still partial), the
-/// twin points evaluated and the fallback notice, if the backend failed.
+/// partial files to remove once the set is committed, the twin points evaluated and the fallback
+/// notice, if the backend failed.
 struct Solved {
     records: Vec<DesignRecord>,
     designs: GrowingFile,
+    partials: Vec<String>,
     fixed_evaluated: u64,
     fallback: Option<String>,
 }
@@ -86,12 +96,13 @@ impl Plan<'_> {
     /// Solves the chunks from `opened.first_chunk` on and appends their rows. Pipelined: chunk
     /// c+1 is solved while chunk c's rows are formatted (both on the worker threads), and a thread
     /// of its own appends them to the files and syncs, so neither the formatting nor the disk holds
-    /// up the backend.
+    /// up the backend. The finished files are linked into the staged set `staging`.
     fn solve_and_write(
         &self,
         opened: Opened,
         backend: &dyn Backend,
         obs: &dyn Observer,
+        staging: &Path,
     ) -> Result<Solved> {
         let Plan {
             space,
@@ -116,7 +127,7 @@ impl Plan<'_> {
             objectives,
             distributions: opts.distributions,
         };
-        let designs = std::thread::scope(|scope| -> Result<GrowingFile> {
+        let (designs, mut partials) = std::thread::scope(|scope| -> Result<_> {
             let (to_writer, chunks) = std::sync::mpsc::sync_channel::<ChunkText>(1);
             let writing = scope.spawn(move || -> Result<ChunkWriter> {
                 for text in chunks {
@@ -161,11 +172,22 @@ impl Plan<'_> {
             }
             drop(to_writer);
             let writer = writing.join().expect("the writer thread does not panic")?;
-            writer.commit()
+            writer.stage(&opts.out, staging)
         })?;
+        // The panel widths of the first chunk, kept beside the partials (a resume does not
+        // solve that chunk again).
+        let widths = opts.out.join(PANEL_WIDTHS_PARTIAL);
+        if widths.exists() {
+            let to = staging.join("distributions/panel_widths.csv");
+            std::fs::create_dir_all(staging.join("distributions"))
+                .map_err(|e| Error::io(staging, e))?;
+            std::fs::copy(&widths, &to).map_err(|e| Error::io(&to, e))?;
+            partials.push(PANEL_WIDTHS_PARTIAL.to_string());
+        }
         Ok(Solved {
             records,
             designs,
+            partials,
             fixed_evaluated,
             fallback,
         })
@@ -199,8 +221,8 @@ impl Plan<'_> {
     /// bounded (sampled spaces have one geometry per design: the cache keeps the last chunk's).
     fn after_chunk(&self, ch: &ChunkJobs, fixed_cache: &mut HashMap<usize, Metrics>) -> Result<()> {
         if self.opts.distributions && ch.c == 0 {
-            let dir = self.opts.out.join("distributions");
-            write_panel_widths(self.space, &dir, &ch.jobs[0].blade)?;
+            let path = self.opts.out.join(PANEL_WIDTHS_PARTIAL);
+            write_panel_widths(self.space, &path, &ch.jobs[0].blade)?;
         }
         if twin_cache_over_bound(fixed_cache.len(), self.chunk) {
             fixed_cache.retain(|&g, _| ch.params.iter().any(|p| p.geometry_id == g));

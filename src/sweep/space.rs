@@ -761,9 +761,16 @@ fn space_name(path: &Path, name: Option<String>) -> Result<String> {
             .trim_end_matches(".space")
             .to_string()
     });
-    if name.is_empty() || name.contains(['/', '\\']) {
+    // `results/NAME` must be a folder of its own: not "." or ".." (the current or parent folder),
+    // no separator, no control character.
+    if name.is_empty()
+        || name == "."
+        || name == ".."
+        || name.contains(['/', '\\'])
+        || name.chars().any(char::is_control)
+    {
         return Err(bad(format!(
-            "name: '{name}' must be a non-empty plain name (it names the output folder)"
+            "name: {name:?} must be a plain folder name, not \".\" or \"..\", without '/' or '\\' (it names the output folder results/NAME)"
         )));
     }
     Ok(name)

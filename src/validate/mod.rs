@@ -10,7 +10,7 @@ pub mod report;
 use crate::batch::{rotor_speeds, solve_speeds, Hold, PointResult};
 use crate::design::{files, Design, Geometry, SectionTemplate, DEFAULT_STOPS_DEG};
 use crate::error::{Error, Result};
-use crate::output::{prepare_out_dir, push_f64, write_atomic, AtomicFile};
+use crate::output::{push_f64, write_atomic, AtomicFile};
 use data::{Prop, TestFile, TestKind};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -217,7 +217,7 @@ pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
             dir.join("perf").display()
         )));
     }
-    prepare_out_dir(&req.out, "--out")?;
+    let folder = crate::outset::FileSet::begin(&req.out, "--out", "validate")?;
     let bar = progress_bar(req.progress, tests.len() as u64);
     let geom = dir.join("geom");
     let results: Vec<Result<TestResult>> = tests
@@ -255,7 +255,16 @@ pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
     let sweeps = metrics::sweep_metrics(&done);
     let statics = metrics::static_metrics(&done);
     let stats = metrics::summarise(&sweeps, &statics);
-    write_outputs(req, &done, &sweeps, &statics, &stats, &skipped)?;
+    write_outputs(
+        req,
+        folder.staging(),
+        &done,
+        &sweeps,
+        &statics,
+        &stats,
+        &skipped,
+    )?;
+    folder.commit()?;
     Ok(ValidateSummary {
         sweeps: sweeps.len(),
         statics: statics.len(),
@@ -304,15 +313,16 @@ fn write_points(path: &Path, results: &[TestResult], statics: bool) -> Result<()
     f.commit()
 }
 
+/// Writes the set into `out` (the staged set of `req.out`).
 fn write_outputs(
     req: &ValidateRequest,
+    out: &Path,
     results: &[TestResult],
     sweeps: &[metrics::SweepMetrics],
     statics: &[metrics::StaticMetrics],
     stats: &metrics::Summary,
     skipped: &[Skipped],
 ) -> Result<()> {
-    let out = &req.out;
     write_points(&out.join("predictions.csv"), results, false)?;
     write_points(&out.join("static.csv"), results, true)?;
     metrics::write_validation_csv(&out.join("validation.csv"), sweeps)?;
@@ -326,5 +336,6 @@ fn write_outputs(
         &out.join("report.md"),
         &report::markdown(stats, &req.model_name, skipped),
     )?;
-    crate::report::write_report(out).map(|_| ())
+    let title = (req.out.file_name()).map_or("run".into(), |n| n.to_string_lossy().into_owned());
+    crate::report::write_report_titled(out, &title).map(|_| ())
 }
