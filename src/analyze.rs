@@ -305,3 +305,45 @@ pub fn pivot_line(design: &Design, p: &PivotGeometry) -> String {
         fmt_f64(design.stops_deg.1)
     )
 }
+
+/// The section model a design's blade is solved with, in words (for run.json and the summary).
+pub fn section_model(design: &Design) -> String {
+    let g = &design.geometry;
+    if !g.polars.is_empty() {
+        format!("tabulated polars at {} stations", g.polars.len())
+    } else if (g.airfoils.iter()).all(|a| *a == crate::design::sections::default_section()) {
+        "linear: the default section (src/design/sections.rs)".to_string()
+    } else {
+        "linear: the design's own section constants".to_string()
+    }
+}
+
+/// `run.json` of an analyze run: the version, the design file and the file its geometry names with
+/// their SHA-256, the command line, the section model and the files written.
+pub fn provenance(design_file: &Path, design: &Design, files: &[String]) -> Result<String> {
+    let text = std::fs::read(design_file).map_err(|e| Error::io(design_file, e))?;
+    let mut inputs = vec![serde_json::json!({
+        "file": design_file.display().to_string(),
+        "sha256": crate::sweep::space::sha256_hex(&[&text]),
+    })];
+    let geometry = toml::from_str::<toml::Value>(&String::from_utf8_lossy(&text))
+        .ok()
+        .and_then(|v| v.get("geometry")?.get("file")?.as_str().map(str::to_string));
+    if let Some(g) = geometry {
+        let p = design_file.parent().unwrap_or(Path::new(".")).join(g);
+        let bytes = std::fs::read(&p).map_err(|e| Error::io(&p, e))?;
+        inputs.push(serde_json::json!({
+            "file": p.display().to_string(),
+            "sha256": crate::sweep::space::sha256_hex(&[&bytes]),
+        }));
+    }
+    let run = serde_json::json!({
+        "command": "analyze",
+        "version": env!("CARGO_PKG_VERSION"),
+        "inputs": inputs,
+        "arguments": std::env::args().skip(1).collect::<Vec<_>>(),
+        "section_model": section_model(design),
+        "files": files,
+    });
+    Ok(serde_json::to_string_pretty(&run).expect("json") + "\n")
+}

@@ -834,10 +834,23 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     write_analysis(staging, &result)
         .with_context(|| format!("writing into {}", a.out.display()))?;
     write_analyze_figures(staging, &design, &req, &result, figure_j.as_deref())?;
-    folder.commit()?;
+    let mut files: Vec<String> = ["points.csv", "sections.csv", "analyze.svg", "sections.svg"]
+        .into_iter()
+        .filter(|f| staging.join(f).exists())
+        .map(String::from)
+        .collect();
+    files.push("run.json".into());
+    let run = freepitch::analyze::provenance(&a.design, &design, &files)?;
+    write_atomic(&staging.join("run.json"), &run)?;
+    let written = folder.commit()?;
     if !a.quiet {
         print!("{}", summary(&design, &req, &result));
-        println!("  wrote {}", a.out.join("points.csv").display());
+        println!(
+            "  section model: {}\n  wrote {}: {}",
+            freepitch::analyze::section_model(&design),
+            a.out.display(),
+            written.join(", ")
+        );
     }
     Ok(())
 }

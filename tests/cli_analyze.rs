@@ -95,7 +95,7 @@ fn writes_points_and_sections_with_the_required_columns() {
         .filter(|n| n != ".freepitch-files.json")
         .collect();
     assert!(out.join("sections.svg").exists());
-    assert_eq!(names.len(), 4, "{names:?}");
+    assert_eq!(names.len(), 5, "{names:?}"); // with run.json
 }
 
 #[test]
