@@ -39,7 +39,7 @@ impl Bound {
 }
 
 /// A number as a reader wants it in a one-line message: 1e300, not 301 digits.
-fn short(x: f64) -> String {
+pub fn short(x: f64) -> String {
     if x != 0.0 && x.is_finite() && !(1e-4..1e7).contains(&x.abs()) {
         format!("{x:e}")
     } else {
@@ -114,12 +114,38 @@ pub const CD: Bound = bound(
     "",
     "section drag coefficients and their quadratic terms",
 );
+/// Broadside drag coefficient of the post-stall model (`[polar] cd_max`).
+pub const CD_MAX: Bound = bound(
+    0.1,
+    5.0,
+    "",
+    "a flat plate broadside has cd near 2 (1.3 for a blade of aspect ratio 10)",
+);
 /// Reference Reynolds number.
 pub const REREF: Bound = bound(1.0, 1e10, "", "positive Reynolds numbers");
 /// Reynolds-number exponent of the drag.
 pub const REEXP: Bound = bound(-2.0, 2.0, "", "measured exponents lie near -0.5");
 /// Aerodynamic-centre chord fraction.
 pub const X_AC: Bound = bound(0.0, 1.0, "", "a chord fraction");
+
+/// Aircraft mass of a mission [kg].
+pub const AIRCRAFT_MASS_KG: Bound = bound(1e-3, 1e6, "kg", "a micro air vehicle to an airliner");
+/// Wing area of a mission's aircraft [m²].
+pub const WING_AREA_M2: Bound = bound(1e-4, 1e4, "m^2", "a micro air vehicle to an airliner");
+/// Wing aspect ratio of a mission's aircraft.
+pub const ASPECT_RATIO: Bound = bound(0.1, 100.0, "", "a flying wing to a sailplane's");
+
+/// End time of a simulation [s] (the profile's last time when not given).
+pub const SIM_END_S: Bound = bound(
+    1e-6,
+    3600.0,
+    "s",
+    "an hour of flight at rpm resolution already takes 10^5 revolutions",
+);
+/// Most output rows of one simulation (each is held in memory until written: about 200 bytes).
+pub const MAX_SIM_OUTPUT_ROWS: usize = 1_000_000;
+/// Longest `bench --seconds` run [s].
+pub const BENCH_SECONDS: Bound = bound(0.01, 3600.0, "s", "a benchmark of at most an hour");
 
 /// Most designs of one space (the ranking keeps about 600 bytes per design in memory: 6 GB here).
 pub const MAX_DESIGNS: usize = 10_000_000;

@@ -736,9 +736,7 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
 
 fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     use freepitch::sweep::bench::{run_bench, BenchRequest};
-    if !(a.seconds.is_finite() && a.seconds > 0.0) {
-        return Err(Error::invalid(format!("--seconds {}: must be positive", a.seconds)).into());
-    }
+    (freepitch::limits::BENCH_SECONDS.check("--seconds", a.seconds)).map_err(Error::invalid)?;
     if let Some(n) = a.threads {
         freepitch::limits::check_threads("--threads", n).map_err(Error::invalid)?;
     }
@@ -830,6 +828,9 @@ fn run_analyze(a: AnalyzeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         Some(t) => Some(parse_list(t).map_err(|m| Error::invalid(format!("--figure-j {t}: {m}")))?),
         None => None,
     };
+    if a.rpm.is_none() {
+        design.check_own_rpm()?;
+    }
     freepitch::analyze::check_request(&design, &req)?;
     let _folder = FileSet::begin(&a.out, "--out", &ANALYZE_FILES)?;
     let result = analyze(&design, &req)?;

@@ -6,11 +6,32 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Shortest text that reads back to the same `f64`; exponent form outside [1e-5, 1e15).
+/// Shortest text that reads back to the same `f64`; exponent form outside [1e-5, 1e15). An
+/// undefined or overflowed value (NaN, ±inf) is the empty string: the one rule for every CSV
+/// (CSV's convention for a missing value; pandas and R read it as NaN/NA).
 pub fn fmt_f64(x: f64) -> String {
     let mut s = String::new();
     push_f64(&mut s, x);
     s
+}
+
+/// Reads a field [`push_f64`] wrote: the empty field is NaN; `None` for text that is no number.
+pub fn parse_f64_field(field: &str) -> Option<f64> {
+    match field {
+        "" => Some(f64::NAN),
+        t => t.parse().ok(),
+    }
+}
+
+/// The crowding distance of a ranked row: NSGA-II gives each end of a front an infinite one, a
+/// defined value written `inf` (the one number in the CSVs that may be infinite); else as
+/// [`fmt_f64`].
+pub fn fmt_crowding(x: f64) -> String {
+    if x == f64::INFINITY {
+        "inf".to_string()
+    } else {
+        fmt_f64(x)
+    }
 }
 
 /// Appends [`fmt_f64`]'s text of `x` to `out` (no allocation of its own: the sweep's rows are built
@@ -22,13 +43,6 @@ pub fn push_f64(out: &mut String, x: f64) {
         return;
     }
     if !x.is_finite() {
-        out.push_str(if x.is_nan() {
-            "nan"
-        } else if x > 0.0 {
-            "inf"
-        } else {
-            "-inf"
-        });
         return;
     }
     let a = x.abs();
@@ -116,4 +130,25 @@ pub fn write_atomic(path: &Path, content: &str) -> Result<()> {
     out.write_all(content.as_bytes())
         .map_err(|e| Error::io(path, e))?;
     f.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 25 item 6: an undefined number is the empty field in every CSV (it was `nan`, `inf`);
+    /// reading it back gives NaN, and every finite value still reads back exactly.
+    #[test]
+    fn undefined_numbers_are_empty_fields_and_read_back_as_nan() {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(fmt_f64(x), "");
+            assert!(parse_f64_field(&fmt_f64(x)).unwrap().is_nan());
+        }
+        for x in [0.0, 1.5, -2.25e-7, 1e300, 123456789.125] {
+            assert_eq!(parse_f64_field(&fmt_f64(x)), Some(x));
+        }
+        assert_eq!(parse_f64_field("x"), None);
+        assert_eq!(fmt_crowding(f64::INFINITY), "inf");
+        assert_eq!(fmt_crowding(0.5), "0.5");
+    }
 }

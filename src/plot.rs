@@ -514,13 +514,14 @@ pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
         "stop_min_deg",
         "stop_max_deg",
     ];
+    // A parameter varies when its defined values differ (an undefined one, an empty field, is
+    // no value: a column of them drew an infinite axis range, and plotters never returned).
+    let hr = &h;
+    let column = |p: &'static str| rows.iter().map(move |r| field(hr, r, p));
     let varying: Vec<&str> = params
         .iter()
         .copied()
-        .filter(|p| {
-            let v: Vec<f64> = rows.iter().map(|r| field(&h, r, p)).collect();
-            v.iter().any(|x| *x != v[0])
-        })
+        .filter(|p| finite_range(column(p)).is_some_and(|(lo, hi)| hi > lo))
         .collect();
     let n = varying.len().max(1);
     let cols = n.min(3);
@@ -544,12 +545,7 @@ pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
             .map_err(plot_err)?;
         let areas = root.split_evenly((nrows, cols));
         for (p, area) in varying.iter().zip(areas.iter()) {
-            let xs: Vec<f64> = rows.iter().map(|r| field(&h, r, p)).collect();
-            let (lo, hi) = xs
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
+            let (lo, hi) = finite_range(column(*p)).unwrap_or((0.0, 1.0));
             let pad = 0.08 * (hi - lo).max(1e-9);
             let mut chart = ChartBuilder::on(area)
                 .margin(10)
@@ -564,13 +560,12 @@ pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
                 .draw()
                 .map_err(plot_err)?;
             chart
-                .draw_series(rows.iter().map(|r| {
-                    Circle::new(
-                        (field(&h, r, p), field(&h, r, "envelope_width_j")),
-                        2,
-                        BLUE.mix(0.4).filled(),
-                    )
-                }))
+                .draw_series(
+                    rows.iter()
+                        .map(|r| (field(&h, r, p), field(&h, r, "envelope_width_j")))
+                        .filter(|(x, w)| x.is_finite() && w.is_finite())
+                        .map(|xy| Circle::new(xy, 2, BLUE.mix(0.4).filled())),
+                )
                 .map_err(plot_err)?;
         }
         root.present().map_err(plot_err)?;
@@ -663,6 +658,16 @@ pub fn mission_svg(dir: &std::path::Path, title: &str) -> Result<String> {
     Ok(svg)
 }
 
+/// The smallest and largest finite values, `None` when there is none.
+fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values
+        .filter(|x| x.is_finite())
+        .fold(None, |acc, x| match acc {
+            None => Some((x, x)),
+            Some((lo, hi)) => Some((x.min(lo), x.max(hi))),
+        })
+}
+
 /// Spanwise α and cl of an analyze run with `--sections` (the seed's figure 5): at the points nearest
 /// to `at_j`, or at four J spread over the run.
 pub fn sections_svg(
@@ -698,19 +703,12 @@ pub fn sections_svg(
             ),
             (&bottom, "lift coefficient cl", |r| r.cl),
         ] {
-            let vals: Vec<f64> = picks
-                .iter()
-                .flat_map(|&i| sections[i].iter().map(get))
-                .collect();
-            let (lo, hi) = vals
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            let (lo, hi) = if hi > lo {
-                (lo, hi)
-            } else {
-                (lo - 1.0, lo + 1.0)
+            let vals = picks.iter().flat_map(|&i| sections[i].iter().map(get));
+            let (lo, hi) = match finite_range(vals) {
+                Some((lo, hi)) if hi > lo => (lo, hi),
+                Some((lo, _)) => (lo - 1.0, lo + 1.0),
+                // Every section undefined (a point that did not converge): an empty frame.
+                None => (-1.0, 1.0),
             };
             let pad = 0.05 * (hi - lo);
             let mut chart = ChartBuilder::on(area)
@@ -734,6 +732,7 @@ pub fn sections_svg(
                 let line: Vec<(f64, f64)> = sections[i]
                     .iter()
                     .map(|r| (r.r / tip_radius, get(r)))
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
                     .collect();
                 chart
                     .draw_series(LineSeries::new(line, c.stroke_width(2)))
@@ -778,6 +777,91 @@ pub fn write_sweep_figures(dir: &std::path::Path, title: &str) -> Result<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Runs `f` on its own thread and fails when it has not returned within 60 s (a hang in
+    /// plotters' axis labelling is the defect these tests guard against).
+    fn within_a_minute<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || tx.send(f()));
+        rx.recv_timeout(std::time::Duration::from_secs(60))
+            .expect("the figure did not finish within 60 s")
+    }
+
+    /// Issue 25 item 9: a designs.csv whose static margin is undefined (empty fields, the CSVs'
+    /// rule) in every row drew an axis from +inf to -inf and never returned. Now the column
+    /// counts as not varying; the varying cm0 is still drawn, with its five points.
+    #[test]
+    fn sensitivity_with_an_undefined_column_finishes() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut csv = String::from("cm0,static_margin,envelope_width_j\n");
+        for k in 0..5 {
+            csv += &format!("0.0{k},,0.{k}\n");
+        }
+        std::fs::write(dir.path().join("designs.csv"), csv).expect("write");
+        let path = dir.path().to_path_buf();
+        let svg = within_a_minute(move || sensitivity_svg(&path, "nan margin")).expect("svg");
+        assert!(svg.lines().any(|l| l.trim() == "cm0"), "cm0 is drawn");
+        assert!(
+            !svg.contains("static_margin"),
+            "the undefined column is not drawn"
+        );
+        assert_eq!(svg.matches("<circle").count(), 5);
+    }
+
+    fn nan_point(j: f64) -> PointResult {
+        let nan = f64::NAN;
+        PointResult {
+            j,
+            v: 10.0,
+            rpm: 5000.0,
+            dbeta: nan,
+            thrust: nan,
+            torque: nan,
+            power: nan,
+            ct: nan,
+            cp: nan,
+            eta: nan,
+            moment: nan,
+            dmoment_ddbeta: nan,
+            inertial: Default::default(),
+            band: (nan, nan),
+            status: PointStatus::NotConverged,
+            reversed_sections: 0,
+            evaluations: 1,
+        }
+    }
+
+    /// Issue 25 item 9: `analyze --sections` panicked in plotters when every section of the
+    /// picked points was NaN (a range from +inf to +inf). Now an empty frame is drawn.
+    #[test]
+    fn sections_of_nan_points_draw_an_empty_frame() {
+        let nan = f64::NAN;
+        let section = |r: f64| crate::physics::SectionRecord {
+            r,
+            chord: nan,
+            beta: nan,
+            alpha: nan,
+            cl: nan,
+            cd: nan,
+            cm: nan,
+            w: nan,
+            re: nan,
+            mach: nan,
+            dt_dr: nan,
+            dq_dr: nan,
+            dm_dr: nan,
+            dm_ctm_dr: nan,
+            converged: false,
+            reversed: false,
+        };
+        let points: Vec<PointResult> = (0..3).map(|k| nan_point(0.1 * k as f64)).collect();
+        let sections: Vec<Vec<_>> = (0..3)
+            .map(|_| (1..=5).map(|i| section(0.02 * i as f64)).collect())
+            .collect();
+        let svg = within_a_minute(move || sections_svg("nan", &points, &sections, 0.1, None))
+            .expect("svg");
+        assert!(svg.contains("along the blade"));
+    }
 
     /// The keyed reader returns exactly the rows of the full reader with the same filter.
     #[test]

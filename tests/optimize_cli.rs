@@ -346,7 +346,7 @@ fn a_candidate_with_a_chord_below_zero_is_an_infeasible_row() {
             "chord_not_positive" => {
                 assert!(chord <= 0.0, "{r:?}");
                 for c in ["eta_peak", "ct_static", "fixed_eta_peak", "pivot_x_m"] {
-                    assert_eq!(r[c], "nan", "{c}");
+                    assert_eq!(r[c], "", "{c} is undefined: an empty field");
                 }
                 assert_eq!(r["rpm"], "5000");
                 refused.push(rank(r));

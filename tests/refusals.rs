@@ -159,10 +159,10 @@ fn absurd_numbers_and_sizes_are_refused_with_their_bound() {
         ),
         &["tiny.toml", "diameter"],
     );
-    // /dev/zero as a geometry file: refused after 16 MiB, naming the design.
+    // /dev/zero as a geometry file: refused at once (not a regular file), naming the design.
     fixed(
         &design("zero.toml", "diameter_in = 10.0\nfile = \"/dev/zero\""),
-        &["zero.toml", "/dev/zero", "larger than 16 MiB"],
+        &["zero.toml", "/dev/zero", "not a regular file"],
     );
     // A geometry file that is not there: the design that refers to it is named, the OS error once.
     let err = fixed(

@@ -71,11 +71,13 @@ fn validate_writes_tables_summary_figures_and_report() {
             .map(|r| (f(r, c_p) - f(r, c_m)).powi(2))
             .sum::<f64>()
             / rows.len() as f64;
-        let got: f64 = v[col(&vh, "CT_rms_over_max")].parse().unwrap();
+        let cell = &v[col(&vh, "CT_rms_over_max")];
         if max <= 0.0 {
-            // A sweep measured wholly in the windmill state has no largest CT to divide by.
-            assert!(got.is_nan(), "{}: {got}", v[0]);
+            // A sweep measured wholly in the windmill state has no largest CT to divide by: the
+            // value is undefined, an empty field (the CSVs' rule).
+            assert_eq!(cell, "", "{}", v[0]);
         } else {
+            let got: f64 = cell.parse().unwrap();
             assert!((got - ms.sqrt() / max).abs() < 1e-12, "{}: {got}", v[0]);
         }
         // Reynolds numbers of these blades lie between 5,000 and 200,000.

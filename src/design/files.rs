@@ -5,13 +5,31 @@ use crate::error::{Error, Result};
 use crate::physics::LinearAirfoil;
 use std::path::Path;
 
-/// Reads a text input file, naming it in the error: at most [`crate::limits::MAX_INPUT_BYTES`]
-/// (a device such as /dev/zero is refused, not read without end), UTF-8, a leading byte-order mark
-/// dropped.
+/// Opens an input file for reading, refusing at once anything that is not a regular file: a
+/// FIFO would block `open` until some writer came, a device (/dev/zero) never ends, a folder
+/// is no input.
+pub fn open_input(path: &Path) -> Result<std::fs::File> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a folder"
+        } else {
+            "a FIFO, socket or device"
+        };
+        return Err(Error::file(
+            path,
+            format!("not a regular file ({kind}): give an input file"),
+        ));
+    }
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))
+}
+
+/// Reads a text input file, naming it in the error: a regular file ([`open_input`]) of at most
+/// [`crate::limits::MAX_INPUT_BYTES`], UTF-8, a leading byte-order mark dropped.
 pub fn read_text(path: &Path) -> Result<String> {
     use std::io::Read;
     let cap = crate::limits::MAX_INPUT_BYTES;
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let f = open_input(path)?;
     let mut bytes = Vec::new();
     f.take(cap + 1)
         .read_to_end(&mut bytes)

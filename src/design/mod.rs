@@ -219,6 +219,46 @@ impl Design {
         Ok(())
     }
 
+    /// A positive chord all along the blade as the solver discretises it: the cubic through the
+    /// stations can dip to zero or below between two positive station chords, where no section
+    /// can be solved (every point would be `not_converged`). Names the r/R and the stations.
+    pub fn check_chord_positive(&self) -> Result<()> {
+        let g = &self.geometry;
+        let (c, x) = shape::smallest_chord(g, self.panels);
+        if c > 0.0 {
+            return Ok(());
+        }
+        let k =
+            g.r.partition_point(|&r| r / g.tip_radius <= x)
+                .clamp(1, g.r.len() - 1);
+        Err(Error::file(
+            &self.source,
+            format!(
+                "the chord at r/R {x:.4} is {c:.4e} m: the spline through stations {k} and {} dips \
+                 to zero or below between them (add a station there or raise their c_over_R)",
+                k + 1
+            ),
+        ))
+    }
+
+    /// The design file's own `operating.rpm` checked as [`Design::check_rpm`] does, the message
+    /// naming the file, its line and the key (not a flag the user did not give).
+    pub fn check_own_rpm(&self) -> Result<()> {
+        let Some(rpm) = self.rpm else {
+            return Ok(());
+        };
+        self.check_rpm(rpm).map_err(|m| {
+            let line = files::read_text(&self.source)
+                .ok()
+                .and_then(|t| key_line(&t, "rpm"));
+            let msg = format!("operating.rpm: {m}");
+            match line {
+                Some(line) => Error::parse(&self.source, line, msg),
+                None => Error::file(&self.source, msg),
+            }
+        })
+    }
+
     /// `rpm` within its bound and the tip's rotational Mach number within [`crate::limits::TIP_MACH`].
     pub fn check_rpm(&self, rpm: f64) -> std::result::Result<(), String> {
         crate::limits::RPM.check("rpm", rpm)?;
@@ -325,10 +365,20 @@ struct PolarStationSpec {
 }
 
 /// Loads the `[polar]` section's files (relative to the design file) into radial stations.
-fn polar_stations(path: &Path, spec: &PolarSection) -> Result<Vec<geometry::PolarStation>> {
+fn polar_stations(
+    path: &Path,
+    text: &str,
+    spec: &PolarSection,
+) -> Result<Vec<geometry::PolarStation>> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let x_ref = spec.x_ref.unwrap_or(0.25);
     let cd_max = spec.cd_max.unwrap_or(crate::physics::polar::DEFAULT_CD_MAX);
+    // The design's own keys, checked here so that the message names them (not the first table).
+    let at = |key: &str| key_line(text, key).unwrap_or(1);
+    (crate::limits::CD_MAX.check("[polar] cd_max", cd_max))
+        .map_err(|m| Error::parse(path, at("cd_max"), m))?;
+    (crate::limits::X_AC.check("[polar] x_ref", x_ref))
+        .map_err(|m| Error::parse(path, at("x_ref"), m))?;
     let load = |files: &[String]| -> Result<std::sync::Arc<crate::physics::Polar>> {
         if files.is_empty() {
             return Err(Error::file(path, "[polar] files: needs at least one file"));
@@ -419,10 +469,80 @@ pub fn line_of_offset(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// Line (1-based) of the first line of `text` that sets `key` (`key = …`), if any.
+pub fn key_line(text: &str, key: &str) -> Option<usize> {
+    let mut offset = 0;
+    for line in text.split_inclusive(['\n', '\r']) {
+        let t = line.trim_start();
+        if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
+            return Some(line_of_offset(text, offset));
+        }
+        offset += line.len();
+    }
+    None
+}
+
+/// The design-file key a [`Design::validate`] message is about (its first words name it).
+fn key_of_message(msg: &str) -> &'static str {
+    const KEYS: [(&str, &str); 18] = [
+        ("station", "c_over_R"),
+        ("the chord at", "c_over_R"),
+        ("geometry diameter", "diameter_m|diameter_in"),
+        ("geometry blades", "blades"),
+        ("cm0", "cm0"),
+        ("static", "static_margin"),
+        ("j_ref", "j_ref"),
+        ("pivot", "pivot_x_over_c"),
+        ("stops", "stops_deg"),
+        ("straight", "straight_chord_fraction"),
+        ("panels", "panels"),
+        ("fluid rho", "rho"),
+        ("fluid mu", "mu"),
+        ("fluid", "speed_of_sound"),
+        ("rpm", "rpm"),
+        ("J", "j"),
+        ("V list", "v_mps"),
+        ("flight Mach", "v_mps"),
+    ];
+    let beta = msg.starts_with("station") && msg.contains("beta");
+    match KEYS.iter().find(|(start, _)| msg.starts_with(start)) {
+        _ if beta => "beta_deg",
+        Some((_, key)) => key,
+        None => "",
+    }
+}
+
+/// A whole-file error of a design read from `text` given the line of the key it is about, when
+/// that key is written in the file (range errors then point at the line to fix).
+fn with_key_line(path: &Path, text: &str, e: Error) -> Error {
+    let Error::File { msg, .. } = &e else {
+        return e;
+    };
+    let key = key_of_message(msg);
+    match key
+        .split('|')
+        .find_map(|k| key_line(text, k).filter(|_| !k.is_empty()))
+    {
+        Some(line) => Error::parse(path, line, msg.clone()),
+        None => e,
+    }
+}
+
 /// Turns a TOML error into a one-line error naming the file and line.
 pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
     let line = e.span().map(|s| line_of_offset(text, s.start)).unwrap_or(1);
-    Error::parse(path, line, e.message().replace('\n', " "))
+    let bare_cr = text
+        .match_indices('\r')
+        .any(|(i, _)| !text[i + 1..].starts_with('\n'));
+    let msg = match e.message().trim() {
+        _ if bare_cr => {
+            "lines end in a bare carriage return (CR): save the file with LF or CRLF line endings"
+                .to_string()
+        }
+        "" => "not a valid TOML file".to_string(),
+        m => m.replace('\n', " "),
+    };
+    Error::parse(path, line, msg)
 }
 
 fn list_spec(path: &Path, key: &str, spec: Option<ListSpec>) -> Result<Option<Vec<f64>>> {
@@ -477,6 +597,7 @@ pub fn load_design(path: &Path) -> Result<Design> {
         mass: None,
     };
     design.validate()?;
+    design.check_chord_positive()?;
     Ok(design)
 }
 
@@ -522,7 +643,7 @@ impl SectionTemplate {
         let t = SectionTemplate {
             airfoil: section_airfoil(path, &f)?,
             polars: match &f.polar {
-                Some(spec) => polar_stations(path, spec)?,
+                Some(spec) => polar_stations(path, &text, spec)?,
                 None => Vec::new(),
             },
             fluid: f.fluid.unwrap_or_default(),
@@ -603,7 +724,7 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
                 "give [airfoil] (linear constants) or [polar] (tables), not both",
             ));
         }
-        geometry.polars = polar_stations(path, spec)?;
+        geometry.polars = polar_stations(path, text, spec)?;
     }
     geometry.name = f.name.or(f.description).unwrap_or_else(|| {
         path.file_stem()
@@ -634,7 +755,9 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
         v_mps: list_spec(path, "operating.v_mps", op.v_mps)?,
         mass,
     };
-    design.validate()?;
+    (design.validate())
+        .and_then(|()| design.check_chord_positive())
+        .map_err(|e| with_key_line(path, text, e))?;
     Ok(design)
 }
 

@@ -20,6 +20,16 @@ impl Spline {
             n >= 2 && y.len() == n,
             "spline needs matching x, y with >= 2 knots"
         );
+        if n == 2 {
+            // The two end conditions are then one equation twice (a singular system): the
+            // parabola through two points with zero third derivative is the straight line.
+            let secant = (y[1] - y[0]) / (x[1] - x[0]);
+            return Spline {
+                x: x.to_vec(),
+                y: y.to_vec(),
+                slope: vec![secant; 2],
+            };
+        }
         // Tridiagonal system for the knot slopes s_i (Drela's formulation).
         let mut a = vec![0.0; n];
         let mut b = vec![0.0; n];
@@ -91,6 +101,15 @@ mod tests {
         }
         let line = Spline::zero_third(&x, &[0.0, 1.0, 2.6, 4.0]);
         assert!((line.eval(0.9) - 1.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn two_knots_give_the_straight_line() {
+        // A two-station blade (issue 25): the end conditions alone are singular; the line is exact.
+        let s = Spline::zero_third(&[0.2, 1.0], &[0.15, 0.10]);
+        for (xq, want) in [(0.2, 0.15), (0.6, 0.125), (1.0, 0.10), (0.1, 0.15625)] {
+            assert!((s.eval(xq) - want).abs() < 1e-15, "{xq}: {}", s.eval(xq));
+        }
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! propeller count, atmosphere, speeds, mission legs and propeller limits; and the drag polar of
 //! PHYSICS.md §9 (seed 001, eq. 1).
 
-use crate::design::{files, line_of_offset, toml_error, Fluid};
+use crate::design::{files, toml_error, Fluid};
 use crate::error::{Error, Result};
 use crate::list::parse_list;
 use serde::Deserialize;
@@ -239,15 +239,7 @@ impl Aircraft {
 
 /// Line (1-based) of the first line of `text` that sets `key` (for messages); 1 if none.
 fn key_line(text: &str, key: &str) -> usize {
-    let mut offset = 0;
-    for line in text.split_inclusive('\n') {
-        let t = line.trim_start();
-        if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
-            return line_of_offset(text, offset);
-        }
-        offset += line.len();
-    }
-    1
+    crate::design::key_line(text, key).unwrap_or(1)
 }
 
 /// Reads and validates an aircraft file.
@@ -264,12 +256,16 @@ pub fn parse_aircraft(path: &Path, text: &str) -> Result<Aircraft> {
     ck.body(b)?;
     let (fluid, altitude_m) = ck.atmosphere(&f.atmosphere.unwrap_or_default())?;
     let (speeds, max_speed) = ck.speeds(f.speeds)?;
+    ck.subsonic("speeds.v_mps", &speeds, &fluid)?;
     let legs_given = !f.legs.is_empty();
     let legs = if legs_given {
         ck.legs(&f.legs)?
     } else {
         default_legs(&speeds)
     };
+    for (i, l) in legs.iter().enumerate().filter(|_| legs_given) {
+        ck.subsonic(&format!("legs[{i}].v_mps"), &[l.v_mps], &fluid)?;
+    }
     let limits = ck.limits(&f.limits)?;
     let name = f.name.unwrap_or_else(|| {
         path.file_name()
@@ -338,11 +334,29 @@ impl Checker<'_> {
         }
     }
 
+    /// `x` within `bound` ([`crate::limits`]).
+    fn bounded(&self, key: &str, bound: crate::limits::Bound, x: f64) -> Result<f64> {
+        let leaf = key.rsplit('.').next().unwrap_or(key);
+        bound.check(leaf, x).map_err(|m| self.bad(key, m))?;
+        Ok(x)
+    }
+
+    /// Each speed of `key` below the flight-Mach bound in `fluid`'s air.
+    fn subsonic(&self, key: &str, speeds: &[f64], fluid: &Fluid) -> Result<()> {
+        for &u in speeds {
+            let what = format!("flight Mach number at {} m/s", crate::limits::short(u));
+            (crate::limits::FLIGHT_MACH.check(&what, u / fluid.speed_of_sound))
+                .map_err(|m| self.bad(key, m))?;
+        }
+        Ok(())
+    }
+
     /// `[aircraft]`: mass, wing, drag polar and propeller count.
     fn body(&self, b: &BodySection) -> Result<()> {
-        self.positive("aircraft.mass_kg", b.mass_kg)?;
-        self.positive("aircraft.wing_area_m2", b.wing_area_m2)?;
-        self.positive("aircraft.aspect_ratio", b.aspect_ratio)?;
+        use crate::limits as lim;
+        self.bounded("aircraft.mass_kg", lim::AIRCRAFT_MASS_KG, b.mass_kg)?;
+        self.bounded("aircraft.wing_area_m2", lim::WING_AREA_M2, b.wing_area_m2)?;
+        self.bounded("aircraft.aspect_ratio", lim::ASPECT_RATIO, b.aspect_ratio)?;
         if !(b.oswald_e.is_finite() && b.oswald_e > 0.0 && b.oswald_e <= 1.0) {
             return Err(self.bad(
                 "aircraft.oswald_e",
@@ -424,6 +438,8 @@ impl Checker<'_> {
                 "no speeds: give at least one flight speed".into(),
             ));
         }
+        crate::limits::check_point_count("speeds", speeds.len())
+            .map_err(|m| self.bad("speeds.v_mps", m))?;
         if let Some(u) = speeds.iter().find(|u| !(u.is_finite() && **u > 0.0)) {
             return Err(self.bad(
                 "speeds.v_mps",
@@ -486,13 +502,24 @@ impl Checker<'_> {
                 Some(x) => self.positive(key, x),
             }
         };
+        // A tip Mach limit of 0 would leave no rpm: the bound's lower end is the model's, not the search's.
+        const TIP_MACH: crate::limits::Bound = crate::limits::Bound {
+            min: 1e-3,
+            ..crate::limits::TIP_MACH
+        };
+        let opt_bounded = |key: &str, b: crate::limits::Bound, x: Option<f64>| -> Result<f64> {
+            match x {
+                None => Ok(f64::INFINITY),
+                Some(x) => self.bounded(key, b, x),
+            }
+        };
         let limits = Limits {
             min_rpm: match lim.min_rpm {
                 None => DEFAULT_MIN_RPM,
-                Some(x) => self.positive("limits.min_rpm", x)?,
+                Some(x) => self.bounded("limits.min_rpm", crate::limits::RPM, x)?,
             },
-            max_rpm: opt_positive("limits.max_rpm", lim.max_rpm)?,
-            max_tip_mach: opt_positive("limits.max_tip_mach", lim.max_tip_mach)?,
+            max_rpm: opt_bounded("limits.max_rpm", crate::limits::RPM, lim.max_rpm)?,
+            max_tip_mach: opt_bounded("limits.max_tip_mach", TIP_MACH, lim.max_tip_mach)?,
             max_power_w: opt_positive("limits.max_power_w", lim.max_power_w)?,
         };
         if limits.max_rpm.is_infinite() && limits.max_tip_mach.is_infinite() {

@@ -382,7 +382,7 @@ pub fn fly_each(aircraft: &Aircraft, candidates: &[Candidate]) -> Vec<DesignOutc
 /// `crowding` descending, then `design_id`; returned in id order.
 pub fn top_designs(path: &std::path::Path, top: usize) -> crate::Result<Vec<usize>> {
     use crate::Error;
-    let mut r = csv::Reader::from_path(path).map_err(|e| Error::file(path, e.to_string()))?;
+    let mut r = csv::Reader::from_reader(crate::design::files::open_input(path)?);
     let head = r
         .headers()
         .map_err(|e| Error::file(path, e.to_string()))?
@@ -411,8 +411,8 @@ pub fn top_designs(path: &std::path::Path, top: usize) -> crate::Result<Vec<usiz
         let rank = get(rank_col, "pareto_rank")?
             .parse::<u32>()
             .map_err(|_| Error::parse(path, line, "pareto_rank: not a whole number"))?;
-        let crowd = get(crowd_col, "crowding")?
-            .parse::<f64>()
+        let crowd = crate::output::parse_f64_field(get(crowd_col, "crowding")?)
+            .ok_or(())
             .map_err(|_| Error::parse(path, line, "crowding: not a number"))?;
         rows.push((rank, crowd, id));
     }

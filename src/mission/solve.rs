@@ -202,6 +202,10 @@ pub fn trim_rpm(
         evaluations: 0,
     };
     let (cap, mach_binds) = aircraft.rpm_cap(v, blade.tip_radius);
+    // No rpm below the one at which J = V/(nD) leaves the model's range (limits::ADVANCE_RATIO):
+    // a point there is not a propeller operating point (issue 25: J 750 gave η 7,504).
+    let j_max = crate::limits::ADVANCE_RATIO.max;
+    let floor = lim.min_rpm.max(v / (j_max * 2.0 * blade.tip_radius) * 60.0);
     let finish = |p: PointResult, inf: Option<Infeasible>, n: u32| RpmTrim {
         point: p,
         tip_mach: tip_mach(p.rpm, v, blade.tip_radius, fluid.speed_of_sound),
@@ -213,8 +217,8 @@ pub fn trim_rpm(
     } else {
         Infeasible::RpmLimit
     };
-    if cap <= lim.min_rpm {
-        let p = rotor.eval(lim.min_rpm, v);
+    if cap <= floor {
+        let p = rotor.eval(floor, v);
         return finish(p, Some(cap_reason), rotor.evaluations);
     }
     let top = rotor.eval(cap, v);
@@ -234,14 +238,14 @@ pub fn trim_rpm(
     // Bracket: step down from the cap until the thrust falls short (the blade follows its branch).
     let (mut hi, mut f_hi, mut p_hi) = (cap, f_top, top);
     let bracket = loop {
-        let rpm = (hi * 0.7).max(lim.min_rpm);
+        let rpm = (hi * 0.7).max(floor);
         let p = rotor.eval(rpm, v);
         let f = p.thrust - thrust_n;
         if f < 0.0 {
             break Some((rpm, f, p));
         }
         (hi, f_hi, p_hi) = (rpm, f, p);
-        if rpm <= lim.min_rpm {
+        if rpm <= floor {
             break None;
         }
     };

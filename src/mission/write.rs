@@ -2,7 +2,7 @@
 
 use super::{Aircraft, Candidate, Case, DesignOutcome, MissionRun, RANK_RESOLUTION};
 use crate::error::Result;
-use crate::output::{fmt_f64, write_atomic};
+use crate::output::{fmt_crowding, fmt_f64, write_atomic};
 use std::path::Path;
 
 /// Header of `mission_points.csv`.
@@ -187,7 +187,7 @@ pub fn designs_csv(aircraft: &Aircraft, run: &MissionRun) -> String {
             d.hold.as_str().into(),
         ];
         row.extend(metric_cells(aircraft, d));
-        row.extend([d.pareto_rank.to_string(), fmt_f64(d.crowding)]);
+        row.extend([d.pareto_rank.to_string(), fmt_crowding(d.crowding)]);
         out.push_str(&row.join(","));
         out.push('\n');
     }

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::limits::MAX_DESIGNS;
 use crate::mission::write::{metric_cells, metric_header, ranking_values, RANKING_COLUMNS};
 use crate::mission::{fly_each, Aircraft, Candidate};
-use crate::output::{fmt_f64, write_atomic, AtomicFile};
+use crate::output::{fmt_crowding, fmt_f64, write_atomic, AtomicFile};
 use crate::sweep::space::{sha256_hex, DesignParams, Space};
 use crate::sweep::{
     designs_header, evaluate_designs, points_header, quantize, refused_design_row, run_header,
@@ -693,7 +693,11 @@ fn write_outputs(
     for (i, row) in rows.iter().enumerate() {
         // The row ends in its generation; the rank and crowding go before it.
         let (head, generation) = row.rsplit_once(',').expect("a row with its generation");
-        let line = format!("{head},{},{},{generation}", rank[i] + 1, fmt_f64(crowd[i]));
+        let line = format!(
+            "{head},{},{},{generation}",
+            rank[i] + 1,
+            fmt_crowding(crowd[i])
+        );
         if rank[i] == 0 && evals[i].feasible() {
             front.line(&line)?;
             ids.push(i);

@@ -231,6 +231,10 @@ enum Cell {
 }
 
 fn classify(text: &str) -> Cell {
+    if text.is_empty() {
+        // An empty field is an undefined number (src/output.rs writes NaN so).
+        return Cell::NonFinite;
+    }
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Cell::Number(v),
         Ok(_) => Cell::NonFinite,
@@ -250,7 +254,7 @@ fn show(text: &str) -> String {
 /// every later row, so a stray word in a numeric column is reported where it is, not skipped.
 fn read_table(path: &Path, params: &[String]) -> Result<Table> {
     check_param_names(params)?;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::design::files::open_input(path)?;
     let mut lines = Lines::new(std::io::BufReader::with_capacity(1 << 20, file), path);
     let Some((header_line, header)) = lines.next_record()? else {
         return Err(Error::file(

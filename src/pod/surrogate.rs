@@ -100,6 +100,7 @@ impl Surrogate {
         choice: SurrogateChoice,
         parallelism: Parallelism,
     ) -> Result<Surrogate> {
+        check_finite_ranges(snap)?;
         let (dims, constants) = levels(snap);
         if dims.is_empty() {
             // m ≥ 2 configurations with every parameter constant are duplicates.
@@ -204,6 +205,18 @@ impl Surrogate {
             .map(|d| params[d.index])
             .collect();
         for (d, v) in self.info.dimensions.iter().zip(&q) {
+            let reach = QUERY_REACH_SPANS * (d.max - d.min);
+            if !(d.min - reach..=d.max + reach).contains(v) {
+                let short = crate::limits::short;
+                return Err(Error::invalid(format!(
+                    "prediction: {} = {} lies more than {} spans outside the sampled range {} to {}",
+                    d.param,
+                    short(*v),
+                    short(QUERY_REACH_SPANS),
+                    short(d.min),
+                    short(d.max)
+                )));
+            }
             let tol = LEVEL_TOLERANCE * (d.max - d.min);
             extrapolated |= *v < d.min - tol || *v > d.max + tol;
         }
@@ -247,6 +260,28 @@ fn duplicate_error(snap: &Snapshots, a: usize, b: usize) -> Error {
         shown.join(", ")
     ))
 }
+
+/// Refuses a parameter whose range max − min overflows (values near ±1e308): its levels and
+/// scaled coordinates would all collapse to one value.
+fn check_finite_ranges(snap: &Snapshots) -> Result<()> {
+    let pv = snap.param_values();
+    for (p, name) in snap.params().iter().enumerate() {
+        let lo = pv.iter().map(|v| v[p]).fold(f64::INFINITY, f64::min);
+        let hi = pv.iter().map(|v| v[p]).fold(f64::NEG_INFINITY, f64::max);
+        if !(hi - lo).is_finite() {
+            return Err(snap.error(format!(
+                "parameter '{name}' ranges from {} to {}: the range overflows a double; rescale it",
+                crate::limits::short(lo),
+                crate::limits::short(hi)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// How far outside the sampled range a query may lie, in spans of that range: beyond it an
+/// extrapolation means nothing and the scaled coordinates overflow the kernel (a query at 1e300).
+pub const QUERY_REACH_SPANS: f64 = 1e6;
 
 /// Sorts each parameter's values into levels; splits varying parameters from constant ones.
 fn levels(snap: &Snapshots) -> (Vec<Dimension>, Vec<Constant>) {

@@ -149,6 +149,7 @@ impl Ctx<'_> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
+            let x = crate::limits::short(x);
             Err(self.err(sp, format!("{key} = {x}{unit}: must be a positive number")))
         }
     }
@@ -157,6 +158,7 @@ impl Ctx<'_> {
         if x.is_finite() && x >= 0.0 {
             Ok(x)
         } else {
+            let x = crate::limits::short(x);
             Err(self.err(sp, format!("{key} = {x}{unit}: must be zero or positive")))
         }
     }
@@ -234,6 +236,9 @@ pub fn load_simulation_with(path: &Path, keep_mass: bool) -> Result<Simulation> 
         None => 0.0,
     };
     let settings = read_settings(&cx, &f.initial, &f.solver, &f.profile.t_s, &velocity)?;
+    // The start rpm within the model's bounds (rpm, tip Mach) as any other operating rpm.
+    (design.check_rpm(*f.initial.rpm.get_ref()))
+        .map_err(|m| cx.err(&f.initial.rpm, format!("initial.rpm: {m}")))?;
     let model = DynamicModel {
         blade: prepared.blade,
         fluid: design.fluid,
@@ -681,7 +686,11 @@ fn read_settings(
     let output_step = cx.positive(&s.output_step_s, "solver.output_step_s", " s")?;
     let last_t = velocity.times().last().copied().unwrap_or(0.0);
     let end_time = match &s.end_s {
-        Some(e) => cx.positive(e, "solver.end_s", " s")?,
+        Some(e) => {
+            let end = cx.positive(e, "solver.end_s", " s")?;
+            (crate::limits::SIM_END_S.check("solver.end_s", end)).map_err(|m| cx.err(e, m))?;
+            end
+        }
         None if last_t > 0.0 => last_t,
         None => {
             return Err(cx.err(
@@ -690,10 +699,16 @@ fn read_settings(
             ))
         }
     };
-    if end_time / output_step > 1e7 {
+    let rows = end_time / output_step;
+    if rows > crate::limits::MAX_SIM_OUTPUT_ROWS as f64 {
         return Err(cx.err(
             &s.output_step_s,
-            "solver.output_step_s: more than 10 million output rows; raise it",
+            format!(
+                "solver.output_step_s: {} output rows over {} s, more than {}; raise it",
+                crate::limits::short(rows.ceil()),
+                crate::limits::short(end_time),
+                crate::limits::MAX_SIM_OUTPUT_ROWS
+            ),
         ));
     }
     let tolerance = match &s.tolerance {

@@ -107,6 +107,7 @@ pub fn cpu_model() -> String {
 /// Measures the CPU path (trimmed and fixed-pitch compute, then a whole sweep into a temporary
 /// folder) and, unless skipped, the GPU path on the space's free jobs.
 pub fn run_bench(req: &BenchRequest) -> Result<BenchReport> {
+    (crate::limits::BENCH_SECONDS.check("--seconds", req.seconds)).map_err(Error::invalid)?;
     let space = req.space;
     let (free, fixed) = (jobs(space, false), jobs(space, true));
     let trimmed = Rate::measure(&req.cpu, &free, req.seconds)?;

@@ -252,8 +252,8 @@ impl MetricColumn {
 }
 
 /// The `designs.csv` row (without `pareto_rank,crowding`) of a design refused before solving
-/// (`optimize`'s per-candidate geometry check): its parameters, rpm and tip Mach number, and `nan`
-/// for the pivot and every metric (the ranking counts a non-finite value as a violation).
+/// (`optimize`'s per-candidate geometry check): its parameters, rpm and tip Mach number, and empty
+/// (undefined) fields for the pivot and every metric (the ranking counts a non-finite value as a violation).
 pub fn refused_design_row(p: &DesignParams, rpm: f64, tip_mach: f64, set: ParamSet) -> String {
     let nan = f64::NAN;
     let pivot = PivotGeometry {
@@ -266,12 +266,12 @@ pub fn refused_design_row(p: &DesignParams, rpm: f64, tip_mach: f64, set: ParamS
     };
     let mut row = String::with_capacity(512);
     push_param_fields(p, &pivot, &mut row);
-    row.push_str(",nan,nan,");
+    row.push_str(",,,");
     push_f64(&mut row, rpm);
     row.push(',');
     push_f64(&mut row, tip_mach);
     let metrics = 2 * METRIC_NAMES.len() + GAIN_NAMES.len() + usize::from(set.mass);
-    row.push_str(&",nan".repeat(metrics));
+    row.push_str(&",".repeat(metrics));
     row
 }
 

@@ -40,7 +40,9 @@ use crate::batch::{Hold, OperatingPoint, PointResult};
 use crate::design::params::{self, Param, ParamSet};
 use crate::error::{Error, Result};
 use crate::metrics::{metrics, Metrics, METRIC_NAMES};
-use crate::output::{fmt_f64, prepare_out_dir, push_f64, write_atomic};
+use crate::output::{
+    fmt_crowding, fmt_f64, parse_f64_field, prepare_out_dir, push_f64, write_atomic,
+};
 use crate::physics::PivotGeometry;
 use backend::{Backend, Job};
 use rayon::prelude::*;

@@ -69,13 +69,16 @@ pub fn record_from_row(
     let objectives = idx
         .iter()
         .map(|&(i, max)| {
-            let v: f64 = fields.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
-                Error::parse(
-                    path,
-                    line,
-                    format!("column {} is missing or not a number", i + 1),
-                )
-            })?;
+            let v: f64 = fields
+                .get(i)
+                .and_then(|s| parse_f64_field(s))
+                .ok_or_else(|| {
+                    Error::parse(
+                        path,
+                        line,
+                        format!("column {} is missing or not a number", i + 1),
+                    )
+                })?;
             Ok(if max { v } else { -v })
         })
         .collect::<Result<Vec<f64>>>()?;
@@ -131,7 +134,7 @@ pub fn write_ranked(
     front.line(header)?;
     let mut pareto_ids = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        let line = format!("{},{},{}", r.row, rank[i], fmt_f64(crowd[i]));
+        let line = format!("{},{},{}", r.row, rank[i], fmt_crowding(crowd[i]));
         if rank[i] == 1 {
             front.line(&line)?;
             pareto_ids.push(i);

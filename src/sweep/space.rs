@@ -294,6 +294,13 @@ fn axis_spec(
     if r.levels.is_some_and(|n| n < 2) {
         return Err(bad("levels must be at least 2 (min and max)".into()));
     }
+    // Checked before the levels are made: one axis of 4e9 levels would allocate 34 GB.
+    if let Some(n) = r.levels.filter(|&n| n > crate::limits::MAX_DESIGNS) {
+        return Err(bad(format!(
+            "levels = {n}: a space holds at most {} designs (split it into several spaces)",
+            crate::limits::MAX_DESIGNS
+        )));
+    }
     let c = Continuous {
         min: r.min * factor,
         max: r.max * factor,
@@ -1073,7 +1080,7 @@ fn geometry_file_text(base_path: &Path, base_text: &str) -> String {
         .ok()
         .and_then(|v| v.get("geometry")?.get("file")?.as_str().map(str::to_string));
     file.and_then(|f| {
-        std::fs::read_to_string(base_path.parent().unwrap_or(Path::new(".")).join(f)).ok()
+        crate::design::files::read_text(&base_path.parent().unwrap_or(Path::new(".")).join(f)).ok()
     })
     .unwrap_or_default()
 }

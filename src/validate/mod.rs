@@ -135,6 +135,11 @@ fn run_test(
             let rows = data::read_table(&test.path, 4)?;
             let (_, nd) = rotor_speeds(rpm, blade.tip_radius);
             let speeds: Vec<f64> = rows.iter().map(|r| r[0] * nd).collect();
+            let js: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+            (design.check_rpm(rpm))
+                .and_then(|()| design.check_j(&js))
+                .and_then(|()| design.check_v(&speeds))
+                .map_err(|m| Error::file(&test.path, m))?;
             let solved = solve_speeds(&blade, fluid, rpm, &speeds, fixed);
             rows.iter()
                 .zip(&solved)
@@ -143,6 +148,11 @@ fn run_test(
         }
         TestKind::Static => {
             let rows = data::read_table(&test.path, 3)?;
+            for r in &rows {
+                design
+                    .check_rpm(r[0])
+                    .map_err(|m| Error::file(&test.path, m))?;
+            }
             rows.iter()
                 .map(|r| {
                     let p = solve_speeds(&blade, fluid, r[0], &[0.0], fixed)[0];
@@ -151,19 +161,11 @@ fn run_test(
                 .collect()
         }
     };
-    check_positive_rpm(test, &points)?;
     Ok(TestResult {
         test: test.clone(),
         family: prop.family.clone(),
         points,
     })
-}
-
-fn check_positive_rpm(test: &TestFile, points: &[PointRow]) -> Result<()> {
-    if points.iter().any(|p| p.rpm.is_nan() || p.rpm <= 0.0) {
-        return Err(Error::file(&test.path, "rpm must be positive"));
-    }
-    Ok(())
 }
 
 fn point_row(rpm: f64, j: f64, measured: [f64; 3], p: &PointResult, re_75: f64) -> PointRow {
