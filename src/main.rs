@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use freepitch::analyze::{analyze, summary, write_analysis, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{BackendChoice, CpuBackend};
+use freepitch::batch::backend::{on_joined_pool, BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
 use freepitch::design::overrides::{Names, Overrides};
 use freepitch::design::{load_design, Design};
@@ -614,15 +614,14 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         a.evaluations as u64,
         "{bar:40} {pos}/{len} designs  {per_sec}  {msg}  ETA {eta}",
     );
-    let (backend, note) = freepitch::sweep::space_backend(
+    // Chosen once the run has checked its flags and folder.
+    let backend = freepitch::sweep::space_backend(
         &space,
+        a.evaluations,
         backend_choice(a.backend),
         cpu,
-        &freepitch::gpu::open_backend,
-    )?;
-    if !a.quiet {
-        eprintln!("{note}");
-    }
+        &freepitch::gpu::find_backend,
+    );
     let opts = freepitch::optimize::OptimizeOptions {
         out: out.clone(),
         evaluations: a.evaluations,
@@ -637,7 +636,7 @@ fn run_optimize_cmd(a: OptimizeArgs, cpu: CpuBackend) -> anyhow::Result<()> {
             .transpose()?,
     };
     let observer = GenerationBar(bar, a.quiet);
-    let s = freepitch::optimize::run_optimize(&space, &opts, backend.as_ref(), &observer)?;
+    let s = freepitch::optimize::run_optimize(&space, &opts, &backend, &observer)?;
     freepitch::optimize::write_figures(&out, &space.name)?;
     freepitch::report::write_report(&out)?;
     if let Some(b) = &observer.0 {
@@ -683,26 +682,23 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     if let Some(n) = a.threads {
         freepitch::limits::check_threads("--threads", n).map_err(Error::invalid)?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-        .context("starting worker threads")?;
     let bar = terminal_bar(
         a.quiet,
         0,
         "{bar:40} {pos}/{len} points  {per_sec}  ETA {eta}",
     );
-    let (backend, note) = pool.install(|| {
-        freepitch::sweep::space_backend(
-            &space,
-            backend_choice(a.backend),
-            cpu,
-            &freepitch::gpu::open_backend,
-        )
-    })?;
-    if !a.quiet {
-        eprintln!("{note}");
-    }
+    // Chosen once the run has checked its flags and folder.
+    let designs = shard.map_or(space.len(), |s| {
+        let (lo, hi) = s.range(space.len());
+        hi - lo
+    });
+    let backend = freepitch::sweep::space_backend(
+        &space,
+        designs,
+        backend_choice(a.backend),
+        cpu,
+        &freepitch::gpu::find_backend,
+    );
     let observer = Bar(bar, a.quiet);
     let opts = SweepOptions {
         out: out.clone(),
@@ -711,7 +707,7 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         distributions: a.distributions,
         cpu,
     };
-    let summary = pool.install(|| run_sweep(&space, &opts, backend.as_ref(), &observer))?;
+    let summary = on_pool(a.threads, || run_sweep(&space, &opts, &backend, &observer))??;
     // The figures are the report layer's, drawn from the finished files.
     freepitch::plot::write_sweep_figures(&out, &space.name)?;
     if let Some(b) = &observer.0 {
@@ -734,6 +730,11 @@ fn run_sweep_cmd(a: SweepArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// [`on_joined_pool`] with the CLI's error.
+fn on_pool<R: Send>(threads: Option<usize>, work: impl FnOnce() -> R + Send) -> anyhow::Result<R> {
+    on_joined_pool(threads.unwrap_or(0), work).context("starting worker threads")
+}
+
 fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     use freepitch::sweep::bench::{run_bench, BenchRequest};
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
@@ -748,10 +749,6 @@ fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
     }
     // The bench solves the grid's designs.
     space.check_sampled()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-        .context("starting worker threads")?;
     let req = BenchRequest {
         space: &space,
         space_file: a.space.display().to_string(),
@@ -759,7 +756,7 @@ fn run_bench(a: BenchArgs, cpu: CpuBackend) -> anyhow::Result<()> {
         cpu,
         open_gpu: (!a.cpu_only).then_some(&freepitch::gpu::open_backend),
     };
-    let bench = pool.install(|| run_bench(&req))?;
+    let bench = on_pool(a.threads, || run_bench(&req))??;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         prepare_out_dir(dir, "--out")?;
     }

@@ -3,7 +3,7 @@
 //! results into plain lists (the Python layer, `freepitch/__init__.py`, makes arrays and frames).
 
 use freepitch::analyze::{analyze as run_analyze, AnalyzeRequest, SpeedAxis};
-use freepitch::batch::backend::{choose_backend, BackendChoice, CpuBackend};
+use freepitch::batch::backend::{BackendChoice, CpuBackend};
 use freepitch::batch::Hold;
 use freepitch::derivatives::analysis_derivatives;
 use freepitch::design::overrides::Overrides;
@@ -325,11 +325,15 @@ fn sweep(
         cpu: CpuBackend::default(),
     };
     run_engine(py, || -> PyResult<String> {
-        let calibration = freepitch::sweep::bench::jobs_sample(&space, 16);
-        let (b, note) = choose_backend(choice, opts.cpu, &calibration, &freepitch::gpu::open_backend)
-            .map_err(|e| invalid(format!("backend {backend}: {e}")))?;
-        run_sweep(&space, &opts, b.as_ref(), &Silent).map_err(py_err)?;
-        Ok(note)
+        let b = freepitch::sweep::space_backend(
+            &space,
+            space.len(),
+            choice,
+            opts.cpu,
+            &freepitch::gpu::find_backend,
+        );
+        run_sweep(&space, &opts, &b, &Silent).map_err(py_err)?;
+        Ok(b.note().unwrap_or_default().to_string())
     })
 }
 

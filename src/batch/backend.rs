@@ -65,6 +65,17 @@ pub trait Backend: Sync + Send {
     fn software_adapter(&self) -> Option<String> {
         None
     }
+    /// Makes the backend ready to solve: a [`Deferred`] choice is made here, once the run has
+    /// checked its flags and locked its folder. The one-line note of the choice comes back the
+    /// first time.
+    fn prepare(&self) -> Result<Option<String>, BackendError> {
+        Ok(None)
+    }
+    /// What `run.json` records of how the backend was chosen (`--backend auto`'s note and time);
+    /// null when it was not chosen by [`choose_backend`].
+    fn choice(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
 }
 
 /// The f64 reference path, parallel over jobs with rayon (each job sequential along its points, so
@@ -105,65 +116,241 @@ pub enum BackendChoice {
     Cpu,
     /// The GPU path; an error if no adapter.
     Gpu,
-    /// A real GPU when there is one; between a software adapter and the CPU, the faster on a
-    /// calibration sample; the CPU path when there is no adapter.
+    /// A real GPU when there is one and the job is long enough to pay for looking; between a
+    /// software adapter and the CPU, the faster on a calibration sample when the job is long enough
+    /// to pay for opening the adapter; otherwise the CPU path.
     Auto,
 }
 
-/// Opens the GPU backend (given by the caller, so this layer does not depend on the GPU code).
-pub type OpenGpu<'a> = &'a dyn Fn() -> Result<Box<dyn Backend>, BackendError>;
+/// A GPU adapter found but not opened (opening it builds the device and compiles the kernel).
+pub trait GpuAdapter {
+    /// Its name.
+    fn name(&self) -> String;
+    /// True for a software rasteriser (lavapipe, llvmpipe): it runs on the same CPU.
+    fn software(&self) -> bool;
+    /// Opens the device and builds the kernel.
+    fn open(self: Box<Self>) -> Result<Box<dyn Backend>, BackendError>;
+}
 
-/// Picks the backend; returns it with a one-line explanation of the choice. `cpu` is the CPU
-/// path with its settings, used when the choice falls on it.
+/// Finds the GPU adapter (given by the caller, so this layer does not depend on the GPU code).
+pub type FindGpu<'a> = &'a (dyn Fn() -> Result<Box<dyn GpuAdapter>, BackendError> + Sync);
+
+/// `--backend auto` looks for an adapter only for a job whose CPU estimate is at least this [s]:
+/// finding one (the Vulkan loader opening every installed driver) took 0.2-0.5 s on the 2-core
+/// test VM, and choosing may take about a tenth of the job.
+pub const FIND_MIN_JOB_S: f64 = 5.0;
+/// ... and opens a software adapter to time it only for a job of at least this [s]: opening
+/// lavapipe (device and kernel compile) took 1-3 s on that VM, its tabulated-polar kernel tens of
+/// seconds (see [`SOFTWARE_MIN_TABLE_JOB_S`]).
+pub const SOFTWARE_MIN_JOB_S: f64 = 30.0;
+/// The same for a job with tabulated polars, whose kernel lavapipe compiles in tens of seconds.
+pub const SOFTWARE_MIN_TABLE_JOB_S: f64 = 600.0;
+
+/// What `--backend auto` times and scales: a sample of the run's jobs and the run's size.
+pub struct Calibration {
+    /// Free jobs of the run's first designs.
+    pub sample: Vec<Job>,
+    /// Trimmed points the run solves (its designs times its J grid).
+    pub job_points: u64,
+}
+
+impl Calibration {
+    fn sample_points(&self) -> u64 {
+        self.sample.iter().map(|j| j.points.len() as u64).sum()
+    }
+    /// Whether the jobs use tabulated polars (a kernel a software adapter compiles slowly).
+    fn tables(&self) -> bool {
+        (self.sample.iter().flat_map(|j| &j.blade.airfoils)).any(|a| matches!(a, Airfoil::Table(_)))
+    }
+}
+
+/// A backend with the one-line note of how it was chosen and the seconds choosing took.
+pub struct Chosen {
+    /// The backend.
+    pub backend: Box<dyn Backend>,
+    /// Which backend and why.
+    pub note: String,
+    /// Time spent choosing (finding, opening and timing adapters, the calibration sample) [s].
+    pub seconds: f64,
+}
+
+/// Picks the backend with its note. `cpu` is the CPU path with its settings, used when the choice
+/// falls on it; `calibration` is timed only by `auto`.
 pub fn choose_backend(
     choice: BackendChoice,
     cpu: CpuBackend,
-    calibration: &[Job],
-    open_gpu: OpenGpu,
-) -> Result<(Box<dyn Backend>, String), BackendError> {
-    match choice {
-        BackendChoice::Cpu => Ok((Box::new(cpu), "backend cpu".into())),
+    calibration: &Calibration,
+    find_gpu: FindGpu,
+) -> Result<Chosen, BackendError> {
+    let t0 = Instant::now();
+    let (backend, note): (Box<dyn Backend>, String) = match choice {
+        BackendChoice::Cpu => (Box::new(cpu), "backend cpu".into()),
         BackendChoice::Gpu => {
-            let b = open_gpu()?;
+            let b = find_gpu()?.open()?;
             let note = format!("backend {}", b.describe());
-            Ok((b, note))
+            (b, note)
         }
         BackendChoice::Auto => {
-            let gpu = match open_gpu() {
-                Ok(b) => b,
-                Err(e) => {
-                    return Ok((
-                        Box::new(cpu),
-                        format!("backend auto: {e}; using the CPU path"),
-                    ))
-                }
-            };
-            let Some(adapter) = gpu.software_adapter() else {
-                let note = format!("backend auto: {}", gpu.describe());
-                return Ok((gpu, note));
-            };
-            // A software rasteriser runs on the same CPU: measure which path is faster here.
-            let time = |b: &dyn Backend| -> Option<f64> {
-                let t = Instant::now();
-                b.solve(calibration).ok()?;
-                Some(t.elapsed().as_secs_f64())
-            };
-            let cpu_s = time(&cpu).unwrap_or(f64::INFINITY);
-            match time(gpu.as_ref()) {
-                Some(gpu_s) if gpu_s < cpu_s => {
-                    let note = format!(
-                        "backend auto: software adapter {adapter} took {gpu_s:.3} s vs the CPU path's {cpu_s:.3} s on a calibration sample: using it"
-                    );
-                    Ok((gpu, note))
-                }
-                gpu_s => Ok((
-                    Box::new(cpu),
-                    format!(
-                        "backend auto: only a software adapter ({adapter}); the CPU path was faster on a calibration sample ({cpu_s:.3} s vs {}): using the CPU path",
-                        gpu_s.map_or("failed".to_string(), |s| format!("{s:.3} s"))
-                    ),
-                )),
+            let (b, why) = choose_auto(cpu, calibration, find_gpu);
+            let seconds = t0.elapsed().as_secs_f64();
+            (
+                b,
+                format!("backend auto: {why} (choosing took {seconds:.3} s)"),
+            )
+        }
+    };
+    Ok(Chosen {
+        backend,
+        note,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Seconds `b` takes on `jobs`; `None` if it fails.
+fn time_solve(b: &dyn Backend, jobs: &[Job]) -> Option<f64> {
+    let t = Instant::now();
+    b.solve(jobs).ok()?;
+    Some(t.elapsed().as_secs_f64())
+}
+
+/// `auto`: the CPU path timed on the sample first, its estimate for the whole job bounding what
+/// the choice may cost (about a tenth of it): no adapter is looked for under [`FIND_MIN_JOB_S`], a
+/// software one is not opened under [`SOFTWARE_MIN_JOB_S`]. A real GPU is taken untimed; a
+/// software one only if it beats the CPU path on the sample. Never fails: the CPU path is there.
+fn choose_auto(
+    cpu: CpuBackend,
+    calibration: &Calibration,
+    find_gpu: FindGpu,
+) -> (Box<dyn Backend>, String) {
+    let cpu_s = time_solve(&cpu, &calibration.sample).unwrap_or(0.0);
+    let scale = calibration.job_points as f64 / calibration.sample_points().max(1) as f64;
+    let estimate = cpu_s * scale;
+    let on_cpu = |why: String| -> (Box<dyn Backend>, String) {
+        (Box::new(cpu), format!("{why}: using the CPU path"))
+    };
+    let cpu_note = format!(
+        "the CPU path's estimate for this job is {estimate:.2} s ({} designs timed in {cpu_s:.3} s)",
+        calibration.sample.len()
+    );
+    if estimate < FIND_MIN_JOB_S {
+        return on_cpu(format!(
+            "{cpu_note}, under {FIND_MIN_JOB_S} s: no adapter looked for"
+        ));
+    }
+    let adapter = match find_gpu() {
+        Ok(a) => a,
+        Err(e) => return on_cpu(format!("{e}")),
+    };
+    let name = adapter.name();
+    if !adapter.software() {
+        return match adapter.open() {
+            Ok(gpu) => {
+                let note = gpu.describe();
+                (gpu, note)
             }
+            Err(e) => on_cpu(format!("{name}: {e}")),
+        };
+    }
+    let least = if calibration.tables() {
+        SOFTWARE_MIN_TABLE_JOB_S
+    } else {
+        SOFTWARE_MIN_JOB_S
+    };
+    if estimate < least {
+        return on_cpu(format!(
+            "only a software adapter ({name}); {cpu_note}, under the {least} s that would pay for opening it"
+        ));
+    }
+    let gpu = match adapter.open() {
+        Ok(gpu) => gpu,
+        Err(e) => return on_cpu(format!("{name}: {e}")),
+    };
+    // A software rasteriser runs on the same CPU: measure which path is faster here.
+    match time_solve(gpu.as_ref(), &calibration.sample) {
+        Some(gpu_s) if gpu_s < cpu_s => {
+            let note = format!(
+                "software adapter {name} took {gpu_s:.3} s vs the CPU path's {cpu_s:.3} s on a calibration sample: using it"
+            );
+            (gpu, note)
+        }
+        gpu_s => on_cpu(format!(
+            "only a software adapter ({name}); the CPU path was faster on a calibration sample ({cpu_s:.3} s vs {})",
+            gpu_s.map_or("failed".to_string(), |s| format!("{s:.3} s"))
+        )),
+    }
+}
+
+/// A backend chosen when the run is ready for it ([`Backend::prepare`]): after the run has checked
+/// its flags and locked its folder, so a run that is refused spends nothing on choosing, and the run's
+/// wall time includes the choice.
+pub struct Deferred<'a> {
+    choose: Box<dyn Fn() -> Result<Chosen, BackendError> + Send + Sync + 'a>,
+    chosen: std::sync::OnceLock<Chosen>,
+}
+
+impl<'a> Deferred<'a> {
+    /// A backend that `choose` picks on [`Backend::prepare`].
+    pub fn new(choose: impl Fn() -> Result<Chosen, BackendError> + Send + Sync + 'a) -> Self {
+        Deferred {
+            choose: Box::new(choose),
+            chosen: std::sync::OnceLock::new(),
         }
     }
+
+    fn get(&self) -> &Chosen {
+        (self.chosen.get()).expect("Backend::prepare runs before the backend is used")
+    }
+
+    /// The note of the choice, once made.
+    pub fn note(&self) -> Option<&str> {
+        self.chosen.get().map(|c| c.note.as_str())
+    }
+}
+
+impl Backend for Deferred<'_> {
+    fn describe(&self) -> String {
+        self.get().backend.describe()
+    }
+    fn solve(&self, jobs: &[Job]) -> Result<Vec<Vec<PointResult>>, BackendError> {
+        self.get().backend.solve(jobs)
+    }
+    fn preferred_chunk_designs(&self) -> Option<usize> {
+        self.get().backend.preferred_chunk_designs()
+    }
+    fn provenance(&self) -> serde_json::Value {
+        self.get().backend.provenance()
+    }
+    fn software_adapter(&self) -> Option<String> {
+        self.get().backend.software_adapter()
+    }
+    fn prepare(&self) -> Result<Option<String>, BackendError> {
+        if self.chosen.get().is_some() {
+            return Ok(None);
+        }
+        let chosen = (self.choose)()?;
+        let note = chosen.note.clone();
+        let _ = self.chosen.set(chosen);
+        Ok(Some(note))
+    }
+    fn choice(&self) -> serde_json::Value {
+        let c = self.get();
+        serde_json::json!({ "note": c.note, "seconds": c.seconds })
+    }
+}
+
+/// The name of [`on_joined_pool`]'s workers, with their index.
+pub const WORKER_NAME: &str = "fp-worker-";
+
+/// Runs `work` on a pool of `threads` workers (0: one per core) that have all exited when it
+/// returns. A worker that ran GPU driver code (wgpu; Mesa's lavapipe and its LLVM) must finish
+/// exiting before the process does: a pool dropped just before `exit` leaves its workers running
+/// their thread-exit destructors while `exit` runs the drivers' global ones, and GPU runs died
+/// after writing every file (issue 25: SIGSEGV or "double free or corruption").
+pub fn on_joined_pool<R: Send>(
+    threads: usize,
+    work: impl FnOnce() -> R + Send,
+) -> Result<R, rayon::ThreadPoolBuildError> {
+    (rayon::ThreadPoolBuilder::new().num_threads(threads))
+        .thread_name(|i| format!("{WORKER_NAME}{i}"))
+        .build_scoped(|worker| worker.run(), |pool| pool.install(work))
 }

@@ -5,7 +5,7 @@
 
 pub mod layout;
 
-use crate::batch::backend::{Backend, BackendError, Job};
+use crate::batch::backend::{Backend, BackendError, GpuAdapter, Job};
 use crate::batch::{point_result, rotor_speeds, Hold, PointResult};
 use crate::physics::{Airfoil, InertialMoments, Loads, PointStatus, Polar, SectionModel, Solved};
 use bytemuck::Zeroable;
@@ -147,37 +147,72 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-impl GpuContext {
-    /// Opens the best adapter (high performance preference; `WGPU_BACKEND` selects e.g. `gl`).
-    pub fn new() -> Result<GpuContext, String> {
-        // WGPU_BACKEND picks the backend when set; otherwise the primary APIs (Vulkan, Metal, DX12)
-        // first and GL only if they have no adapter (probing GL's platforms prints noise on headless
-        // Linux).
-        let tries: Vec<Option<wgpu::Backends>> = if std::env::var_os("WGPU_BACKEND").is_some() {
-            vec![None]
-        } else {
-            vec![
-                Some(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12),
-                Some(wgpu::Backends::GL),
-            ]
-        };
-        let mut last = String::new();
-        for backends in tries {
-            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-            if let Some(b) = backends {
-                desc.backends = b;
-            }
-            let instance = wgpu::Instance::new(desc);
-            let options = wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                ..Default::default()
-            };
-            match pollster::block_on(instance.request_adapter(&options)) {
-                Ok(adapter) => return Self::from_adapter(&adapter),
-                Err(e) => last = one_line(e),
-            }
+/// An adapter found and described but not opened: finding one (the Vulkan loader and its drivers)
+/// takes a fraction of a second, opening it (the device, the kernel's compile) seconds on a software
+/// rasteriser, so `--backend auto` looks before it opens.
+pub struct FoundAdapter {
+    adapter: wgpu::Adapter,
+    /// What it is.
+    pub summary: AdapterSummary,
+}
+
+/// Finds the best adapter (high performance preference; `WGPU_BACKEND` selects e.g. `gl`).
+pub fn find_adapter() -> Result<FoundAdapter, String> {
+    // WGPU_BACKEND picks the backend when set; otherwise the primary APIs (Vulkan, Metal, DX12)
+    // first and GL only if they have no adapter (probing GL's platforms prints noise on headless
+    // Linux).
+    let tries: Vec<Option<wgpu::Backends>> = if std::env::var_os("WGPU_BACKEND").is_some() {
+        vec![None]
+    } else {
+        vec![
+            Some(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12),
+            Some(wgpu::Backends::GL),
+        ]
+    };
+    let mut last = String::new();
+    for backends in tries {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        if let Some(b) = backends {
+            desc.backends = b;
         }
-        Err(format!("no GPU adapter found ({last})"))
+        let instance = wgpu::Instance::new(desc);
+        let options = wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        };
+        match pollster::block_on(instance.request_adapter(&options)) {
+            Ok(adapter) => {
+                let summary = summarize(&adapter.get_info());
+                return Ok(FoundAdapter { adapter, summary });
+            }
+            Err(e) => last = one_line(e),
+        }
+    }
+    Err(format!("no GPU adapter found ({last})"))
+}
+
+/// The adapter's description; `software` for a rasteriser that runs on the CPU.
+fn summarize(info: &wgpu::AdapterInfo) -> AdapterSummary {
+    let name_lc = info.name.to_lowercase();
+    let software = info.device_type == wgpu::DeviceType::Cpu
+        || ["llvmpipe", "lavapipe", "swiftshader", "softpipe"]
+            .iter()
+            .any(|s| name_lc.contains(s));
+    AdapterSummary {
+        name: info.name.clone(),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+        software,
+    }
+}
+
+impl GpuContext {
+    /// Opens the best adapter ([`find_adapter`]).
+    pub fn new() -> Result<GpuContext, String> {
+        Self::from_adapter(&find_adapter()?.adapter)
     }
 
     /// Builds the context on a given adapter.
@@ -238,11 +273,6 @@ impl GpuContext {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let name_lc = info.name.to_lowercase();
-        let software = info.device_type == wgpu::DeviceType::Cpu
-            || ["llvmpipe", "lavapipe", "swiftshader", "softpipe"]
-                .iter()
-                .any(|s| name_lc.contains(s));
         Ok(GpuContext {
             device,
             queue,
@@ -256,15 +286,7 @@ impl GpuContext {
             max_binding: limits
                 .max_storage_buffer_binding_size
                 .min(limits.max_buffer_size),
-            adapter: AdapterSummary {
-                name: info.name.clone(),
-                driver: format!("{} {}", info.driver, info.driver_info)
-                    .trim()
-                    .to_string(),
-                backend: format!("{:?}", info.backend),
-                device_type: format!("{:?}", info.device_type),
-                software,
-            },
+            adapter: summarize(&info),
             timings: Mutex::new(GpuTimings::default()),
         })
     }
@@ -862,10 +884,30 @@ impl Backend for GpuBackend {
     }
 }
 
-/// Opens the GPU backend on the best adapter, for [`crate::batch::backend::choose_backend`].
+/// Opens the GPU backend on the best adapter (`bench`).
 pub fn open_backend() -> Result<Box<dyn Backend>, BackendError> {
     let context = GpuContext::new().map_err(BackendError::Unavailable)?;
     Ok(Box::new(GpuBackend { context }))
+}
+
+/// Finds the best adapter without opening it, for [`crate::batch::backend::choose_backend`].
+pub fn find_backend() -> Result<Box<dyn GpuAdapter>, BackendError> {
+    Ok(Box::new(find_adapter().map_err(BackendError::Unavailable)?))
+}
+
+impl GpuAdapter for FoundAdapter {
+    fn name(&self) -> String {
+        self.summary.name.clone()
+    }
+
+    fn software(&self) -> bool {
+        self.summary.software
+    }
+
+    fn open(self: Box<Self>) -> Result<Box<dyn Backend>, BackendError> {
+        let context = GpuContext::from_adapter(&self.adapter).map_err(BackendError::Unavailable)?;
+        Ok(Box::new(GpuBackend { context }))
+    }
 }
 
 #[cfg(test)]

@@ -430,6 +430,7 @@ pub fn run_optimize(
     } else {
         let _ = std::fs::remove_file(&state_path);
     }
+    crate::sweep::prepare_backend(backend, |n| obs.notice(n))?;
     let mut evals: Vec<Evaluation> = rows.iter().map(|r| search.score_row(r)).collect();
     let mut fallback = None;
     let mut ran = 0;

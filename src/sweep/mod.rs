@@ -26,8 +26,8 @@ pub use plan::{design_job, solve_design, space_backend};
 pub use ranking::{
     metric_objectives, objective_indexes, quantize, record_from_row, write_ranked, DesignRecord,
 };
-pub(crate) use run::run_header;
 pub use run::run_sweep;
+pub(crate) use run::{prepare_backend, run_header};
 // The stages see each other's crate-private items through these.
 use columns::*;
 use plan::*;

@@ -3,22 +3,28 @@
 
 use super::*;
 
-/// Designs in the calibration sample that `--backend auto` times a software adapter on.
+/// Designs in the calibration sample that `--backend auto` times, at most (and at most a twentieth of
+/// the run's designs, so the sample stays a small part of the job).
 const CALIBRATION_DESIGNS: usize = 16;
 
-/// The backend that `choice` asks for in a run over `space` (sweep, optimize), settled by
-/// [`backend::choose_backend`] on the free jobs of the space's first designs, with its one-line
-/// notice. `open_gpu` opens the GPU backend (the caller's, so the sweep does not depend on the GPU
-/// code).
-pub fn space_backend(
-    space: &Space,
+/// The backend that `choice` asks for in a run of `designs` designs over `space` (sweep, optimize):
+/// chosen by [`backend::choose_backend`] when the run prepares it, on the free jobs of the space's
+/// first designs. `find_gpu` finds the GPU adapter (the caller's, so the sweep does not depend on
+/// the GPU code).
+pub fn space_backend<'a>(
+    space: &'a Space,
+    designs: usize,
     choice: backend::BackendChoice,
     cpu: backend::CpuBackend,
-    open_gpu: backend::OpenGpu,
-) -> Result<(Box<dyn Backend>, String)> {
-    let calibration = super::bench::jobs_sample(space, CALIBRATION_DESIGNS);
-    backend::choose_backend(choice, cpu, &calibration, open_gpu)
-        .map_err(|e| Error::invalid(format!("--backend: {e}")))
+    find_gpu: backend::FindGpu<'a>,
+) -> backend::Deferred<'a> {
+    backend::Deferred::new(move || {
+        let calibration = backend::Calibration {
+            sample: super::bench::jobs_sample(space, (designs / 20).clamp(1, CALIBRATION_DESIGNS)),
+            job_points: (designs * space.j.len()) as u64,
+        };
+        backend::choose_backend(choice, cpu, &calibration, find_gpu)
+    })
 }
 
 /// Solves one design of the space along its J grid on the CPU path `cpu` (the rows

@@ -15,6 +15,7 @@ pub fn run_sweep(
     space.check_sampled()?;
     let t0 = Instant::now();
     let _folder = crate::outset::FileSet::begin(&opts.out, "--out", &crate::outset::SWEEP_FILES)?;
+    prepare_backend(backend, |n| obs.notice(n))?;
     let range = opts
         .shard
         .map_or((0, space.len()), |s| s.range(space.len()));
@@ -239,6 +240,16 @@ fn provenance(
     serde_json::Value::Object(run)
 }
 
+/// Makes `backend` ready (a deferred `--backend auto` choice is made here, once the flags and the
+/// folder are checked), its note shown as a notice.
+pub(crate) fn prepare_backend(backend: &dyn Backend, notice: impl Fn(&str)) -> Result<()> {
+    let note = (backend.prepare()).map_err(|e| Error::invalid(format!("--backend: {e}")))?;
+    if let Some(note) = note {
+        notice(&note);
+    }
+    Ok(())
+}
+
 /// The `run.json` fields a sweep and an optimize run share: inputs, backend and objectives
 /// (serde_json's map keeps its keys sorted, so where they are merged does not change the bytes).
 pub(crate) fn run_header(
@@ -256,6 +267,7 @@ pub(crate) fn run_header(
         "inputs_sha256": space.inputs_sha256,
         "backend": backend.describe(),
         "backend_fallback": fallback,
+        "backend_choice": backend.choice(),
         "gpu": backend.provenance(),
         "threads": rayon::current_num_threads(),
         "objectives": objectives,
