@@ -1,9 +1,11 @@
 //! `--backend auto` (issue 26): it spends about a tenth of the job at most on choosing, so a job of a
 //! few CPU seconds looks for no adapter, a real GPU is taken untimed and a software one is opened
-//! and timed only for a long job; `cpu` and `gpu` time nothing.
+//! and timed only for a long job; `cpu` and `gpu` time nothing. And the pool a sweep runs on has
+//! no worker left running when it returns (issue 25 item 8).
 
 use freepitch::batch::backend::{
-    choose_backend, Backend, BackendChoice, BackendError, Calibration, CpuBackend, GpuAdapter, Job,
+    choose_backend, on_joined_pool, Backend, BackendChoice, BackendError, Calibration, CpuBackend,
+    GpuAdapter, Job, WORKER_NAME,
 };
 use freepitch::batch::PointResult;
 
@@ -110,4 +112,23 @@ fn cpu_and_gpu_choices_time_nothing() {
     let (note, found, opened) = choose(BackendChoice::Gpu, 1.0, true);
     assert_eq!((found, opened), (1, 1), "{note}");
     assert_eq!(note, "fake gpu | backend fake gpu");
+}
+
+#[test]
+fn the_workers_of_a_joined_pool_have_exited_when_it_returns() {
+    let workers = || {
+        (std::fs::read_dir("/proc/self/task").unwrap().flatten())
+            .filter_map(|t| std::fs::read_to_string(t.path().join("comm")).ok())
+            .filter(|name| name.starts_with(WORKER_NAME))
+            .count()
+    };
+    // Work on every worker, so each has started (and named itself) before the pool ends.
+    let per_worker: usize = on_joined_pool(4, || {
+        rayon::broadcast(|_| std::thread::sleep(std::time::Duration::from_millis(20)));
+        workers()
+    })
+    .unwrap();
+    assert_eq!(per_worker, 4);
+    // Exited, not merely told to: they run no thread-exit code while the process exits.
+    assert_eq!(workers(), 0);
 }

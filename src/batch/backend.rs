@@ -342,15 +342,35 @@ impl Backend for Deferred<'_> {
 pub const WORKER_NAME: &str = "fp-worker-";
 
 /// Runs `work` on a pool of `threads` workers (0: one per core) that have all exited when it
-/// returns. A worker that ran GPU driver code (wgpu; Mesa's lavapipe and its LLVM) must finish
-/// exiting before the process does: a pool dropped just before `exit` leaves its workers running
-/// their thread-exit destructors while `exit` runs the drivers' global ones, and GPU runs died
-/// after writing every file (issue 25: SIGSEGV or "double free or corruption").
+/// returns: joined (`pthread_join`), their thread-exit destructors done. A worker that ran GPU
+/// driver code (wgpu; Mesa's lavapipe and its LLVM) must finish exiting before the process does: a
+/// pool dropped just before `exit` left a worker still alive when `exit` ran the drivers' global
+/// destructors, and GPU runs died after writing every file (issue 25: SIGSEGV or "double free or
+/// corruption"). `std::thread::scope` (rayon's `build_scoped`) is not enough: it returns once the
+/// workers' closures end, before their thread-exit code has run.
 pub fn on_joined_pool<R: Send>(
     threads: usize,
     work: impl FnOnce() -> R + Send,
 ) -> Result<R, rayon::ThreadPoolBuildError> {
-    (rayon::ThreadPoolBuilder::new().num_threads(threads))
+    let mut workers = Vec::new();
+    let pool = (rayon::ThreadPoolBuilder::new().num_threads(threads))
         .thread_name(|i| format!("{WORKER_NAME}{i}"))
-        .build_scoped(|worker| worker.run(), |pool| pool.install(work))
+        .spawn_handler(|worker| {
+            let mut b = std::thread::Builder::new();
+            if let Some(name) = worker.name() {
+                b = b.name(name.to_string());
+            }
+            if let Some(bytes) = worker.stack_size() {
+                b = b.stack_size(bytes);
+            }
+            workers.push(b.spawn(|| worker.run())?);
+            Ok(())
+        })
+        .build()?;
+    let out = pool.install(work);
+    drop(pool);
+    for w in workers {
+        let _ = w.join();
+    }
+    Ok(out)
 }
