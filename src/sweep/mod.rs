@@ -27,8 +27,8 @@ pub use ranking::{
     grid_edge_notice, metric_objectives, objective_indexes, objectives_at_grid_edge, quantize,
     record_from_row, write_ranked, DesignRecord,
 };
-pub(crate) use run::run_header;
 pub use run::run_sweep;
+pub(crate) use run::{prepare_backend, run_header};
 // The stages see each other's crate-private items through these.
 use columns::*;
 use plan::*;
