@@ -4,6 +4,7 @@
 
 pub mod analyze;
 pub mod batch;
+pub mod calibrate;
 pub mod derivatives;
 pub mod design;
 pub mod dynamics;

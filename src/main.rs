@@ -75,6 +75,87 @@ enum Command {
     FitPolar(FitPolarArgs),
     /// Predict every measured sweep and static test of a UIUC-style data folder; errors and figures.
     Validate(ValidateArgs),
+    /// Fit a design's section model to measured fixed-pitch data; write the calibrated design.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// The design (.toml) to calibrate.
+    design: PathBuf,
+    /// Data files: UIUC J sweeps (J CT CP eta), UIUC static tests (RPM CT CP), or thrust-stand
+    /// CSV logs (rpm; J or V_mps; CT and CP, or thrust_N with torque_Nm or power_W).
+    #[arg(required = true)]
+    data: Vec<PathBuf>,
+    /// Corrections to fit, comma-separated (alpha_shift_deg, lift_slope_factor, drag_factor,
+    /// alpha_shift_re_slope_deg, drag_re_exponent, clmax_shift) [default: what the data identify].
+    #[arg(long)]
+    fit: Option<String>,
+    /// Blade count of the propeller measured (when it differs from the design's).
+    #[arg(long)]
+    blades: Option<u32>,
+    /// rpm of J sweeps whose file name has no _NNNNrpm token.
+    #[arg(long)]
+    rpm: Option<f64>,
+    /// The calibrated design to write [default: DESIGN with .calibrated.toml]; the figure goes
+    /// beside it (.svg).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn run_calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
+    use freepitch::calibrate::{command, parse_fit_list};
+    let fit = a
+        .fit
+        .as_deref()
+        .map(parse_fit_list)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    if a.blades == Some(0) {
+        anyhow::bail!("--blades: must be at least 1");
+    }
+    if let Some(r) = a.rpm {
+        if !(r.is_finite() && r > 0.0) {
+            anyhow::bail!("--rpm {r}: must be a positive number");
+        }
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.design.with_extension("calibrated.toml"));
+    let req = command::CalibrateRequest {
+        design: a.design,
+        data: a.data,
+        fit,
+        blades: a.blades,
+        rpm: a.rpm,
+        out: out.clone(),
+    };
+    let o = command::run(&req)?;
+    for (f, r) in &o.skipped {
+        eprintln!("skipped {f}: {r}");
+    }
+    let c = &o.calibrated;
+    for p in &c.fitted {
+        let (lo, hi) = p.bounds();
+        println!(
+            "{} = {:.5}  (bounds {lo} .. {hi})",
+            p.name(),
+            p.get(&c.correction)
+        );
+    }
+    for (path, f) in o.used.iter().zip(&c.files) {
+        println!(
+            "{}: CT RMS {:.4} -> {:.4}, CP RMS {:.4} -> {:.4}",
+            path.display(),
+            f.before.0,
+            f.after.0,
+            f.before.1,
+            f.after.1
+        );
+    }
+    println!("wrote {} and {}", out.display(), o.figure.display());
+    Ok(())
 }
 
 #[derive(Args)]
@@ -1055,6 +1136,7 @@ fn main() -> ExitCode {
         Command::Mission(a) => run_mission_cmd(a),
         Command::FitPolar(a) => run_fit_polar(a),
         Command::Validate(a) => run_validate(a),
+        Command::Calibrate(a) => run_calibrate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

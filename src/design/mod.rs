@@ -286,6 +286,8 @@ struct DesignFile {
     fluid: Option<Fluid>,
     solver: Option<SolverSection>,
     mass: Option<toml::Spanned<mass::MassFile>>,
+    /// What `freepitch calibrate` fitted: corrections of the section model's lift and drag.
+    calibration: Option<crate::calibrate::table::CalibrationTable>,
 }
 
 #[derive(Deserialize)]
@@ -604,6 +606,11 @@ pub fn parse_design_toml(path: &Path, text: &str) -> Result<Design> {
             ));
         }
         geometry.polars = polar_stations(path, spec)?;
+    }
+    if let Some(cal) = &f.calibration {
+        cal.correction()
+            .and_then(|c| c.apply(&mut geometry))
+            .map_err(|m| Error::file(path, format!("[calibration]: {m}")))?;
     }
     geometry.name = f.name.or(f.description).unwrap_or_else(|| {
         path.file_stem()

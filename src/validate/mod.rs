@@ -181,7 +181,7 @@ fn point_row(rpm: f64, j: f64, measured: [f64; 3], p: &PointResult, re_75: f64) 
 }
 
 /// Chord [m] at r/R `x`, linear between the stations.
-fn chord_at(g: &Geometry, x: f64) -> f64 {
+pub fn chord_at(g: &Geometry, x: f64) -> f64 {
     let r = x * g.tip_radius;
     let k =
         g.r.iter()
