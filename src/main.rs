@@ -97,6 +97,10 @@ struct CalibrateArgs {
     /// rpm of J sweeps whose file name has no _NNNNrpm token.
     #[arg(long)]
     rpm: Option<f64>,
+    /// Diameter [m] of the propeller measured, when the design is a scaled twin of it (fitted at
+    /// the data's size; the Reynolds terms carry the corrections to the design's size).
+    #[arg(long)]
+    data_diameter: Option<f64>,
     /// The calibrated design to write [default: DESIGN with .calibrated.toml]; the figure goes
     /// beside it (.svg).
     #[arg(long)]
@@ -114,9 +118,11 @@ fn run_calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
     if a.blades == Some(0) {
         anyhow::bail!("--blades: must be at least 1");
     }
-    if let Some(r) = a.rpm {
-        if !(r.is_finite() && r > 0.0) {
-            anyhow::bail!("--rpm {r}: must be a positive number");
+    for (flag, v) in [("--rpm", a.rpm), ("--data-diameter", a.data_diameter)] {
+        if let Some(r) = v {
+            if !(r.is_finite() && r > 0.0) {
+                anyhow::bail!("{flag} {r}: must be a positive number");
+            }
         }
     }
     let out = a
@@ -129,6 +135,7 @@ fn run_calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
         fit,
         blades: a.blades,
         rpm: a.rpm,
+        data_diameter: a.data_diameter,
         out: out.clone(),
     };
     let o = command::run(&req)?;
@@ -172,6 +179,14 @@ struct ValidateArgs {
     /// No progress bar or summary.
     #[arg(long, short)]
     quiet: bool,
+    /// Calibrate each blade on some of its files and score it on the others: lowest-rpm (its
+    /// lowest-rpm J sweep and its static test), static, or a file-name pattern (`*` any characters).
+    #[arg(long)]
+    calibrate_on: Option<String>,
+    /// With --calibrate-on: the corrections to fit, comma-separated (as calibrate's --fit)
+    /// [default: what each blade's files identify].
+    #[arg(long, requires = "calibrate_on")]
+    fit: Option<String>,
 }
 
 fn run_validate(a: ValidateArgs) -> anyhow::Result<()> {
@@ -192,6 +207,16 @@ fn run_validate(a: ValidateArgs) -> anyhow::Result<()> {
         model_name,
         out: a.out.clone(),
         progress: !a.quiet,
+        calibrate_on: a
+            .calibrate_on
+            .as_deref()
+            .map(validate::calibrated::CalibrateOn::parse),
+        fit: a
+            .fit
+            .as_deref()
+            .map(freepitch::calibrate::parse_fit_list)
+            .transpose()
+            .map_err(anyhow::Error::msg)?,
     };
     let s = validate::run(&req)?;
     for k in &s.skipped {

@@ -22,6 +22,10 @@ pub struct CalibrateRequest {
     pub blades: Option<u32>,
     /// `--rpm`.
     pub rpm: Option<f64>,
+    /// `--data-diameter`: the diameter [m] of the propeller measured, when the design is a scaled
+    /// twin of it (fitted on the twin at the data's size; the Reynolds terms carry the corrections
+    /// to the design's own Reynolds numbers through `re_ref`).
+    pub data_diameter: Option<f64>,
     /// The design file to write.
     pub out: PathBuf,
 }
@@ -71,7 +75,10 @@ pub fn run(req: &CalibrateRequest) -> Result<CalibrateOutcome> {
             "calibrate needs a .toml design (it writes one)",
         ));
     }
-    let design = load_uncalibrated(&req.design)?;
+    let mut design = load_uncalibrated(&req.design)?;
+    if let Some(d) = req.data_diameter {
+        design.geometry = design.geometry.modified(1.0, 0.0, 0.5 * d);
+    }
     let opt = ReadOptions {
         design_blades: design.geometry.blades,
         blades: req.blades,
@@ -105,7 +112,11 @@ pub fn run(req: &CalibrateRequest) -> Result<CalibrateOutcome> {
         ));
     }
     let text = design_text(&req.design, &req.out)?;
-    let out_text = format!("{}\n{}", text.trim_end(), block(&c, &records, &skipped));
+    let out_text = format!(
+        "{}\n{}",
+        text.trim_end(),
+        block(&c, &records, &skipped, req.data_diameter)
+    );
     // The written design must load as written (its paths resolved from its own folder).
     let figure = req.out.with_extension("svg");
     let svg = super::plot::calibration_svg(&c, &data)?;

@@ -146,8 +146,9 @@ pub fn parse_fit_list(text: &str) -> Result<Vec<Parameter>, String> {
 }
 
 /// What the data can identify: the zero-lift shift and the drag factor always; the lift slope
-/// where a J sweep spans at least [`SLOPE_MIN_J_SPAN`]; the Reynolds slopes of both where the rpm
-/// span a factor of at least [`RE_MIN_RPM_RATIO`] (one sweep at one rpm cannot); clmax where a
+/// where a J sweep spans at least [`SLOPE_MIN_J_SPAN`]; the Reynolds slope of the shift where the
+/// rpm span a factor of at least [`RE_MIN_RPM_RATIO`] (one sweep at one rpm cannot), that of the
+/// drag where the J sweeps alone do; clmax where a
 /// static test (stalled inboard) comes with a J sweep (which sets the linear range), on a linear
 /// section model.
 pub fn identifiable(data: &[Measured], linear_model: bool) -> Vec<Parameter> {
@@ -160,13 +161,23 @@ pub fn identifiable(data: &[Measured], linear_model: bool) -> Vec<Parameter> {
     if sweep_span >= SLOPE_MIN_J_SPAN {
         out.push(Parameter::LiftSlope);
     }
-    let lo = data
-        .iter()
-        .map(|m| m.rpm_range().0)
-        .fold(f64::INFINITY, f64::min);
-    let hi = data.iter().map(|m| m.rpm_range().1).fold(0.0, f64::max);
-    if hi >= RE_MIN_RPM_RATIO * lo {
+    let spans = |m: &[&Measured]| {
+        let lo = m
+            .iter()
+            .map(|m| m.rpm_range().0)
+            .fold(f64::INFINITY, f64::min);
+        let hi = m.iter().map(|m| m.rpm_range().1).fold(0.0, f64::max);
+        hi >= RE_MIN_RPM_RATIO * lo
+    };
+    let all: Vec<&Measured> = data.iter().collect();
+    let sweeps: Vec<&Measured> = data.iter().filter(|m| !m.is_static).collect();
+    if spans(&all) {
         out.push(Parameter::AlphaShiftRe);
+    }
+    // A static test's points sit at high lift, stalled inboard: its rpm span tells how the lift
+    // moves with Re, not how the cruise drag does (fitted from it, the drag exponent doubled the
+    // median |dEta_max| of `validate --calibrate-on lowest-rpm`: docs/calibration.md).
+    if spans(&sweeps) {
         out.push(Parameter::DragRe);
     }
     let has_static = data.iter().any(|m| m.is_static);

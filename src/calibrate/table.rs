@@ -24,6 +24,9 @@ pub struct CalibrationTable {
     /// Levenberg–Marquardt iterations.
     #[serde(default)]
     pub iterations: usize,
+    /// Diameter [m] of the propeller measured, where the design is a scaled twin of it.
+    #[serde(default)]
+    pub data_diameter_m: Option<f64>,
     /// The fitted values by name ([`Parameter::name`]); the others are uncalibrated.
     #[serde(default)]
     pub values: BTreeMap<String, f64>,
@@ -115,6 +118,7 @@ pub fn block(
     c: &Calibrated,
     files: &[(DataFile, &super::measured::Measured)],
     skipped: &[(String, String)],
+    data_diameter_m: Option<f64>,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{MARKER}");
@@ -123,6 +127,9 @@ pub fn block(
     let _ = writeln!(s, "objective = {}", quoted(super::OBJECTIVE));
     let _ = writeln!(s, "re_ref = {:?}", c.correction.re_ref);
     let _ = writeln!(s, "iterations = {}", c.iterations);
+    if let Some(d) = data_diameter_m {
+        let _ = writeln!(s, "data_diameter_m = {d:?}");
+    }
     let _ = writeln!(s, "\n[calibration.values]");
     for p in &c.fitted {
         let _ = writeln!(s, "{} = {:?}", p.name(), p.get(&c.correction));

@@ -2,6 +2,7 @@
 //! predicted with the fixed blade (δβ = 0) at its rpm, against the measurements: per-point and
 //! per-sweep tables, medians and 90th percentiles overall and per family, figures and a report.
 
+pub mod calibrated;
 pub mod data;
 pub mod metrics;
 pub mod plot;
@@ -29,6 +30,10 @@ pub struct ValidateRequest {
     pub out: PathBuf,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// `--calibrate-on`: calibrate each blade on these of its files, score it on the others.
+    pub calibrate_on: Option<calibrated::CalibrateOn>,
+    /// With `calibrate_on`: the corrections to fit (`None`: what each blade's files identify).
+    pub fit: Option<Vec<crate::calibrate::Parameter>>,
 }
 
 /// One measured point with its prediction.
@@ -83,13 +88,13 @@ pub struct ValidateSummary {
     pub stats: metrics::Summary,
 }
 
-/// Predicts one test file; an error names the file and is reported as a skip.
-fn run_test(
+/// The fixed blade of a test file as a design, with its family.
+pub(crate) fn test_design(
     test: &TestFile,
     props: &BTreeMap<String, Prop>,
     geom_dir: &Path,
     template: &SectionTemplate,
-) -> Result<TestResult> {
+) -> Result<(Design, String)> {
     let prop = props
         .get(&test.prop)
         .ok_or_else(|| Error::file(&test.path, format!("{} is not in PROPS.tsv", test.prop)))?;
@@ -121,6 +126,23 @@ fn run_test(
         mass: None,
     };
     design.validate()?;
+    Ok((design, prop.family.clone()))
+}
+
+/// Predicts one test file, its blade's section corrected by `correction` where given; an error
+/// names the file and is reported as a skip.
+fn run_test(
+    test: &TestFile,
+    props: &BTreeMap<String, Prop>,
+    geom_dir: &Path,
+    template: &SectionTemplate,
+    correction: Option<&crate::calibrate::Correction>,
+) -> Result<TestResult> {
+    let (mut design, family) = test_design(test, props, geom_dir, template)?;
+    if let Some(c) = correction {
+        c.apply(&mut design.geometry)
+            .map_err(|m| Error::file(&test.path, format!("calibration: {m}")))?;
+    }
     let blade = design.prepare().blade;
     let chord_75 = chord_at(&design.geometry, 0.75);
     let re_75 = |rpm: f64, v: f64| {
@@ -154,7 +176,7 @@ fn run_test(
     check_positive_rpm(test, &points)?;
     Ok(TestResult {
         test: test.clone(),
-        family: prop.family.clone(),
+        family,
         points,
     })
 }
@@ -204,7 +226,7 @@ pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
     }
     let props = data::read_props(&dir.join("PROPS.tsv"))?;
     let (tests, other) = data::list_tests(&dir.join("perf"))?;
-    let mut skipped: Vec<Skipped> = other
+    let skipped: Vec<Skipped> = other
         .into_iter()
         .map(|f| Skipped {
             file: f,
@@ -218,12 +240,40 @@ pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
         )));
     }
     prepare_out_dir(&req.out, "--out")?;
-    let bar = progress_bar(req.progress, tests.len() as u64);
     let geom = dir.join("geom");
+    if let Some(on) = &req.calibrate_on {
+        return calibrated::run(req, on, &props, &geom, tests, skipped);
+    }
+    let (done, skipped) = predict_all(req, &tests, &props, &geom, &BTreeMap::new(), skipped)?;
+    let sweeps = metrics::sweep_metrics(&done);
+    let statics = metrics::static_metrics(&done);
+    let stats = metrics::summarise(&sweeps, &statics);
+    let json = metrics::summary_json(&stats, &req.model_name, &skipped);
+    write_outputs(req, &done, &sweeps, &statics, &stats, &skipped, json)?;
+    Ok(ValidateSummary {
+        sweeps: sweeps.len(),
+        statics: statics.len(),
+        skipped,
+        stats,
+    })
+}
+
+/// Predicts `tests` (each blade's section corrected where `corrections` has its file), in
+/// parallel; the files that fail join `skipped`.
+pub(crate) fn predict_all(
+    req: &ValidateRequest,
+    tests: &[TestFile],
+    props: &BTreeMap<String, Prop>,
+    geom: &Path,
+    corrections: &BTreeMap<String, crate::calibrate::Correction>,
+    mut skipped: Vec<Skipped>,
+) -> Result<(Vec<TestResult>, Vec<Skipped>)> {
+    let dir = &req.data_dir;
+    let bar = progress_bar(req.progress, tests.len() as u64);
     let results: Vec<Result<TestResult>> = tests
         .par_iter()
         .map(|t| {
-            let r = run_test(t, &props, &geom, &req.template);
+            let r = run_test(t, props, geom, &req.template, corrections.get(&t.file));
             if let Some(b) = &bar {
                 b.inc(1);
             }
@@ -252,16 +302,7 @@ pub fn run(req: &ValidateRequest) -> Result<ValidateSummary> {
             skipped[0].reason
         )));
     }
-    let sweeps = metrics::sweep_metrics(&done);
-    let statics = metrics::static_metrics(&done);
-    let stats = metrics::summarise(&sweeps, &statics);
-    write_outputs(req, &done, &sweeps, &statics, &stats, &skipped)?;
-    Ok(ValidateSummary {
-        sweeps: sweeps.len(),
-        statics: statics.len(),
-        skipped,
-        stats,
-    })
+    Ok((done, skipped))
 }
 
 fn progress_bar(show: bool, len: u64) -> Option<indicatif::ProgressBar> {
@@ -304,20 +345,20 @@ fn write_points(path: &Path, results: &[TestResult], statics: bool) -> Result<()
     f.commit()
 }
 
-fn write_outputs(
+pub(crate) fn write_outputs(
     req: &ValidateRequest,
     results: &[TestResult],
     sweeps: &[metrics::SweepMetrics],
     statics: &[metrics::StaticMetrics],
     stats: &metrics::Summary,
     skipped: &[Skipped],
+    json: String,
 ) -> Result<()> {
     let out = &req.out;
     write_points(&out.join("predictions.csv"), results, false)?;
     write_points(&out.join("static.csv"), results, true)?;
     metrics::write_validation_csv(&out.join("validation.csv"), sweeps)?;
     metrics::write_static_csv(&out.join("static_validation.csv"), statics)?;
-    let json = metrics::summary_json(stats, &req.model_name, skipped);
     write_atomic(&out.join("summary.json"), &json)?;
     for (name, svg) in plot::figures(results, sweeps, statics)? {
         write_atomic(&out.join(name), &svg)?;
