@@ -46,9 +46,10 @@ fn fixed(d: &Design, rpm: f64, js: &[f64], dbeta_deg: f64) -> Vec<(f64, f64)> {
 fn a_zero_lift_shift_alone_is_a_blade_rotation() {
     // cl'(α) = cl(α + Δα), cd'(α) = cd(α + Δα): the blade at β + Δα, exactly (up to the solver's
     // tolerance), on the linear [airfoil] of the Graupner design and on the default section.
-    // Attached flow (J 0.5..0.9 at 5000 rpm); nearer stall the two differ by up to 0.5 % in CT
-    // (measured at J 0.2, not explained yet: docs/calibration.md).
-    let js = [0.5, 0.7, 0.9];
+    // J 0.7 at 5000 rpm: every section in its linear lift range. Where sections reach clmin or
+    // clmax the two differ (CT 0.5 % at J 0.2, 1e-4 at J 0.9, measured with `analyze`): the stall
+    // model does not follow a rotation exactly (docs/calibration.md).
+    let js = [0.7];
     for d in [graupner(), {
         let p = Path::new(ROOT).join("tests/data/spaces/grcp-default-section.toml");
         load_design(&p).unwrap()
@@ -67,7 +68,7 @@ fn a_zero_lift_shift_alone_is_a_blade_rotation() {
         }
         // And it is not nothing: CT at J 0.7 moves by more than 10 %.
         let plain = fixed(&d, 5000.0, &js, 0.0);
-        assert!((a[1].0 - plain[1].0).abs() > 0.1 * plain[1].0.abs());
+        assert!((a[0].0 - plain[0].0).abs() > 0.1 * plain[0].0.abs());
     }
 }
 
