@@ -307,7 +307,7 @@ fn read_table(path: &Path, params: &[String]) -> Result<Table> {
                     return Err(Error::parse(
                         path,
                         line,
-                        format!("column '{}': '{text}' is not a finite number", header[c]),
+                        format!("column '{}': {} is not a finite number", header[c], show(text)),
                     ))
                 }
                 (true, Cell::Text) => {
@@ -451,7 +451,7 @@ fn classify_first_row(
                 return Err(Error::parse(
                     path,
                     line,
-                    format!("column '{}': '{text}' is not a finite number", header[c]),
+                    format!("column '{}': {} is not a finite number", header[c], show(text)),
                 ))
             }
             Cell::Text => numeric[c] = false,
