@@ -24,7 +24,8 @@ def assert_columns_equal(table, csv_columns):
         if name == "status":
             assert list(got) == text, name
         else:
-            want = np.array([float(x) for x in text])
+            # An empty field is an undefined number (η where T <= 0 or P <= 0): NaN in the table.
+            want = np.array([float(x) if x != "" else np.nan for x in text])
             np.testing.assert_array_equal(got.astype(float), want, err_msg=name)
 
 
@@ -96,10 +97,11 @@ def test_sweep_files_equal_cli(cli, tmp_path):
             got = table[col].to_numpy()
             text = want[col]
             if got.dtype.kind == "f":
-                np.testing.assert_array_equal(got, np.array([float(x) for x in text]), err_msg=col)
+                want_col = np.array([float(x) if x != "" else np.nan for x in text])
+                np.testing.assert_array_equal(got, want_col, err_msg=col)
             else:
                 assert list(got) == text, col
-    assert len(r["points"]) == 576 * 40
+    assert len(r["points"]) == 576 * 140  # the main space: 576 designs, J 0.05:7.0:0.05
 
 
 def test_mission_files_equal_cli(cli, tmp_path):
