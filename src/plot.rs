@@ -545,7 +545,7 @@ pub fn sensitivity_svg(dir: &std::path::Path, title: &str) -> Result<String> {
             .map_err(plot_err)?;
         let areas = root.split_evenly((nrows, cols));
         for (p, area) in varying.iter().zip(areas.iter()) {
-            let (lo, hi) = finite_range(column(*p)).unwrap_or((0.0, 1.0));
+            let (lo, hi) = finite_range(column(p)).unwrap_or((0.0, 1.0));
             let pad = 0.08 * (hi - lo).max(1e-9);
             let mut chart = ChartBuilder::on(area)
                 .margin(10)

@@ -302,7 +302,9 @@ fn sim(dir: &Path, edits: &[(&str, &str)]) -> String {
 fn simulate_bounds_on_initial_rpm_end_time_and_rows() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cases: [(&[(&str, &str)], &[&str]); 3] = [
+    // (text replacements in the shipped file, words the refusal must contain)
+    type Case<'a> = (&'a [(&'a str, &'a str)], &'a [&'a str]);
+    let cases: [Case; 3] = [
         (
             &[("rpm = 2000", "rpm = 300000")],
             &["initial.rpm", "tip Mach number"],

@@ -134,8 +134,9 @@ fn a_kill_at_the_commit_never_loses_the_run() {
         let visible: Vec<_> = (tree(&out).into_iter())
             .filter(|(n, _)| !n.starts_with('.'))
             .collect();
-        let previous_visible: Vec<_> = (previous.iter().cloned())
-            .filter(|(n, _)| !n.starts_with('.'))
+        let previous_visible: Vec<_> = (previous.iter())
+            .filter(|&(n, _)| !n.starts_with('.'))
+            .cloned()
             .collect();
         assert_eq!(
             visible, previous_visible,

@@ -213,6 +213,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Solves the small dense system `m x = b` by Gaussian elimination with partial pivoting.
+// Gaussian elimination reads row k while writing row i: indexes say that more plainly than iterators.
+#[allow(clippy::needless_range_loop)]
 fn solve(mut m: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     let n = b.len();
     for k in 0..n {

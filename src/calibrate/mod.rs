@@ -196,8 +196,11 @@ pub struct FileFit {
     /// The same, calibrated.
     pub after: (f64, f64),
     /// Predicted (CT, CP) per point, uncalibrated and calibrated.
-    pub predicted: (Vec<(f64, f64)>, Vec<(f64, f64)>),
+    pub predicted: (Vec<CtCp>, Vec<CtCp>),
 }
+
+/// A predicted (CT, CP) pair.
+pub type CtCp = (f64, f64);
 
 /// A calibration's result.
 #[derive(Clone, Debug)]

@@ -75,7 +75,8 @@ pub fn calibration_svg(c: &Calibrated, data: &[Measured]) -> Result<String> {
                     y0 = y0.min(b);
                     y1 = y1.max(b);
                 }
-                if !(x0 < x1) {
+                // Also when a bound is NaN (no finite point).
+                if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
                     x1 = x0 + 1.0;
                 }
                 let y1 = if qname == &"eta" { y1.min(1.0) } else { y1 };

@@ -263,7 +263,7 @@ pub fn write_mission_titled(
     )?;
     write_atomic(
         &dir.join("power_speed.svg"),
-        &crate::plot::mission_svg(dir, &title)?,
+        &crate::plot::mission_svg(dir, title)?,
     )
 }
 

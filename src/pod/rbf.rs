@@ -169,7 +169,7 @@ impl Rbf {
                 .map(|i| {
                     let fit = self.local(&self.centres[i], Some(i));
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                    if n % 64 == 0 || n == total {
+                    if n.is_multiple_of(64) || n == total {
                         progress(n, total);
                     }
                     fit.unwrap_or_else(|| vec![f64::NAN; k])

@@ -451,7 +451,11 @@ fn classify_first_row(
                 return Err(Error::parse(
                     path,
                     line,
-                    format!("column '{}': {} is not a finite number", header[c], show(text)),
+                    format!(
+                        "column '{}': {} is not a finite number",
+                        header[c],
+                        show(text)
+                    ),
                 ))
             }
             Cell::Text => numeric[c] = false,

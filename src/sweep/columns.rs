@@ -42,7 +42,7 @@ pub(super) fn write_panel_widths(
     blade: &crate::physics::Blade<crate::physics::Airfoil>,
 ) -> Result<()> {
     if space.axis(Param::Diameter).is_some_and(|a| a.varies()) {
-        let _ = std::fs::remove_file(&path);
+        let _ = std::fs::remove_file(path);
         return Ok(());
     }
     let header: Vec<String> = blade
@@ -51,7 +51,7 @@ pub(super) fn write_panel_widths(
         .map(|p| format!("rR{:.4}", p.r / blade.tip_radius))
         .collect();
     let row: Vec<String> = blade.panels.iter().map(|p| fmt_f64(p.dr)).collect();
-    write_atomic(&path, &format!("{}\n{}\n", header.join(","), row.join(",")))
+    write_atomic(path, &format!("{}\n{}\n", header.join(","), row.join(",")))
 }
 
 /// The parameters the space varies, in grid order (the parameters a surrogate interpolates over).

@@ -362,6 +362,7 @@ fn write_points(path: &Path, results: &[TestResult], statics: bool) -> Result<()
 }
 
 /// Writes the set into `out` (the staged set of `req.out`).
+#[allow(clippy::too_many_arguments)] // the scored results, in the order they are derived
 pub(crate) fn write_outputs(
     req: &ValidateRequest,
     out: &Path,
