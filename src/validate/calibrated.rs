@@ -4,7 +4,8 @@
 
 use super::data::{Prop, TestFile, TestKind};
 use super::{
-    metrics, predict_all, test_design, write_outputs, Skipped, ValidateRequest, ValidateSummary,
+    metrics, predict_all, test_design, write_outputs, Scored, Skipped, ValidateRequest,
+    ValidateSummary,
 };
 use crate::calibrate::measured::{read_measured, ReadOptions};
 use crate::calibrate::{calibrate, identifiable, Correction};
@@ -197,24 +198,11 @@ pub fn run(
     }
     let (plain, _) = predict_all(req, &scored, props, geom, &BTreeMap::new(), Vec::new())?;
     let (done, skipped) = predict_all(req, &scored, props, geom, &corrections, skipped)?;
-    let plain_stats = {
-        let (s, st) = (
-            metrics::sweep_metrics(&plain),
-            metrics::static_metrics(&plain),
-        );
-        metrics::summarise(&s, &st)
-    };
-    let sweeps = metrics::sweep_metrics(&done);
-    let statics = metrics::static_metrics(&done);
-    let stats = metrics::summarise(&sweeps, &statics);
-    let json = summary(req, on, &stats, &plain_stats, &cals, &skipped);
-    write_outputs(req, out, &done, &sweeps, &statics, &stats, &skipped, json)?;
-    Ok(ValidateSummary {
-        sweeps: sweeps.len(),
-        statics: statics.len(),
-        skipped,
-        stats,
-    })
+    let plain_stats = Scored::of(&plain).stats;
+    let scored = Scored::of(&done);
+    let json = summary(req, on, &scored.stats, &plain_stats, &cals, &skipped);
+    write_outputs(req, out, &done, &scored, &skipped, json)?;
+    Ok(scored.into_summary(skipped))
 }
 
 /// summary.json: the calibrated figures (as `validate`'s), the geometry-only ones of the same

@@ -261,17 +261,39 @@ fn geometry_only(
     skipped: Vec<Skipped>,
 ) -> Result<ValidateSummary> {
     let (done, skipped) = predict_all(req, tests, props, geom, &BTreeMap::new(), skipped)?;
-    let sweeps = metrics::sweep_metrics(&done);
-    let statics = metrics::static_metrics(&done);
-    let stats = metrics::summarise(&sweeps, &statics);
-    let json = metrics::summary_json(&stats, &req.model_name, &skipped);
-    write_outputs(req, out, &done, &sweeps, &statics, &stats, &skipped, json)?;
-    Ok(ValidateSummary {
-        sweeps: sweeps.len(),
-        statics: statics.len(),
-        skipped,
-        stats,
-    })
+    let scored = Scored::of(&done);
+    let json = metrics::summary_json(&scored.stats, &req.model_name, &skipped);
+    write_outputs(req, out, &done, &scored, &skipped, json)?;
+    Ok(scored.into_summary(skipped))
+}
+
+/// The metrics of a set of predicted tests: per sweep, per static test, and their summary.
+pub(crate) struct Scored {
+    pub sweeps: Vec<metrics::SweepMetrics>,
+    pub statics: Vec<metrics::StaticMetrics>,
+    pub stats: metrics::Summary,
+}
+
+impl Scored {
+    pub(crate) fn of(done: &[TestResult]) -> Scored {
+        let sweeps = metrics::sweep_metrics(done);
+        let statics = metrics::static_metrics(done);
+        let stats = metrics::summarise(&sweeps, &statics);
+        Scored {
+            sweeps,
+            statics,
+            stats,
+        }
+    }
+
+    pub(crate) fn into_summary(self, skipped: Vec<Skipped>) -> ValidateSummary {
+        ValidateSummary {
+            sweeps: self.sweeps.len(),
+            statics: self.statics.len(),
+            skipped,
+            stats: self.stats,
+        }
+    }
 }
 
 /// Predicts `tests` (each blade's section corrected where `corrections` has its file), in
@@ -362,17 +384,19 @@ fn write_points(path: &Path, results: &[TestResult], statics: bool) -> Result<()
 }
 
 /// Writes the set into `out` (the staged set of `req.out`).
-#[allow(clippy::too_many_arguments)] // the scored results, in the order they are derived
 pub(crate) fn write_outputs(
     req: &ValidateRequest,
     out: &Path,
     results: &[TestResult],
-    sweeps: &[metrics::SweepMetrics],
-    statics: &[metrics::StaticMetrics],
-    stats: &metrics::Summary,
+    scored: &Scored,
     skipped: &[Skipped],
     json: String,
 ) -> Result<()> {
+    let Scored {
+        sweeps,
+        statics,
+        stats,
+    } = scored;
     write_points(&out.join("predictions.csv"), results, false)?;
     write_points(&out.join("static.csv"), results, true)?;
     metrics::write_validation_csv(&out.join("validation.csv"), sweeps)?;
